@@ -1,7 +1,12 @@
-"""The ``dsgen`` command line: a thin layer over the Python API (parse, call, print)."""
+"""The ``dsgen`` command line: a thin layer over the Python API (parse, call, print).
+
+Commands live in :mod:`dsgen.commands`, one module per area, and are imported only when
+used, so ``dsgen --help`` stays fast and a missing optional piece cannot break the others.
+"""
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
@@ -9,9 +14,30 @@ import click
 from dsgen import __version__
 from dsgen.errors import DsgenError
 
+#: command name -> "module:attribute" of its click command, in help order.
+COMMANDS: dict[str, str] = {
+    "data": "dsgen.commands.data:data_group",
+    "features": "dsgen.commands.analysis:features_cmd",
+    "cluster": "dsgen.commands.analysis:cluster_cmd",
+    "train": "dsgen.commands.model:train_cmd",
+    "classify": "dsgen.commands.model:classify_cmd",
+    "emit-vhdl": "dsgen.commands.hw:emit_vhdl_cmd",
+    "verify": "dsgen.commands.hw:verify_cmd",
+}
+
 
 class _Group(click.Group):
-    """A click group that turns :class:`DsgenError` into one line on stderr and an exit code."""
+    """Lazily loaded commands; :class:`DsgenError` becomes one line on stderr and an exit code."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        target = COMMANDS.get(cmd_name)
+        if target is None:
+            return None
+        module, _, attr = target.partition(":")
+        return getattr(importlib.import_module(module), attr)
 
     def invoke(self, ctx: click.Context):  # type: ignore[override]
         try:

@@ -1,0 +1,81 @@
+"""``dsgen train`` and ``dsgen classify``: the model half of dsgen."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from dsgen.commands.common import echo_progress, input_format_from, input_format_options
+
+
+@click.command("train")
+@click.argument("trips_csv", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("model.json"),
+              show_default=True, help="Model file to write.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of k-means and the train/test split.")
+@click.option("--epochs", type=click.IntRange(1, 100000), default=None, help="Training epochs (default: TrainOptions).")
+@click.option("--step-size", type=click.FloatRange(min=0, min_open=True), default=None, help="Initial step size.")
+@click.option("--increase-rate", type=click.FloatRange(min=1.0), default=None, help="Step-size increase rate.")
+@click.option("--decrease-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step-size decrease rate.")
+@click.option("--error-goal", type=click.FloatRange(min=0), default=None, help="Stop when the training RMSE reaches it.")
+@click.option("--mfs", "n_mfs", type=click.IntRange(2, 5), default=3, show_default=True, help="MFs per input.")
+@click.option("--min-thw", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+              help="Minimum safe THW (s): lower saturation of the personalization planes.")
+@click.option("--report", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for the training report (Table 2, plots).")
+@input_format_options
+def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, increase_rate, decrease_rate,
+              error_goal, n_mfs: int, min_thw: float, report: Path | None, column_specs, unit_specs,
+              range_rate_sign, delimiter) -> None:
+    """Train the three-cluster ANFIS classifier and the THW planes; write model.json.
+
+    TRIPS_CSV omitted: train on the embedded synthetic default (`dsgen data synth`).
+    """
+    from dataclasses import replace
+
+    from dsgen.anfis.train import TrainOptions
+    from dsgen.model_file import save_model
+    from dsgen.pipeline import TrainConfig, load_trips, result_summary, train, write_report
+
+    overrides = {k: v for k, v in dict(epochs=epochs, step_size=step_size, increase_rate=increase_rate,
+                                       decrease_rate=decrease_rate, error_goal=error_goal).items() if v is not None}
+    config = TrainConfig(seed=seed, n_mfs=n_mfs, min_thw_s=min_thw, options=replace(TrainOptions(), **overrides))
+    fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
+    loaded = load_trips(trips_csv, fmt)
+    result = train(loaded, config, progress=echo_progress)
+    save_model(result.document, out)
+    click.echo(result_summary(result))
+    click.echo(f"wrote {out}")
+    if report is not None:
+        files = write_report(result, report)
+        click.echo(f"wrote report {report}/ ({len(files)} files)")
+
+
+@click.command("classify")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("features_csv", type=click.Path(dir_okay=False, path_type=Path))
+def classify_cmd(model_json: Path, features_csv: Path) -> None:
+    """Print the class and the ANFIS outputs (floating point) for every segment of FEATURES_CSV.
+
+    FEATURES_CSV is a file written by `dsgen features`; its raw features are normalized with the
+    model's ranges.
+    """
+    import numpy as np
+
+    from dsgen.anfis.classifier import classify
+    from dsgen.features import normalize, read_features_csv
+    from dsgen.model_file import load_model
+
+    model = load_model(model_json)
+    table = read_features_csv(features_csv)
+    x = normalize(table.raw, model.norm_lo, model.norm_hi)
+    classes, outputs = classify(model.anfis, x)
+    k = model.n_clusters
+    click.echo("trip_id,driver_id,start_s,class," + ",".join(f"y{j + 1}" for j in range(k)))
+    for i in range(len(classes)):
+        ys = ",".join(f"{v:.6f}" for v in outputs[i])
+        click.echo(f"{table.trip_names[i]},{table.driver_ids[i]},{table.start_s[i]:.1f},{int(classes[i])},{ys}")
+    counts = np.bincount(classes, minlength=k + 1)[1:]
+    click.echo(f"# {len(classes)} segments: " + ", ".join(f"cluster {j + 1}: {int(c)}" for j, c in enumerate(counts)),
+               err=True)
