@@ -1,0 +1,122 @@
+"""Build a :class:`~dsgen.spec.design.DesignSpec` from ANFIS parameters or a trained model."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from dsgen import __version__
+from dsgen.anfis.params import AnfisParams
+from dsgen.errors import SpecError
+from dsgen.spec import range_analysis as ra
+from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec, StageLatency
+from dsgen.spec.fixed import FixFormat
+from dsgen.spec.options import SpecOptions
+from dsgen.spec.regmap import default_regmap
+
+if TYPE_CHECKING:  # pragma: no cover
+    from dsgen.model_file import TrainedModel
+
+_DEFAULT_OPTIONS = SpecOptions()
+
+
+def stage_latency(arch: str, n_inputs: int, n_rules: int, div_quotient_bits: int) -> StageLatency:
+    """Cycles per stage of architecture *arch* (see ``docs/datapath.md``, Latency)."""
+    if arch == "paper":
+        return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
+                            sum_of_products=(n_rules - 1).bit_length() + 2,
+                            divider=div_quotient_bits + 2, argmax=1)
+    raise SpecError(f"architecture {arch!r} has no latency model yet")
+
+
+def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
+    if len(cores) == 0:
+        raise SpecError("at least one ANFIS core is needed")
+    n, m = cores[0].n_inputs, cores[0].n_mfs
+    for k, p in enumerate(cores):
+        if (p.n_inputs, p.n_mfs) != (n, m):
+            raise SpecError(f"core {k + 1} has {p.n_inputs} inputs x {p.n_mfs} MFs, core 1 has {n} x {m}")
+        for name in ("a", "b", "e", "c"):
+            if not np.all(np.isfinite(getattr(p, name))):
+                raise SpecError(f"core {k + 1}: parameter {name} has a non-finite value")
+        if np.any(p.a == 0):
+            raise SpecError(f"core {k + 1}: an MF width a is 0")
+        if np.any(p.b <= 0):
+            raise SpecError(f"core {k + 1}: an MF slope b is <= 0 (expected > 0)")
+    if not 1 <= n <= 8:
+        raise SpecError(f"{n} inputs: expected 1..8")
+    if not 2 <= m <= 8:
+        raise SpecError(f"{m} MFs per input: expected 2..8")
+    return n, m
+
+
+def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarray,
+               norm_hi: Sequence[float] | np.ndarray, options: SpecOptions = _DEFAULT_OPTIONS, *,
+               model_sha256: str = "") -> DesignSpec:
+    """Quantize *cores* (index k-1 = cluster k) into a hashed, immutable design spec.
+
+    Args:
+        cores: one :class:`AnfisParams` per core, all with the same ``n`` and ``m``.
+        norm_lo, norm_hi: min-max normalization ranges of the raw features, ``(n,)``.
+        options: widths and architecture; ``None`` fields are derived by range analysis.
+        model_sha256: SHA-256 of the source model file, recorded in the spec and banners.
+
+    Raises:
+        SpecError: inconsistent cores, bad ranges, or an option that could overflow.
+    """
+    n, m = _check_cores(cores)
+    lo = np.asarray(norm_lo, dtype=np.float64).reshape(-1)
+    hi = np.asarray(norm_hi, dtype=np.float64).reshape(-1)
+    if lo.shape != (n,) or hi.shape != (n,):
+        raise SpecError(f"norm_lo and norm_hi need {n} values (one per input)")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
+        raise SpecError("norm_lo/norm_hi must be finite with norm_hi > norm_lo for every input")
+    R, K = m**n, len(cores)
+    o = options
+
+    mu_fmt = ra.choose_mu_format(o)
+    tables = np.stack([ra.mu_tables(p, o.input_bits, mu_fmt) for p in cores])  # (K, n, m, Q)
+    plan = ra.plan_products(tables.max(axis=3), mu_fmt, o)
+    c_fmt = ra.choose_c_format(ra.max_abs([p.c for p in cores]), o)
+    c_int = np.stack([ra.quantize_consequents(p.c, c_fmt) for p in cores])  # (K, R)
+    n_fmt, d_fmt = ra.sum_formats(plan.w_fmt, c_fmt, R)
+    y_fmt, div_shift = ra.choose_y_format(int(np.max(np.abs(c_int))), c_fmt, o)
+    q_bits = o.y_bits - 1
+    lat = stage_latency(o.arch, n, R, q_bits)
+    regmap = default_regmap(n_inputs=n, n_mfs=m, n_cores=K, input_bits=o.input_bits, arch=o.arch,
+                            latency_cycles=lat.total, version=__version__)
+    spec = DesignSpec(
+        schema_version=SPEC_SCHEMA_VERSION,
+        dsgen_version=__version__,
+        arch=o.arch,
+        model_sha256=model_sha256,
+        n_inputs=n, n_mfs=m, n_rules=R, n_cores=K,
+        input_bits=o.input_bits,
+        in_fmt=FixFormat(0, 0, o.input_bits),
+        input_rounding="round_half_up", input_saturation="saturate",
+        mu_fmt=mu_fmt, mu_rounding="round_half_up", mu_saturation="saturate",
+        prod_fmts=plan.prod_fmts, prod_shifts=plan.prod_shifts, prod_rounding="floor",
+        w_fmt=plan.w_fmt,
+        c_fmt=c_fmt, c_rounding="round_half_away",
+        n_fmt=n_fmt, d_fmt=d_fmt, y_fmt=y_fmt,
+        div_shift=div_shift, div_quotient_bits=q_bits,
+        div_dividend_bits=ra.dividend_bits(n_fmt, div_shift),
+        div_remainder_bits=d_fmt.width + 1,
+        div_rounding="trunc_zero", y_saturation="saturate",
+        class_bits=max(1, K.bit_length()),
+        latency=lat, latency_cycles=lat.total,
+        mf_rom=tuple(tuple(tuple(tuple(int(v) for v in tables[k, i, j]) for j in range(m))
+                           for i in range(n)) for k in range(K)),
+        c_rom=tuple(tuple(int(v) for v in c_int[k]) for k in range(K)),
+        norm_lo=tuple(float(v) for v in lo), norm_hi=tuple(float(v) for v in hi),
+        d_min_bound=ra.d_min_bound(tables, plan, mu_fmt),
+        dsp_a_bits=o.dsp_a_bits, dsp_b_bits=o.dsp_b_bits,
+        regmap=regmap,
+    )
+    return spec.with_hash()
+
+
+def spec_from_model(model: "TrainedModel", options: SpecOptions = _DEFAULT_OPTIONS) -> DesignSpec:
+    """:func:`build_spec` for a loaded model file (records its SHA-256)."""
+    return build_spec(model.anfis, model.norm_lo, model.norm_hi, options, model_sha256=model.file_sha256)

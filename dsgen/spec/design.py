@@ -1,0 +1,300 @@
+"""The design spec: the quantized, immutable, hashed description of the accelerator.
+
+Every width, shift, rounding rule, latency, table and address that the reference, the VHDL
+and the C code use is a field of :class:`DesignSpec`; none of them computes one. The
+arithmetic each field controls is described in ``docs/datapath.md``; the field names there
+and here are the same.
+
+A spec is built by :func:`dsgen.spec.build.build_spec` (from ANFIS parameters) or
+:func:`dsgen.spec.build.spec_from_model` (from a loaded model file), and can be written and
+read back as canonical JSON (:meth:`DesignSpec.to_json`, :meth:`DesignSpec.from_dict`).
+
+``spec_hash`` is the SHA-256 of the canonical JSON of every other field, with the
+SPEC_HASH register's value set to 0 (it cannot contain itself); ``spec_hash32`` (its first 32
+bits) is then stored as that register's value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from dsgen.anfis.params import rule_mf_indices
+from dsgen.errors import SpecError
+from dsgen.io_util import dumps_json
+from dsgen.spec.fixed import FixFormat
+from dsgen.spec.regmap import RegisterMap
+
+#: Schema of the spec's JSON form (bump on an incompatible change of the field set).
+SPEC_SCHEMA_VERSION: int = 1
+
+
+@dataclass(frozen=True)
+class StageLatency:
+    """Clock cycles of each pipeline stage of one core, plus the class register.
+
+    Each count is from the cycle a stage's input is valid to the cycle its registered output
+    is valid (``docs/datapath.md``, section Latency).
+
+    Attributes:
+        mf_rom: ROM read (1).
+        rule_product: ``max(n - 1, 1)``: one DSP product per cycle, or one register for n = 1.
+        sum_of_products: ``ceil(log2 R) + 2`` (product store, halvings, output register).
+        divider: ``div_quotient_bits + 2`` (input register, one quotient bit per stage,
+            output register).
+        argmax: 1 (the class register of the accelerator, after all cores).
+    """
+
+    mf_rom: int
+    rule_product: int
+    sum_of_products: int
+    divider: int
+    argmax: int
+
+    @property
+    def core(self) -> int:
+        """Cycles of one ANFIS core (MF ROM to registered y)."""
+        return self.mf_rom + self.rule_product + self.sum_of_products + self.divider
+
+    @property
+    def total(self) -> int:
+        """Cycles from the codes at the cores' inputs to a valid class (core + argmax)."""
+        return self.core + self.argmax
+
+    def to_dict(self) -> dict[str, int]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSpec:
+    """The quantized accelerator (see ``docs/datapath.md`` for the arithmetic of each field).
+
+    Attributes:
+        schema_version: :data:`SPEC_SCHEMA_VERSION`.
+        dsgen_version: version of dsgen that built the spec.
+        arch: hardware architecture (``"paper"``); selects the reference's stage functions
+            and the VHDL templates.
+        model_sha256: SHA-256 of the source model file ("" if built from parameters).
+        n_inputs, n_mfs, n_rules, n_cores: ``n``, ``m``, ``R = m**n``, ``K``.
+        input_bits: ``Wx``, width of the unsigned input codes and address width of the ROMs.
+        in_fmt: format of a code, ``(0, 0, Wx)``; code ``q`` stands for ``q / (2**Wx - 1)``
+            (not ``q * 2**-Wx``: codes 0 and ``2**Wx - 1`` are exactly 0 and 1).
+        input_rounding, input_saturation: ``"round_half_up"``, ``"saturate"`` (stage 0).
+        mu_fmt: unsigned format of the membership degrees (ROM words).
+        mu_rounding, mu_saturation: ``"round_half_up"``, ``"saturate"`` (table build).
+        prod_fmts: unsigned formats of the rule-product stages ``p_2..p_n`` (n - 1 entries).
+        prod_shifts: right shift (floor) after each product stage (n - 1 entries).
+        prod_rounding: ``"floor"``.
+        w_fmt: format of the rule weights ``w_r`` (= ``prod_fmts[-1]``, or ``mu_fmt`` if n = 1).
+        c_fmt: signed format of the consequent ROM words.
+        c_rounding: ``"round_half_away"``.
+        n_fmt: signed format of ``N = sum_r w_r c_r`` (exact, ``F = F_w + F_c``).
+        d_fmt: unsigned format of ``D = sum_r w_r`` (exact, ``F = F_w``).
+        y_fmt: signed format of the output ``y``.
+        div_shift: ``y = trunc((N * 2**div_shift) / D)`` (a right shift of |N| if negative).
+        div_quotient_bits: quotient magnitude bits, one per divider pipeline stage.
+        div_dividend_bits: width of ``|N| * 2**div_shift`` (magnitude, unsigned).
+        div_remainder_bits: width of the divider's partial remainder register (``D`` + 1 bit).
+        div_rounding: ``"trunc_zero"``.
+        y_saturation: ``"saturate"``: a quotient beyond ``y_fmt`` clamps to max_int / min_int.
+        class_bits: width of the class number 1..K.
+        latency: cycles per stage (:class:`StageLatency`).
+        latency_cycles: ``latency.total``, also the LATENCY register.
+        mf_rom: ``mf_rom[k][i][j]`` = the ``2**Wx`` words of the ROM of core k, input i, MF j.
+        c_rom: ``c_rom[k]`` = the R consequent words of core k (two's complement ints).
+        norm_lo, norm_hi: min-max normalization ranges of the raw features (for the C side).
+        d_min_bound: a lower bound of ``D`` (in ``d_fmt`` LSBs) over all codes and cores,
+            from the separable exact ``D`` minus the product truncation loss (0: D may be 0).
+        dsp_a_bits, dsp_b_bits: DSP multiplier port widths the products were sized for.
+        regmap: the AXI4-Lite register map (:mod:`dsgen.spec.regmap`).
+        spec_hash: SHA-256 hex of the canonical JSON of everything else (see module doc).
+    """
+
+    schema_version: int
+    dsgen_version: str
+    arch: str
+    model_sha256: str
+    n_inputs: int
+    n_mfs: int
+    n_rules: int
+    n_cores: int
+    input_bits: int
+    in_fmt: FixFormat
+    input_rounding: str
+    input_saturation: str
+    mu_fmt: FixFormat
+    mu_rounding: str
+    mu_saturation: str
+    prod_fmts: tuple[FixFormat, ...]
+    prod_shifts: tuple[int, ...]
+    prod_rounding: str
+    w_fmt: FixFormat
+    c_fmt: FixFormat
+    c_rounding: str
+    n_fmt: FixFormat
+    d_fmt: FixFormat
+    y_fmt: FixFormat
+    div_shift: int
+    div_quotient_bits: int
+    div_dividend_bits: int
+    div_remainder_bits: int
+    div_rounding: str
+    y_saturation: str
+    class_bits: int
+    latency: StageLatency
+    latency_cycles: int
+    mf_rom: tuple[tuple[tuple[tuple[int, ...], ...], ...], ...]
+    c_rom: tuple[tuple[int, ...], ...]
+    norm_lo: tuple[float, ...]
+    norm_hi: tuple[float, ...]
+    d_min_bound: int
+    dsp_a_bits: int
+    dsp_b_bits: int
+    regmap: RegisterMap
+    spec_hash: str = ""
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n, m, K = self.n_inputs, self.n_mfs, self.n_cores
+        if self.n_rules != m**n:
+            raise SpecError(f"n_rules {self.n_rules} != n_mfs**n_inputs = {m**n}")
+        if len(self.prod_fmts) != max(n - 1, 0) or len(self.prod_shifts) != len(self.prod_fmts):
+            raise SpecError("prod_fmts and prod_shifts need n_inputs - 1 entries")
+        if len(self.mf_rom) != K or any(len(t) != n or any(len(u) != m for u in t) for t in self.mf_rom):
+            raise SpecError("mf_rom must be [n_cores][n_inputs][n_mfs]")
+        words = 1 << self.input_bits
+        if any(len(rom) != words for t in self.mf_rom for u in t for rom in u):
+            raise SpecError(f"every MF ROM needs {words} words")
+        if len(self.c_rom) != K or any(len(c) != self.n_rules for c in self.c_rom):
+            raise SpecError("c_rom must be [n_cores][n_rules]")
+        if len(self.norm_lo) != n or len(self.norm_hi) != n:
+            raise SpecError("norm_lo and norm_hi need one value per input")
+        if self.latency_cycles != self.latency.total:
+            raise SpecError("latency_cycles must equal latency.total")
+        if self.spec_hash and self.spec_hash != self.compute_hash():
+            raise SpecError("spec_hash does not match the spec's content (edited or corrupted spec)")
+
+    # ---- derived values -------------------------------------------------------------------
+    @property
+    def spec_hash32(self) -> int:
+        """First 32 bits of :attr:`spec_hash` as an int (the SPEC_HASH register)."""
+        return int(self.spec_hash[:8], 16) if self.spec_hash else 0
+
+    @property
+    def code_max(self) -> int:
+        """Largest input code, ``2**Wx - 1`` (the code of x = 1.0)."""
+        return (1 << self.input_bits) - 1
+
+    @property
+    def rule_mf(self) -> tuple[tuple[int, ...], ...]:
+        """``rule_mf[r][i]``: MF index of input i in rule r (last input fastest)."""
+        return tuple(tuple(int(v) for v in row) for row in rule_mf_indices(self.n_inputs, self.n_mfs))
+
+    def mf_rom_array(self) -> np.ndarray:
+        """Read-only int64 array ``(K, n, m, 2**Wx)`` of :attr:`mf_rom`."""
+        if "mf" not in self._cache:
+            a = np.asarray(self.mf_rom, dtype=np.int64)
+            a.setflags(write=False)
+            self._cache["mf"] = a
+        return self._cache["mf"]
+
+    def c_rom_array(self) -> np.ndarray:
+        """Read-only int64 array ``(K, R)`` of :attr:`c_rom`."""
+        if "c" not in self._cache:
+            a = np.asarray(self.c_rom, dtype=np.int64)
+            a.setflags(write=False)
+            self._cache["c"] = a
+        return self._cache["c"]
+
+    # ---- serialization --------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Canonical plain-data form (lists, ints, floats, strings)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self) if f.name != "_cache"}
+
+    def to_json(self) -> str:
+        """Canonical JSON text (sorted keys, byte-stable)."""
+        return dumps_json(self.to_dict())
+
+    def hashed_dict(self) -> dict[str, Any]:
+        """What :attr:`spec_hash` covers: :meth:`to_dict` without the hash and SPEC_HASH value."""
+        d = self.to_dict()
+        del d["spec_hash"]
+        for reg in d["regmap"]["registers"]:
+            if reg["name"] == "SPEC_HASH":
+                reg["reset"] = 0
+        return d
+
+    def compute_hash(self) -> str:
+        """SHA-256 hex of the canonical JSON of :meth:`hashed_dict`."""
+        return hashlib.sha256(dumps_json(self.hashed_dict()).encode("utf-8")).hexdigest()
+
+    def with_hash(self) -> "DesignSpec":
+        """A copy with :attr:`spec_hash` and the SPEC_HASH register filled in."""
+        base = dataclasses.replace(self, spec_hash="", regmap=self.regmap.replace_reset("SPEC_HASH", 0))
+        h = base.compute_hash()
+        return dataclasses.replace(base, spec_hash=h, regmap=base.regmap.replace_reset("SPEC_HASH", int(h[:8], 16)))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any], *, source: str = "<spec>") -> "DesignSpec":
+        """Rebuild a spec from :meth:`to_dict` output; the stored hash must match the content."""
+        try:
+            if d.get("schema_version") != SPEC_SCHEMA_VERSION:
+                raise SpecError(f"spec schema_version {d.get('schema_version')!r}, expected {SPEC_SCHEMA_VERSION}",
+                                source=source)
+            kw: dict[str, Any] = {}
+            for f in fields(cls):
+                if f.name == "_cache":
+                    continue
+                v = d[f.name]
+                if f.name.endswith("_fmt"):
+                    v = FixFormat(**v)
+                elif f.name == "prod_fmts":
+                    v = tuple(FixFormat(**x) for x in v)
+                elif f.name == "latency":
+                    v = StageLatency(**v)
+                elif f.name == "regmap":
+                    v = RegisterMap.from_dict(v)
+                elif isinstance(v, list):
+                    v = _tuples(v)
+                kw[f.name] = v
+            return cls(**kw)
+        except SpecError as exc:
+            if exc.source is None:
+                raise SpecError(exc.bare_message, source=source) from None
+            raise
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SpecError(f"malformed design spec ({type(exc).__name__}: {exc})", source=source) from None
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, DesignSpec) and self.to_json() == other.to_json()
+
+    def __hash__(self) -> int:
+        return hash(self.spec_hash)
+
+    def summary(self) -> str:
+        """A few lines with the formats and latency, for reports."""
+        pf = " ".join(f"p{k + 2}{f}>>{s}" for k, (f, s) in enumerate(zip(self.prod_fmts, self.prod_shifts)))
+        return (f"arch {self.arch}: n={self.n_inputs} m={self.n_mfs} R={self.n_rules} K={self.n_cores}\n"
+                f"in {self.in_fmt} mu {self.mu_fmt} {pf} w {self.w_fmt} c {self.c_fmt}\n"
+                f"N {self.n_fmt} D {self.d_fmt} y {self.y_fmt} div_shift {self.div_shift} "
+                f"quotient bits {self.div_quotient_bits}\n"
+                f"latency {self.latency.to_dict()} = {self.latency_cycles} cycles\n"
+                f"spec_hash {self.spec_hash}")
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, (FixFormat, StageLatency, RegisterMap)):
+        return v.to_dict()
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _tuples(v: Any) -> Any:
+    return tuple(_tuples(x) for x in v) if isinstance(v, list) else v

@@ -1,0 +1,116 @@
+"""User options of the design spec: every knob with a documented default.
+
+``None`` means "derive from the model" (range analysis, :mod:`dsgen.spec.range_analysis`).
+An explicit value is checked: one that can overflow, or whose multiplier operands exceed the
+DSP48 ports, is refused with a :class:`~dsgen.errors.SpecError` naming the option and the
+safe limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from dsgen.errors import SpecError
+
+#: Hardware architectures the spec knows, with the id that the CONFIG register reports.
+ARCH_IDS: dict[str, int] = {"paper": 0, "stream": 1}
+
+#: Names of the rounding and saturation rules used in the spec (documented in docs/datapath.md).
+ROUNDING_RULES: dict[str, str] = {
+    "round_half_up": "floor(x + 1/2) on the scaled value",
+    "round_half_away": "round to nearest, ties away from zero",
+    "floor": "drop low bits (arithmetic shift right); toward minus infinity",
+    "trunc_zero": "truncate toward zero (sign-magnitude)",
+}
+SATURATION_RULES: dict[str, str] = {
+    "saturate": "clamp to the format's min_int..max_int",
+    "none_needed": "range analysis proves the value always fits; no logic",
+}
+
+
+@dataclass(frozen=True)
+class SpecOptions:
+    """Options of :func:`dsgen.spec.build.build_spec`.
+
+    Attributes:
+        arch: hardware architecture, a key of :data:`ARCH_IDS` (``"paper"``: the paper's core,
+            product pipeline + sum-of-products module + pipelined divider).
+        input_bits: width ``Wx`` of the unsigned input codes (and address bits of each MF ROM).
+        mu_bits: width of each membership degree (unsigned). ``None``: the DSP B port
+            (``dsp_b_bits - 1`` = 17 bits for DSP48E1).
+        mu_frac: fractional bits of mu. ``None``: ``mu_bits`` (format ``(0,0,mu_bits)``, 1.0
+            saturates to ``1 - 2**-mu_bits``). ``mu_bits - 1`` makes 1.0 representable.
+        prod_bits: width of every rule-product stage output ``p_2..p_n`` (int for all stages,
+            or a tuple with one width per stage). ``None``: the DSP A port (``dsp_a_bits - 1``).
+        prod_shifts: right shifts of the product stages (tuple, one per stage). ``None``:
+            derived as the smallest shift that keeps the largest product within ``prod_bits``.
+        c_bits: width of the signed consequents (the ``N`` multiplier's B operand).
+        c_int_bits: integer bits of the consequents. ``None``: the fewest that hold max|c|.
+        y_bits: width of the signed output ``y`` (32: one AXI word).
+        y_frac: fractional bits of ``y``. ``None``: the most that keep ``|y| <= max|c|``.
+        dsp_a_bits, dsp_b_bits: signed DSP multiplier port widths (DSP48E1: 25 x 18).
+    """
+
+    arch: str = "paper"
+    input_bits: int = 8
+    mu_bits: int | None = None
+    mu_frac: int | None = None
+    prod_bits: int | tuple[int, ...] | None = None
+    prod_shifts: tuple[int, ...] | None = None
+    c_bits: int = 18
+    c_int_bits: int | None = None
+    y_bits: int = 32
+    y_frac: int | None = None
+    dsp_a_bits: int = 25
+    dsp_b_bits: int = 18
+
+    def __post_init__(self) -> None:
+        if self.arch not in ARCH_IDS:
+            raise SpecError(f"option arch={self.arch!r}: expected one of {sorted(ARCH_IDS)}")
+        _int_range("input_bits", self.input_bits, 1, 16)
+        _int_range("dsp_a_bits", self.dsp_a_bits, 2, 64)
+        _int_range("dsp_b_bits", self.dsp_b_bits, 2, 64)
+        _int_range("c_bits", self.c_bits, 2, 64)
+        _int_range("y_bits", self.y_bits, 2, 32)
+        if self.mu_bits is not None:
+            _int_range("mu_bits", self.mu_bits, 1, 64)
+        if self.mu_frac is not None:
+            _int_range("mu_frac", self.mu_frac, 0, 64)
+        if isinstance(self.prod_bits, list):
+            object.__setattr__(self, "prod_bits", tuple(self.prod_bits))
+        if isinstance(self.prod_shifts, list):
+            object.__setattr__(self, "prod_shifts", tuple(self.prod_shifts))
+        if isinstance(self.prod_bits, tuple):
+            for v in self.prod_bits:
+                _int_range("prod_bits", v, 1, 64)
+        elif self.prod_bits is not None:
+            _int_range("prod_bits", self.prod_bits, 1, 64)
+        if self.prod_shifts is not None:
+            for v in self.prod_shifts:
+                _int_range("prod_shifts", v, 0, 64)
+        if self.c_int_bits is not None:
+            _int_range("c_int_bits", self.c_int_bits, -64, 64)
+        if self.y_frac is not None:
+            _int_range("y_frac", self.y_frac, -64, 96)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (tuples as lists), for reports and JSON."""
+        d = asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "SpecOptions":
+        """Build options from a dict, refusing unknown keys with a clear error."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise SpecError(f"unknown spec option(s) {unknown}; expected some of {sorted(known)}")
+        return cls(**d)
+
+
+def _int_range(name: str, value: Any, lo: int, hi: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SpecError(f"option {name}={value!r}: expected an integer")
+    if not lo <= value <= hi:
+        raise SpecError(f"option {name}={value}: expected {lo}..{hi}")

@@ -1,0 +1,240 @@
+"""Range analysis: derive every fixed-point format from the actual model, so nothing overflows.
+
+Each function takes the model's integer tables (or consequents) and the options, and returns
+formats that provably hold every value the datapath can produce; an explicit option that
+could overflow, or whose multiplier operands exceed the DSP ports, raises a
+:class:`~dsgen.errors.SpecError` naming the option and the safe limit.
+
+The reasoning for each stage is in ``docs/datapath.md``; in short:
+
+* mu: unsigned ``mu_bits`` <= DSP B port - 1 (17 for DSP48E1), ``F_mu = mu_frac``.
+* products ``p_k = (p_{k-1} * mu_k) >> s_k``: all values are non-negative and the maps are
+  monotonic, so the largest ``p_k`` of a rule is computed exactly from the largest table
+  words; ``s_k`` is the smallest shift that keeps it within ``prod_bits`` (<= DSP A port - 1).
+* c: signed ``c_bits``, integer bits from max|c| (consequents may lie far outside [0, 1]).
+* N, D: exact sums, ``W_w + W_c + ceil(log2 R)`` and ``W_w + ceil(log2 R)`` bits.
+* y: ``N / D`` is a weighted average of the ``c_r``, so ``|y| <= max|c|``; ``F_y`` is the
+  largest that keeps ``max|c_int| * 2**(F_y - F_c)`` within ``y_bits``.
+* min D: ``D`` is separable before truncation, ``D(q) = prod_i sum_j mu_ij(q_i)``, so its
+  minimum over all codes is the product of per-input minima; the truncation of the product
+  stages loses less than a bound ``L`` per rule, giving ``d_min_bound``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Sequence
+
+import numpy as np
+
+from dsgen.anfis.params import AnfisParams, rule_mf_indices
+from dsgen.errors import SpecError
+from dsgen.spec.fixed import FixFormat
+from dsgen.spec.options import SpecOptions
+
+#: Widest integer the reference's int64 hot path may hold (sign bit excluded).
+INT64_BITS: int = 63
+
+
+def code_values(input_bits: int) -> np.ndarray:
+    """The real value ``q / (2**Wx - 1)`` of every code ``q`` (float64, ``2**Wx`` entries)."""
+    return np.arange(1 << input_bits, dtype=np.float64) / float((1 << input_bits) - 1)
+
+
+def round_half_up(x: np.ndarray) -> np.ndarray:
+    """``floor(x + 0.5)`` as int64 (the ``round_half_up`` rule)."""
+    return np.floor(np.asarray(x, dtype=np.float64) + 0.5).astype(np.int64)
+
+
+def round_half_away(x: np.ndarray) -> np.ndarray:
+    """Round to nearest, ties away from zero, as int64 (the ``round_half_away`` rule)."""
+    x = np.asarray(x, dtype=np.float64)
+    return (np.sign(x) * np.floor(np.abs(x) + 0.5)).astype(np.int64)
+
+
+# ---- membership degrees ------------------------------------------------------------------
+def choose_mu_format(options: SpecOptions) -> FixFormat:
+    """Unsigned mu format: ``(0, mu_bits - mu_frac, mu_frac)``, default ``(0, 0, 17)``."""
+    limit = options.dsp_b_bits - 1
+    bits = limit if options.mu_bits is None else options.mu_bits
+    if bits > limit:
+        raise SpecError(f"option mu_bits={bits} exceeds the DSP multiplier B port "
+                        f"({options.dsp_b_bits} bits signed: unsigned <= {limit}); use mu_bits <= {limit}")
+    if bits > options.dsp_a_bits - 1:
+        raise SpecError(f"option mu_bits={bits} exceeds the DSP A port (unsigned <= {options.dsp_a_bits - 1})")
+    frac = bits if options.mu_frac is None else options.mu_frac
+    if frac > bits:
+        raise SpecError(f"option mu_frac={frac} > mu_bits={bits}: mu up to 1.0 would need negative "
+                        f"integer bits; use mu_frac <= {bits}")
+    if frac < 1:
+        raise SpecError(f"option mu_frac={frac}: at least 1 fractional bit is needed")
+    return FixFormat(0, bits - frac, frac)
+
+
+def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat) -> np.ndarray:
+    """``(n, m, 2**Wx)`` int64 ROM words: ``clamp(round_half_up(mu(q / (2**Wx-1)) * 2**F_mu))``."""
+    x = code_values(input_bits)
+    mu = params.membership(np.repeat(x[:, None], params.n_inputs, axis=1))  # (Q, n, m)
+    t = np.clip(round_half_up(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
+    return np.ascontiguousarray(t.transpose(1, 2, 0))
+
+
+# ---- consequents ---------------------------------------------------------------------------
+def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
+    """Signed ``c_bits`` format with the fewest integer bits that hold every rounded ``c``."""
+    bits = options.c_bits
+    if bits > options.dsp_b_bits:
+        raise SpecError(f"option c_bits={bits} exceeds the DSP multiplier B port "
+                        f"({options.dsp_b_bits} bits signed); use c_bits <= {options.dsp_b_bits}")
+    top = (1 << (bits - 1)) - 1
+
+    def fits(i: int) -> bool:
+        return int(round_half_away(np.array(max_abs_c * 2.0 ** (bits - 1 - i)))) <= top
+
+    safe = next(i for i in range(-8, 1100) if fits(i))
+    if options.c_int_bits is None:
+        return FixFormat(1, safe, bits - 1 - safe)
+    if options.c_int_bits < safe:
+        raise SpecError(f"option c_int_bits={options.c_int_bits} cannot hold max|c| = {max_abs_c:g}; "
+                        f"the minimum safe value is {safe}")
+    if options.c_int_bits > bits - 1 + 64:
+        raise SpecError(f"option c_int_bits={options.c_int_bits} leaves too few fractional bits")
+    return FixFormat(1, options.c_int_bits, bits - 1 - options.c_int_bits)
+
+
+def quantize_consequents(c: np.ndarray, c_fmt: FixFormat) -> np.ndarray:
+    """``round_half_away(c * 2**F_c)`` as int64, checked against ``c_fmt``."""
+    q = round_half_away(np.asarray(c, dtype=np.float64) * 2.0**c_fmt.frac_bits)
+    if not c_fmt.fits(q):
+        raise SpecError(f"consequents do not fit c_fmt {c_fmt}")
+    return q
+
+
+# ---- rule products --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ProductPlan:
+    """Formats and shifts of the rule-product stages ``p_2..p_n`` and of ``w``."""
+
+    prod_fmts: tuple[FixFormat, ...]
+    prod_shifts: tuple[int, ...]
+    w_fmt: FixFormat
+    w_max: tuple[int, ...]
+    """Largest ``w_r`` per rule over all cores and codes (exact)."""
+    loss_bound: Fraction
+    """Upper bound of ``w_exact - w`` per rule, in w LSBs, from the floor of each stage."""
+
+
+def plan_products(table_max: np.ndarray, mu_fmt: FixFormat, options: SpecOptions) -> ProductPlan:
+    """Size the product stages from ``table_max`` ``(K, n, m)``, the largest word of each ROM."""
+    K, n, m = table_max.shape
+    limit = options.dsp_a_bits - 1
+    n_stages = n - 1
+    if isinstance(options.prod_bits, tuple):
+        if len(options.prod_bits) != n_stages:
+            raise SpecError(f"option prod_bits has {len(options.prod_bits)} entries; "
+                            f"{n_stages} product stages need {n_stages}")
+        widths = options.prod_bits
+    else:
+        widths = (limit if options.prod_bits is None else options.prod_bits,) * n_stages
+    for k, wbits in enumerate(widths):
+        if wbits > limit:
+            raise SpecError(f"option prod_bits={wbits} (stage p{k + 2}) exceeds the DSP multiplier A port "
+                            f"({options.dsp_a_bits} bits signed: unsigned <= {limit}); use prod_bits <= {limit}")
+    if options.prod_shifts is not None and len(options.prod_shifts) != n_stages:
+        raise SpecError(f"option prod_shifts has {len(options.prod_shifts)} entries; "
+                        f"{n_stages} product stages need {n_stages}")
+    if n == 1 and mu_fmt.width > limit:
+        raise SpecError(f"mu width {mu_fmt.width} exceeds the DSP A port for w (unsigned <= {limit})")
+
+    idx = rule_mf_indices(n, m)
+    tmax = [[[int(table_max[c, i, j]) for j in range(m)] for i in range(n)] for c in range(K)]
+    # p_max[c][r]: largest p_k of rule r in core c (exact Python ints; monotone maps).
+    p_max = [[tmax[c][0][idx[r, 0]] for r in range(m**n)] for c in range(K)]
+    frac = mu_fmt.frac_bits
+    g_tmax = max(max(max(row) for row in t) for t in tmax) if K else 0
+    loss = Fraction(0)
+    fmts: list[FixFormat] = []
+    shifts: list[int] = []
+    for k in range(1, n):
+        raw = [[p_max[c][r] * tmax[c][k][idx[r, k]] for r in range(m**n)] for c in range(K)]
+        raw_max = max(max(row) for row in raw)
+        min_shift = max(0, raw_max.bit_length() - widths[k - 1])
+        if options.prod_shifts is None:
+            s = min_shift
+        else:
+            s = options.prod_shifts[k - 1]
+            if s < min_shift:
+                raise SpecError(f"option prod_shifts[{k - 1}]={s} lets stage p{k + 1} reach "
+                                f"{(raw_max >> s).bit_length()} bits > {widths[k - 1]}; "
+                                f"the minimum safe shift is {min_shift}")
+        p_max = [[v >> s for v in row] for row in raw]
+        width = max(1, max(max(row) for row in p_max).bit_length())
+        frac = frac + mu_fmt.frac_bits - s
+        fmts.append(FixFormat(0, width - frac, frac))
+        shifts.append(s)
+        loss = loss * Fraction(g_tmax, 1 << s) + (1 if s > 0 else 0)
+    w_fmt = fmts[-1] if fmts else mu_fmt
+    w_max = tuple(max(p_max[c][r] for c in range(K)) for r in range(m**n))
+    return ProductPlan(tuple(fmts), tuple(shifts), w_fmt, w_max, loss)
+
+
+# ---- sums, output, divider --------------------------------------------------------------------
+def sum_formats(w_fmt: FixFormat, c_fmt: FixFormat, n_rules: int) -> tuple[FixFormat, FixFormat]:
+    """Exact ``(n_fmt, d_fmt)``: ``W_w + W_c + g`` signed and ``W_w + g`` unsigned, ``g = ceil(log2 R)``."""
+    g = (n_rules - 1).bit_length()
+    f_n = w_fmt.frac_bits + c_fmt.frac_bits
+    n_width = w_fmt.width + c_fmt.width + g
+    if n_width > INT64_BITS:
+        raise SpecError(f"N needs {n_width} bits (> {INT64_BITS}); reduce prod_bits, c_bits, or the rule count")
+    n_fmt = FixFormat(1, n_width - 1 - f_n, f_n)
+    d_fmt = FixFormat(0, w_fmt.width + g - w_fmt.frac_bits, w_fmt.frac_bits)
+    return n_fmt, d_fmt
+
+
+def choose_y_format(c_max_int: int, c_fmt: FixFormat, options: SpecOptions) -> tuple[FixFormat, int]:
+    """``(y_fmt, div_shift)``: the largest ``F_y`` with ``max|c_int| * 2**(F_y - F_c)`` in ``y_bits``."""
+    ybits = options.y_bits
+    ymax = (1 << (ybits - 1)) - 1
+    b = max(1, int(c_max_int).bit_length())
+    safe_frac = c_fmt.frac_bits + (ybits - 1 - b)
+    frac = safe_frac if options.y_frac is None else options.y_frac
+    s = frac - c_fmt.frac_bits
+    bound = (c_max_int << s) if s >= 0 else (c_max_int >> -s)
+    if bound > ymax:
+        raise SpecError(f"option y_frac={frac} lets |y| (<= max|c| = {c_max_int * 2.0**-c_fmt.frac_bits:g}) "
+                        f"overflow {ybits} bits; the maximum safe y_frac is {safe_frac}")
+    return FixFormat(1, ybits - 1 - frac, frac), s
+
+
+def dividend_bits(n_fmt: FixFormat, div_shift: int) -> int:
+    """Width of the divider's dividend ``|N| * 2**div_shift`` (or ``|N| >> -div_shift``)."""
+    mag = n_fmt.width - 1 + 1  # |min_int| = 2**(W-1) needs W bits as a magnitude
+    return max(1, mag + div_shift)
+
+
+def d_min_bound(tables: np.ndarray, plan: ProductPlan, mu_fmt: FixFormat) -> int:
+    """A lower bound of ``D`` (w LSBs) over all codes and cores of ``tables`` ``(K, n, m, Q)``.
+
+    Before truncation ``D`` is separable: ``D_exact(q) = prod_i S_i(q_i) / 2**sum(shifts)``
+    with ``S_i(q) = sum_j T_ij[q]``; its minimum is the product of the per-input minima. Each
+    rule loses less than ``plan.loss_bound`` LSBs to the floors, so
+    ``D >= ceil(min D_exact - R * loss_bound)`` (clamped at 0).
+    """
+    K, n, m, _ = tables.shape
+    total_shift = sum(plan.prod_shifts)
+    best: Fraction | None = None
+    for c in range(K):
+        prod = 1
+        for i in range(n):
+            prod *= int(tables[c, i].sum(axis=0).min())
+        v = Fraction(prod, 1 << total_shift) - m**n * plan.loss_bound
+        best = v if best is None or v < best else best
+    assert best is not None
+    return max(0, math.ceil(best))
+
+
+def max_abs(values: Sequence[np.ndarray]) -> float:
+    """Largest absolute value over a sequence of arrays (0.0 if all are empty)."""
+    return max((float(np.max(np.abs(v))) for v in values if np.size(v)), default=0.0)

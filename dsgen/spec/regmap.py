@@ -1,0 +1,294 @@
+"""The AXI4-Lite register map: one object that every emitter (VHDL decoder, C ``_hw.h``) reads.
+
+Offsets are byte addresses of 32-bit words. The default map (:func:`default_regmap`)::
+
+    0x00 ID         RO  0x4453474E ('DSGN')
+    0x04 VERSION    RO  dsgen version: major[23:16] minor[15:8] patch[7:0]
+    0x08 CONFIG     RO  n_inputs[3:0] n_mfs[7:4] n_cores[15:8] input_bits[20:16] arch[27:24]
+    0x0C SPEC_HASH  RO  first 32 bits of the spec hash
+    0x10 LATENCY    RO  core latency in clock cycles (start to done)
+    0x14 CONTROL    WO  start[0] soft_reset[1], both self-clearing; reads return 0
+    0x18 STATUS     RO  busy[0] done[1] dz[2+k] (one bit per core k = 0..K-1)
+    0x1C CLASS      RO  winning class 1..K (0 before the first result)
+    0x20 + 4 i      FEATURE_i  RW  input code i (i = 0..n-1), bits [Wx-1:0]
+    0x40 + 4 k      OUTPUT_k   RO  y of core k (k = 0..K-1), signed 32-bit two's complement
+
+The FEATURE block always starts at 0x20 and the OUTPUT block at 0x40, whatever ``n`` and
+``K`` are (so software offsets stay stable); at most :data:`MAX_INPUTS` inputs and
+:data:`MAX_CORES` cores fit. Any other address inside the decoded window answers SLVERR.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any, Iterator
+
+from dsgen.errors import SpecError
+from dsgen.spec.options import ARCH_IDS
+
+#: The ID register's value: ASCII 'DSGN'.
+ID_MAGIC: int = 0x4453474E
+FEATURE_BASE: int = 0x20
+OUTPUT_BASE: int = 0x40
+#: FEATURE_i registers fit between FEATURE_BASE and OUTPUT_BASE.
+MAX_INPUTS: int = (OUTPUT_BASE - FEATURE_BASE) // 4
+#: STATUS holds busy, done and one dz bit per core in 32 bits.
+MAX_CORES: int = 30
+ACCESS_MODES: tuple[str, ...] = ("RO", "RW", "WO")
+
+
+@dataclass(frozen=True)
+class Field:
+    """A bit field of a register: bits ``[lsb + width - 1 : lsb]``."""
+
+    name: str
+    lsb: int
+    width: int
+    description: str = ""
+    self_clearing: bool = False
+
+    @property
+    def msb(self) -> int:
+        return self.lsb + self.width - 1
+
+    @property
+    def mask(self) -> int:
+        """Mask of the field in the register word."""
+        return ((1 << self.width) - 1) << self.lsb
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "lsb": self.lsb, "width": self.width,
+                "description": self.description, "self_clearing": self.self_clearing}
+
+
+@dataclass(frozen=True)
+class Register:
+    """One 32-bit register.
+
+    Attributes:
+        name: upper-case identifier (``FEATURE_0``); emitters prefix it (``DSGEN_FEATURE_0``).
+        offset: byte offset, a multiple of 4.
+        access: ``"RO"``, ``"RW"`` or ``"WO"`` (a WO register reads as 0).
+        reset: value after reset; for a ``constant`` register, the value it always reads.
+        fields: bit fields, non-overlapping, within 32 bits.
+        description: one line for documentation and header comments.
+        constant: True for a read-only register whose value is fixed at generation time
+            (ID, VERSION, CONFIG, SPEC_HASH, LATENCY): the decoder returns ``reset``.
+        signed: True when the whole word is a signed two's complement value (OUTPUT_k).
+    """
+
+    name: str
+    offset: int
+    access: str
+    reset: int
+    fields: tuple[Field, ...]
+    description: str = ""
+    constant: bool = False
+    signed: bool = False
+
+    def __post_init__(self) -> None:
+        if self.access not in ACCESS_MODES:
+            raise SpecError(f"register {self.name}: access {self.access!r} not in {ACCESS_MODES}")
+        if self.offset < 0 or self.offset % 4:
+            raise SpecError(f"register {self.name}: offset {self.offset:#x} is not 32-bit aligned")
+        if not 0 <= self.reset <= 0xFFFFFFFF:
+            raise SpecError(f"register {self.name}: reset {self.reset} does not fit 32 bits")
+        used = 0
+        for f in self.fields:
+            if f.width < 1 or f.lsb < 0 or f.msb > 31:
+                raise SpecError(f"register {self.name}: field {f.name} bits [{f.msb}:{f.lsb}] outside 0..31")
+            if used & f.mask:
+                raise SpecError(f"register {self.name}: field {f.name} overlaps another field")
+            used |= f.mask
+        if self.reset & ~used & 0xFFFFFFFF:
+            raise SpecError(f"register {self.name}: reset {self.reset:#x} sets bits outside its fields")
+
+    def field(self, name: str) -> Field:
+        """The field called *name*."""
+        for f in self.fields:
+            if f.name == name:
+                return f
+        raise KeyError(f"register {self.name} has no field {name!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "offset": self.offset, "access": self.access, "reset": self.reset,
+                "fields": [f.to_dict() for f in self.fields], "description": self.description,
+                "constant": self.constant, "signed": self.signed}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Register":
+        return cls(name=d["name"], offset=d["offset"], access=d["access"], reset=d["reset"],
+                   fields=tuple(Field(**f) for f in d["fields"]), description=d["description"],
+                   constant=d["constant"], signed=d["signed"])
+
+
+@dataclass(frozen=True)
+class RegisterMap:
+    """An ordered, validated set of registers (no overlap, aligned, unique names)."""
+
+    registers: tuple[Register, ...]
+
+    def __post_init__(self) -> None:
+        names: set[str] = set()
+        offsets: dict[int, str] = {}
+        for r in self.registers:
+            if r.name in names:
+                raise SpecError(f"register map: duplicate register name {r.name}")
+            if r.offset in offsets:
+                raise SpecError(f"register map: {r.name} and {offsets[r.offset]} share offset {r.offset:#x}")
+            names.add(r.name)
+            offsets[r.offset] = r.name
+
+    def __iter__(self) -> Iterator[Register]:
+        return iter(self.registers)
+
+    def __len__(self) -> int:
+        return len(self.registers)
+
+    def __getitem__(self, name: str) -> Register:
+        for r in self.registers:
+            if r.name == name:
+                return r
+        raise KeyError(f"no register {name!r}")
+
+    def by_offset(self, offset: int) -> Register | None:
+        """The register at byte *offset*, or None (an unmapped address: SLVERR)."""
+        for r in self.registers:
+            if r.offset == offset:
+                return r
+        return None
+
+    @property
+    def addr_bits(self) -> int:
+        """Byte-address bits the decoder needs to cover every register."""
+        top = max(r.offset for r in self.registers) + 4
+        return max(2, (top - 1).bit_length())
+
+    @property
+    def span_bytes(self) -> int:
+        """Size of the decoded address window (a power of two)."""
+        return 1 << self.addr_bits
+
+    def replace_reset(self, name: str, value: int) -> "RegisterMap":
+        """A copy with register *name*'s reset (constant) value changed."""
+        regs = tuple(Register(r.name, r.offset, r.access, value, r.fields, r.description, r.constant, r.signed)
+                     if r.name == name else r for r in self.registers)
+        return RegisterMap(regs)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"registers": [r.to_dict() for r in self.registers]}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "RegisterMap":
+        return cls(tuple(Register.from_dict(r) for r in d["registers"]))
+
+    # ---- emitter data -------------------------------------------------------------------
+    def vhdl_decoder(self) -> list[dict[str, Any]]:
+        """Per register, what the VHDL AXI decoder needs (word index, access, constant value).
+
+        ``word`` is ``offset / 4``; ``const_hex`` is the 8-digit hex reset value, e.g. for
+        ``x"4453474E"``.
+        """
+        return [{"name": r.name, "word": r.offset // 4, "offset": r.offset, "access": r.access,
+                 "constant": r.constant, "reset": r.reset, "const_hex": f"{r.reset:08X}",
+                 "signed": r.signed,
+                 "fields": [{"name": f.name, "lsb": f.lsb, "msb": f.msb, "width": f.width,
+                             "self_clearing": f.self_clearing} for f in r.fields]}
+                for r in self.registers]
+
+    def c_macros(self, prefix: str = "DSGEN") -> list[tuple[str, str, str]]:
+        """``(name, value, comment)`` for every C ``#define`` of the ``_hw.h`` header.
+
+        Per register: ``<P>_<REG>_OFFSET``; constant registers also ``<P>_<REG>_VALUE``; per
+        field: ``<P>_<REG>_<FIELD>_SHIFT`` and ``_MASK`` (mask in register position).
+        """
+        out: list[tuple[str, str, str]] = []
+        for r in self.registers:
+            out.append((f"{prefix}_{r.name}_OFFSET", f"0x{r.offset:02X}u",
+                        f"{r.access}: {r.description}"))
+            if r.constant:
+                out.append((f"{prefix}_{r.name}_VALUE", f"0x{r.reset:08X}u", f"{r.name} reads this value"))
+            for f in r.fields:
+                if f.lsb == 0 and f.width == 32:
+                    continue
+                out.append((f"{prefix}_{r.name}_{f.name.upper()}_SHIFT", f"{f.lsb}u", f.description))
+                out.append((f"{prefix}_{r.name}_{f.name.upper()}_MASK", f"0x{f.mask:08X}u", ""))
+        out.append((f"{prefix}_SPAN_BYTES", f"0x{self.span_bytes:X}u", "size of the register window"))
+        return out
+
+    def render_c_header(self, prefix: str = "DSGEN", *, guard: str | None = None, banner: str = "") -> str:
+        """A complete C header with the register offsets, values, shifts and masks."""
+        guard = guard or f"{prefix}_HW_H"
+        lines = [banner.rstrip("\n")] if banner else []
+        lines += [f"#ifndef {guard}", f"#define {guard}", ""]
+        width = max(len(n) for n, _, _ in self.c_macros(prefix))
+        for name, value, comment in self.c_macros(prefix):
+            text = f"#define {name:<{width}} {value}"
+            lines.append(f"{text}  /* {comment} */" if comment else text)
+        lines += ["", f"#endif /* {guard} */", ""]
+        return "\n".join(lines)
+
+
+def pack_version(version: str) -> int:
+    """``"1.2.3"`` (anything after the patch number ignored) -> ``0x010203``."""
+    m = re.match(r"(\d+)(?:\.(\d+))?(?:\.(\d+))?", version)
+    if not m:
+        raise SpecError(f"version {version!r} does not start with major.minor.patch")
+    parts = [int(g or 0) for g in m.groups()]
+    if any(p > 255 for p in parts):
+        raise SpecError(f"version {version!r}: each component must be <= 255 to pack into VERSION")
+    return (parts[0] << 16) | (parts[1] << 8) | parts[2]
+
+
+def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, arch: str,
+                   latency_cycles: int, version: str, spec_hash32: int = 0) -> RegisterMap:
+    """The register map of the accelerator for *n_inputs* and *n_cores* (see the module doc)."""
+    if not 1 <= n_inputs <= MAX_INPUTS:
+        raise SpecError(f"the register map holds 1..{MAX_INPUTS} inputs, got {n_inputs}")
+    if not 1 <= n_cores <= MAX_CORES:
+        raise SpecError(f"the register map holds 1..{MAX_CORES} cores (STATUS dz bits), got {n_cores}")
+    if not 1 <= n_mfs <= 15:
+        raise SpecError(f"CONFIG holds 1..15 MFs per input, got {n_mfs}")
+    if latency_cycles > 0xFFFFFFFF:
+        raise SpecError("latency does not fit the LATENCY register")
+    class_bits = max(1, n_cores.bit_length())
+    config = (n_inputs | (n_mfs << 4) | (n_cores << 8) | (input_bits << 16) | (ARCH_IDS[arch] << 24))
+    regs = [
+        Register("ID", 0x00, "RO", ID_MAGIC, (Field("id", 0, 32, "magic 'DSGN'"),),
+                 "identification magic 0x4453474E ('DSGN')", constant=True),
+        Register("VERSION", 0x04, "RO", pack_version(version),
+                 (Field("patch", 0, 8, "patch version"), Field("minor", 8, 8, "minor version"),
+                  Field("major", 16, 8, "major version")),
+                 f"dsgen version {version} that generated the design", constant=True),
+        Register("CONFIG", 0x08, "RO", config,
+                 (Field("n_inputs", 0, 4, "number of inputs n"), Field("n_mfs", 4, 4, "MFs per input m"),
+                  Field("n_cores", 8, 8, "number of ANFIS cores K"),
+                  Field("input_bits", 16, 5, "input code width Wx"),
+                  Field("arch", 24, 4, f"architecture id {ARCH_IDS}")),
+                 "static configuration of the accelerator", constant=True),
+        Register("SPEC_HASH", 0x0C, "RO", spec_hash32, (Field("hash", 0, 32, "spec_hash32"),),
+                 "first 32 bits of the design spec SHA-256", constant=True),
+        Register("LATENCY", 0x10, "RO", latency_cycles, (Field("cycles", 0, 32, "clock cycles"),),
+                 "clock cycles from start to done", constant=True),
+        Register("CONTROL", 0x14, "WO", 0,
+                 (Field("start", 0, 1, "write 1: latch FEATURE_* and start one inference", True),
+                  Field("soft_reset", 1, 1, "write 1: clear the cores, STATUS and results", True)),
+                 "control (self-clearing bits; reads return 0)"),
+        Register("STATUS", 0x18, "RO", 0,
+                 (Field("busy", 0, 1, "an inference is running"),
+                  Field("done", 1, 1, "results valid (cleared by start and soft_reset)"),
+                  Field("dz", 2, n_cores, "bit k: core k had D = 0 (its y is 0)")),
+                 "status of the last inference"),
+        Register("CLASS", 0x1C, "RO", 0, (Field("class", 0, class_bits, "winning class 1..K"),),
+                 "class 1..K of the largest output (ties: lowest k); 0 before the first result"),
+    ]
+    for i in range(n_inputs):
+        regs.append(Register(f"FEATURE_{i}", FEATURE_BASE + 4 * i, "RW", 0,
+                             (Field("code", 0, input_bits, f"unsigned code of input {i}"),),
+                             f"input {i} code (read at start)"))
+    for k in range(n_cores):
+        regs.append(Register(f"OUTPUT_{k}", OUTPUT_BASE + 4 * k, "RO", 0,
+                             (Field("y", 0, 32, "signed y, y_fmt"),),
+                             f"output y of core {k} (cluster {k + 1}), two's complement", signed=True))
+    return RegisterMap(tuple(regs))
