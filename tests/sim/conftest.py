@@ -1,0 +1,36 @@
+"""Fixtures of the GHDL simulation tests (marker ``ghdl``).
+
+These tests run the real simulator. When GHDL is missing they are skipped with a loud reason
+locally; in CI (``CI`` set in the environment) a missing GHDL is an error, never a skip.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import jinja2
+import pytest
+
+from dsgen.errors import ToolError
+from dsgen.verify.ghdl import Ghdl, find_ghdl
+
+TB_DIR = Path(__file__).resolve().parent / "vhdl"
+
+
+@pytest.fixture(scope="session")
+def ghdl() -> Ghdl:
+    """The GHDL installation (skip loudly without one, fail in CI)."""
+    try:
+        return find_ghdl()
+    except ToolError as exc:
+        if os.environ.get("CI"):
+            pytest.fail(f"GHDL is required in CI: {exc}")
+        pytest.skip(f"*** GHDL NOT INSTALLED: simulation tests NOT RUN *** ({exc})")
+
+
+def render_tb(name: str, **context: object) -> str:
+    """Render the unit testbench template ``tests/sim/vhdl/<name>.vhd.j2``."""
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TB_DIR)),
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    return env.get_template(f"{name}.vhd.j2").render(**context)
