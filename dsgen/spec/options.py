@@ -16,6 +16,9 @@ from dsgen.errors import SpecError
 #: Hardware architectures the spec knows, with the id that the CONFIG register reports.
 ARCH_IDS: dict[str, int] = {"paper": 0, "stream": 1}
 
+#: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.spec.range_analysis.mu_tables`.
+MU_NORMALIZE: tuple[str, ...] = ("max", "none")
+
 #: Names of the rounding and saturation rules used in the spec (documented in docs/datapath.md).
 ROUNDING_RULES: dict[str, str] = {
     "round_half_up": "floor(x + 1/2) on the scaled value",
@@ -41,6 +44,9 @@ class SpecOptions:
             (``dsp_b_bits - 1`` = 17 bits for DSP48E1).
         mu_frac: fractional bits of mu. ``None``: ``mu_bits`` (format ``(0,0,mu_bits)``, 1.0
             saturates to ``1 - 2**-mu_bits``). ``mu_bits - 1`` makes 1.0 representable.
+        mu_normalize: ``"max"`` (default): each input's MF words at a code are scaled so the
+            largest is full scale (``y`` unchanged, precision kept where all MFs are small);
+            ``"none"``: the words are the memberships themselves, as in the paper.
         prod_bits: width of every rule-product stage output ``p_2..p_n`` (int for all stages,
             or a tuple with one width per stage). ``None``: the DSP A port (``dsp_a_bits - 1``).
         prod_shifts: right shifts of the product stages (tuple, one per stage). ``None``:
@@ -56,6 +62,7 @@ class SpecOptions:
     input_bits: int = 8
     mu_bits: int | None = None
     mu_frac: int | None = None
+    mu_normalize: str = "max"
     prod_bits: int | tuple[int, ...] | None = None
     prod_shifts: tuple[int, ...] | None = None
     c_bits: int = 18
@@ -68,6 +75,8 @@ class SpecOptions:
     def __post_init__(self) -> None:
         if self.arch not in ARCH_IDS:
             raise SpecError(f"option arch={self.arch!r}: expected one of {sorted(ARCH_IDS)}")
+        if self.mu_normalize not in MU_NORMALIZE:
+            raise SpecError(f"option mu_normalize={self.mu_normalize!r}: expected one of {list(MU_NORMALIZE)}")
         _int_range("input_bits", self.input_bits, 1, 16)
         _int_range("dsp_a_bits", self.dsp_a_bits, 2, 64)
         _int_range("dsp_b_bits", self.dsp_b_bits, 2, 64)

@@ -73,11 +73,26 @@ def choose_mu_format(options: SpecOptions) -> FixFormat:
     return FixFormat(0, bits - frac, frac)
 
 
-def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat) -> np.ndarray:
-    """``(n, m, 2**Wx)`` int64 ROM words: ``clamp(round_half_up(mu(q / (2**Wx-1)) * 2**F_mu))``."""
+def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize: str = "max") -> np.ndarray:
+    """``(n, m, 2**Wx)`` int64 ROM words of the MFs of *params* at ``x_q = q / (2**Wx - 1)``.
+
+    ``normalize="none"``: ``T_ij[q] = clamp(round_half_up(mu_ij(x_q) * 2**F_mu), 0, max_int)``.
+    ``normalize="max"``: ``T_ij[q] = round_half_up(mu_ij(x_q) / max_j' mu_ij'(x_q) * max_int)``
+    (0 where every MF of the input is 0): the largest word of every input and code is full
+    scale. A common factor per input and code cancels in ``y = N / D``, so the output is the
+    same function, but small memberships keep their relative precision and ``D`` stays large.
+    """
     x = code_values(input_bits)
     mu = params.membership(np.repeat(x[:, None], params.n_inputs, axis=1))  # (Q, n, m)
-    t = np.clip(round_half_up(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
+    if normalize == "max":
+        mx = mu.max(axis=2, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.where(mx > 0, mu / np.where(mx > 0, mx, 1.0), 0.0)
+        t = np.clip(round_half_up(rel * float(mu_fmt.max_int)), 0, mu_fmt.max_int)
+    elif normalize == "none":
+        t = np.clip(round_half_up(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
+    else:
+        raise SpecError(f"option mu_normalize={normalize!r}: expected 'max' or 'none'")
     return np.ascontiguousarray(t.transpose(1, 2, 0))
 
 
