@@ -1,0 +1,70 @@
+"""ANFIS forward pass in ``jax.numpy`` (differentiable, jit/vmap friendly), float64.
+
+Same model as :class:`dsgen.anfis.params.AnfisParams` (paper Eqs. 6-9): generalized-bell
+memberships, product AND over inputs (rules in :func:`rule_mf_indices` order), output
+``y = sum_r w_r c_r / sum_r w_r``. The NumPy methods of ``AnfisParams`` stay the plain
+float reference; this module is what training differentiates.
+
+The bell ``1 / (1 + |z|**(2b))`` with ``z = (x - e) / a`` is computed as
+``sigmoid(-b * log(z**2))`` (``1`` where ``z == 0``): the same value, but its gradient is
+finite everywhere (no ``0 * log 0`` at the centre, no overflow of ``|z|**(2b)`` far from it).
+
+**float64.** JAX computes in float32 unless ``jax_enable_x64`` is set. dsgen does not flip
+that global switch (other code in the same process would be surprised); every dsgen entry
+point that calls into JAX wraps its work in :func:`x64`, a context manager that enables
+64-bit types only for the calls made inside it (thread-local JAX config). Functions in this
+module expect to be called inside it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import ContextManager
+
+import jax
+import jax.numpy as jnp
+
+
+
+def x64() -> ContextManager[object]:
+    """Context manager enabling JAX float64 for the calls made inside it (not globally)."""
+    if hasattr(jax, "enable_x64"):  # jax >= 0.5
+        return jax.enable_x64(True)
+    from jax.experimental import enable_x64  # pragma: no cover - older jax
+
+    return enable_x64()  # pragma: no cover
+
+
+def membership(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.Array) -> jax.Array:
+    """``(N, n, m)`` gbell membership degrees of inputs ``x`` ``(N, n)``; ``a, b, e``: ``(n, m)``."""
+    z = (x[:, :, None] - e[None]) / a[None]
+    z2 = z * z
+    nonzero = z2 > 0.0
+    log_z2 = jnp.log(jnp.where(nonzero, z2, 1.0))
+    return jnp.where(nonzero, jax.nn.sigmoid(-b[None] * log_z2), 1.0)
+
+
+def firing_strengths(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.Array) -> jax.Array:
+    """``(N, m**n)`` rule firing strengths ``w_r = prod_i mu_{i, j_i(r)}(x_i)``.
+
+    Built as the row-wise Kronecker product of the inputs' membership vectors, first input
+    slowest, which is exactly the :func:`rule_mf_indices` order (no gathers: cheap to compile
+    and to differentiate).
+    """
+    mu = membership(a, b, e, x)
+    n_samples, n_inputs, _ = mu.shape
+    w = mu[:, 0, :]
+    for i in range(1, n_inputs):
+        w = (w[:, :, None] * mu[:, i, None, :]).reshape(n_samples, -1)
+    return w
+
+
+def normalized_firing(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.Array) -> jax.Array:
+    """``(N, m**n)`` normalized firing strengths ``w_r / sum_s w_s`` (the LSE regressors)."""
+    w = firing_strengths(a, b, e, x)
+    return w / jnp.sum(w, axis=1, keepdims=True)
+
+
+def evaluate(a: jax.Array, b: jax.Array, e: jax.Array, c: jax.Array, x: jax.Array) -> jax.Array:
+    """``(N,)`` ANFIS outputs ``y = N / D`` for inputs ``x`` ``(N, n)``."""
+    return normalized_firing(a, b, e, x) @ c

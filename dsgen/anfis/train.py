@@ -1,0 +1,451 @@
+"""Hybrid ANFIS learning (Jang 1993, as MATLAB's ``anfis``) in JAX, K networks at once.
+
+One epoch of one ANFIS, exactly in MATLAB's order:
+
+1. **forward pass**: normalized firing strengths on the training data; consequents ``c`` by
+   least squares (:func:`solve_consequents`); training RMSE ``sqrt(mean((y - t)**2))``;
+   checking RMSE on the checking data with the same (premises, consequents);
+2. the parameters of the epoch with the lowest checking RMSE are kept (MATLAB's ``chkFis``;
+   ties keep the earliest epoch); if the training RMSE is ``<= error_goal`` training stops;
+3. **backward pass**: gradient ``g`` of the training squared error ``sum((y - t)**2)`` with
+   respect to every premise parameter ``(a, b, e)`` (consequents held), and a normalized
+   step ``delta = -step * g / ||g||`` (the change vector has length ``step``; no change when
+   ``g == 0``); then the guards ``|a| >= min_width`` (sign kept) and ``b >= min_slope``;
+4. the step size is adapted by MATLAB's rule (:mod:`dsgen.anfis.step_size`, the same pure
+   function, carried through the loop).
+
+The K one-vs-rest networks share the inputs and differ in targets; they are trained together
+by one ``jax.vmap`` of the epoch inside one ``jax.lax.scan`` (jitted). The scan runs in ten
+chunks so progress can be reported between them; the chunking does not change any number.
+Everything runs in float64 inside :func:`dsgen.anfis.jax_forward.x64` (JAX's global default
+is left untouched). Training is deterministic: no randomness is involved at all.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from functools import partial
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from dsgen.anfis import jax_forward as jf
+from dsgen.anfis.init import genfis1
+from dsgen.anfis.params import AnfisParams
+from dsgen.anfis.step_size import StepState, initial_state, update_step_size
+from dsgen.errors import DsgenError, ModelFileError
+from dsgen.progress import ProgressFn
+
+#: Number of progress reports (and scan chunks) per training run.
+PROGRESS_CHUNKS = 10
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    """Options of hybrid learning; names and defaults follow MATLAB ``anfisOptions``.
+
+    ``epochs``: maximum number of epochs. ``step_size``: initial gradient step (length of the
+    premise change vector). ``decrease_rate`` / ``increase_rate``: step-size factors of the
+    oscillation / steady-decrease rules. ``error_goal``: stop when the training RMSE is
+    ``<=`` this. ``min_width``: guard ``|a| >= min_width``. ``min_slope``: guard ``b >=
+    min_slope``. ``lse_rcond``: the least-squares step adds a ridge only when the regressor
+    matrix is numerically rank deficient, i.e. its smallest singular value is below
+    ``lse_rcond`` times the largest (see :func:`solve_consequents`).
+    """
+
+    epochs: int = 100
+    step_size: float = 0.01
+    decrease_rate: float = 0.9
+    increase_rate: float = 1.1
+    error_goal: float = 0.0
+    min_width: float = 1e-6
+    min_slope: float = 1e-3
+    lse_rcond: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if isinstance(self.epochs, bool) or not isinstance(self.epochs, (int, np.integer)) \
+                or self.epochs < 1:
+            raise DsgenError(f"epochs must be an integer >= 1, got {self.epochs!r}")
+        checks = {
+            "step_size": (self.step_size, lambda v: v > 0, "> 0"),
+            "decrease_rate": (self.decrease_rate, lambda v: 0 < v < 1, "in (0, 1)"),
+            "increase_rate": (self.increase_rate, lambda v: v > 1, "> 1"),
+            "error_goal": (self.error_goal, lambda v: v >= 0, ">= 0"),
+            "min_width": (self.min_width, lambda v: v > 0, "> 0"),
+            "min_slope": (self.min_slope, lambda v: v > 0, "> 0"),
+            "lse_rcond": (self.lse_rcond, lambda v: 0 < v < 1, "in (0, 1)"),
+        }
+        for name, (value, ok, expected) in checks.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                    or not math.isfinite(value) or not ok(value):
+                raise DsgenError(f"training option {name} must be a finite number {expected}, "
+                                 f"got {value!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict of every option."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "TrainOptions":
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ModelFileError`."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ModelFileError(f"unknown training option(s): {', '.join(unknown)}")
+        return cls(**d)
+
+
+# ---------------------------------------------------------------------------------------------
+# Least squares
+# ---------------------------------------------------------------------------------------------
+
+#: Iterative-refinement steps after the normal-equation solve (see :func:`solve_consequents`).
+LSE_REFINE_STEPS = 2
+
+
+def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
+    """Least-squares consequents ``c`` minimizing ``||wn @ c - t||`` (``wn`` ``(N, R)``).
+
+    Solved through the ``R x R`` Gram matrix ``G = wn^T wn`` (``O(N R**2)``, the cost that
+    matters at 100k samples; a tall QR/SVD is ~20x slower in XLA on CPU) with its symmetric
+    eigendecomposition ``G = V diag(lam) V^T``, ``lam = s**2`` (``s`` the singular values of
+    ``wn``):
+
+    * full column rank numerically (``N >= R`` and ``s_min >= rcond * s_max``): the exact
+      least-squares solution ``V diag(1/lam) V^T wn^T t``, followed by
+      :data:`LSE_REFINE_STEPS` steps of iterative refinement on the residual, which recover the
+      accuracy lost by squaring the condition number (test: consequents recovered to 1e-9);
+    * otherwise (rules that almost never fire, fewer samples than rules) a tiny Tikhonov ridge
+      ``rho = (rcond * s_max)**2`` is added: ``c = V diag(1/(lam + rho)) V^T wn^T t``, the
+      minimizer of ``||wn c - t||**2 + rho ||c||**2``. Well-determined directions
+      (``s >> rcond * s_max``) are practically unchanged; ill-determined ones are damped
+      instead of blowing up, which keeps consequents bounded (they become the hardware's
+      consequent ROM). MATLAB's Kalman-filter LSE, started from ``S = 1e6 I``, regularizes
+      in a similar implicit way.
+    """
+    n_rows, n_cols = wn.shape
+    lam, v = jnp.linalg.eigh(wn.T @ wn)
+    lam_max = jnp.maximum(lam[-1], 0.0)
+    rho = rcond * rcond * lam_max
+    deficient = (lam[0] < rho) | (n_rows < n_cols)
+    inv = jnp.where(deficient, 1.0 / (jnp.maximum(lam, 0.0) + rho),
+                    1.0 / jnp.where(lam > 0, lam, 1.0))
+
+    def apply(rhs: jax.Array) -> jax.Array:
+        return v @ (inv * (v.T @ rhs))
+
+    c = apply(wn.T @ t)
+    refined = c
+    for _ in range(LSE_REFINE_STEPS):
+        refined = refined + apply(wn.T @ (t - wn @ refined))
+    return jnp.where(deficient, c, refined)
+
+
+# ---------------------------------------------------------------------------------------------
+# One epoch, K networks, the scan
+# ---------------------------------------------------------------------------------------------
+
+class _Carry(NamedTuple):
+    a: jax.Array
+    b: jax.Array
+    e: jax.Array
+    step: StepState
+    best_chk: jax.Array
+    best_a: jax.Array
+    best_b: jax.Array
+    best_e: jax.Array
+    best_c: jax.Array
+    best_epoch: jax.Array  # 1-based, 0 = none yet
+    done: jax.Array        # error goal reached or diverged: no more epochs
+
+
+class _Hyper(NamedTuple):
+    n_epochs: jax.Array
+    decrease_rate: jax.Array
+    increase_rate: jax.Array
+    error_goal: jax.Array
+    min_width: jax.Array
+    min_slope: jax.Array
+    lse_rcond: jax.Array
+
+
+def _sq_error(a: jax.Array, b: jax.Array, e: jax.Array, c: jax.Array, x: jax.Array,
+              t: jax.Array) -> jax.Array:
+    r = jf.evaluate(a, b, e, c, x) - t
+    return jnp.sum(r * r)
+
+
+def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
+           hp: _Hyper) -> tuple[_Carry, tuple[jax.Array, jax.Array, jax.Array]]:
+    """One hybrid-learning epoch of ONE network (vmapped over the K networks)."""
+    a, b, e = carry.a, carry.b, carry.e
+    epoch = carry.step.epoch  # 0-based
+    active = (~carry.done) & (epoch < hp.n_epochs)
+
+    # forward pass: LSE consequents, errors
+    wn = jf.normalized_firing(a, b, e, x)
+    c = solve_consequents(wn, t, hp.lse_rcond)
+    res = wn @ c - t
+    trn = jnp.sqrt(jnp.mean(res * res))
+    rc = jf.evaluate(a, b, e, c, xc) - tc
+    chk = jnp.sqrt(jnp.mean(rc * rc))
+    finite = jnp.isfinite(trn) & jnp.isfinite(chk)
+
+    better = active & finite & (chk < carry.best_chk)
+    goal = trn <= hp.error_goal
+
+    # backward pass: normalized gradient step on the premises
+    ga, gb, ge = jax.grad(_sq_error, argnums=(0, 1, 2))(a, b, e, c, x, t)
+    gnorm = jnp.sqrt(jnp.sum(ga * ga) + jnp.sum(gb * gb) + jnp.sum(ge * ge))
+    scale = jnp.where(gnorm > 0, carry.step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
+    a1 = a - scale * ga
+    a1 = jnp.where(jnp.abs(a1) < hp.min_width, jnp.where(a1 < 0, -hp.min_width, hp.min_width), a1)
+    b1 = jnp.maximum(b - scale * gb, hp.min_slope)
+    e1 = e - scale * ge
+
+    move = active & finite & ~goal
+    new_step = update_step_size(carry.step, trn, hp.decrease_rate, hp.increase_rate)
+    step = jax.tree_util.tree_map(lambda n, o: jnp.where(move, n, o), new_step, carry.step)
+
+    out = _Carry(
+        a=jnp.where(move, a1, a),
+        b=jnp.where(move, b1, b),
+        e=jnp.where(move, e1, e),
+        step=step,
+        best_chk=jnp.where(better, chk, carry.best_chk),
+        best_a=jnp.where(better, a, carry.best_a),
+        best_b=jnp.where(better, b, carry.best_b),
+        best_e=jnp.where(better, e, carry.best_e),
+        best_c=jnp.where(better, c, carry.best_c),
+        best_epoch=jnp.where(better, epoch + 1, carry.best_epoch),
+        done=carry.done | (active & (goal | ~finite)),
+    )
+    nan = jnp.nan
+    hist = (jnp.where(active, trn, nan), jnp.where(active, chk, nan),
+            jnp.where(active, carry.step.step, nan))
+    return out, hist
+
+
+@partial(jax.jit, static_argnames=("length",))
+def _run_chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
+               hp: _Hyper, length: int) -> tuple[_Carry, tuple[jax.Array, ...]]:
+    epoch_k = jax.vmap(_epoch, in_axes=(0, None, 0, None, 0, None))
+
+    def body(cr: _Carry, _: None) -> tuple[_Carry, tuple[jax.Array, ...]]:
+        return epoch_k(cr, x, t, xc, tc, hp)
+
+    return jax.lax.scan(body, carry, None, length=length)
+
+
+# ---------------------------------------------------------------------------------------------
+# Public API
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class BatchFit:
+    """Result of training K networks together.
+
+    ``params[k]``: network ``k`` at its best epoch (lowest checking RMSE). ``initial[k]``: its
+    starting parameters (premises; consequents 0). ``train_rmse``, ``check_rmse``,
+    ``step_size``: ``(K, E)`` per-epoch histories (``step_size[k, i]`` is the step used in epoch
+    ``i + 1``); entries after ``epochs_run[k]`` (error goal reached) are NaN. ``best_epoch``:
+    ``(K,)`` 1-based. ``options``: the options used.
+    """
+
+    params: tuple[AnfisParams, ...]
+    initial: tuple[AnfisParams, ...]
+    train_rmse: np.ndarray
+    check_rmse: np.ndarray
+    step_size: np.ndarray
+    best_epoch: np.ndarray
+    epochs_run: np.ndarray
+    options: TrainOptions
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: parameters, histories (each row cut at ``epochs_run``), options."""
+        def rows(h: np.ndarray) -> list[list[float]]:
+            return [h[k, : int(n)].tolist() for k, n in enumerate(self.epochs_run)]
+
+        return {
+            "params": [p.to_dict() for p in self.params],
+            "initial": [p.to_dict() for p in self.initial],
+            "train_rmse": rows(self.train_rmse),
+            "check_rmse": rows(self.check_rmse),
+            "step_size": rows(self.step_size),
+            "best_epoch": [int(v) for v in self.best_epoch],
+            "epochs_run": [int(v) for v in self.epochs_run],
+            "options": self.options.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "BatchFit":
+        """Inverse of :meth:`to_dict`; a malformed dict raises :class:`ModelFileError`."""
+        keys = ("params", "initial", "train_rmse", "check_rmse", "step_size", "best_epoch",
+                "epochs_run", "options")
+        missing = [k for k in keys if k not in d]
+        if missing:
+            raise ModelFileError(f"training record lacks {', '.join(missing)}")
+        try:
+            params = tuple(AnfisParams.from_dict(p) for p in d["params"])
+            initial = tuple(AnfisParams.from_dict(p) for p in d["initial"])
+            options = TrainOptions.from_dict(d["options"])
+            runs = np.asarray(d["epochs_run"], dtype=np.int64)
+            best = np.asarray(d["best_epoch"], dtype=np.int64)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"malformed training record: {exc}") from exc
+        k = len(params)
+        if len(initial) != k or runs.shape != (k,) or best.shape != (k,):
+            raise ModelFileError(f"training record: expected {k} networks in every field")
+        if np.any(runs < 1) or np.any(runs > options.epochs) or np.any(best < 1) \
+                or np.any(best > runs):
+            raise ModelFileError("training record: epochs_run / best_epoch out of range")
+
+        def hist(name: str) -> np.ndarray:
+            rows = d[name]
+            if not isinstance(rows, list) or len(rows) != k:
+                raise ModelFileError(f"training record: {name} must have {k} rows")
+            out = np.full((k, options.epochs), np.nan)
+            for i, row in enumerate(rows):
+                if not isinstance(row, list) or len(row) != runs[i]:
+                    raise ModelFileError(f"training record: {name}[{i}] must have "
+                                         f"{int(runs[i])} values")
+                out[i, : runs[i]] = np.asarray(row, dtype=np.float64)
+            return out
+
+        return cls(params=params, initial=initial, train_rmse=hist("train_rmse"),
+                   check_rmse=hist("check_rmse"), step_size=hist("step_size"),
+                   best_epoch=best, epochs_run=runs, options=options)
+
+
+def _as_inputs(x: np.ndarray, name: str, n_inputs: int | None = None) -> np.ndarray:
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[0] == 0:
+        raise DsgenError(f"{name} must be a non-empty (N, n) array, got shape {arr.shape}")
+    if n_inputs is not None and arr.shape[1] != n_inputs:
+        raise DsgenError(f"{name} has {arr.shape[1]} inputs, expected {n_inputs}")
+    if not np.all(np.isfinite(arr)):
+        raise DsgenError(f"{name} contains NaN or infinite values")
+    return arr
+
+
+def _as_targets(t: np.ndarray, name: str, n_samples: int) -> np.ndarray:
+    arr = np.asarray(t, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != n_samples:
+        raise DsgenError(f"{name} must have shape (K, {n_samples}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DsgenError(f"{name} contains NaN or infinite values")
+    return arr
+
+
+def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndarray,
+                targets_check: np.ndarray, initial: AnfisParams | tuple[AnfisParams, ...],
+                options: TrainOptions = TrainOptions(),
+                progress: ProgressFn | None = None) -> BatchFit:
+    """Train K networks on shared inputs with per-network targets, all in one JAX program.
+
+    ``x_train`` ``(N, n)``, ``targets_train`` ``(K, N)``, ``x_check`` ``(M, n)``,
+    ``targets_check`` ``(K, M)``. ``initial``: one :class:`AnfisParams` for all networks or a
+    tuple of K (only the premises are used; consequents come from the first LSE step). The
+    checking data select the returned (best-epoch) parameters. ``progress`` gets a line every
+    ~10 % of the epochs. Raises :class:`DsgenError` on bad shapes or values, and when training
+    diverges (a non-finite error).
+    """
+    if not isinstance(options, TrainOptions):
+        raise DsgenError("options must be a TrainOptions")
+    inits = (initial,) if isinstance(initial, AnfisParams) else tuple(initial)
+    if not inits or not all(isinstance(p, AnfisParams) for p in inits):
+        raise DsgenError("initial must be an AnfisParams or a non-empty tuple of them")
+    n = inits[0].n_inputs
+    if any(p.a.shape != inits[0].a.shape for p in inits):
+        raise DsgenError("all initial networks must have the same inputs and MFs")
+    x = _as_inputs(x_train, "training inputs", n)
+    xc = _as_inputs(x_check, "checking inputs", n)
+    t = _as_targets(targets_train, "training targets", x.shape[0])
+    tc = _as_targets(targets_check, "checking targets", xc.shape[0])
+    n_nets = t.shape[0]
+    if tc.shape[0] != n_nets:
+        raise DsgenError(f"{n_nets} training target rows but {tc.shape[0]} checking rows")
+    if len(inits) == 1:
+        inits = inits * n_nets
+    if len(inits) != n_nets:
+        raise DsgenError(f"{len(inits)} initial networks for {n_nets} target rows")
+    for k, p in enumerate(inits):
+        for name in ("a", "b", "e"):
+            if not np.all(np.isfinite(getattr(p, name))):
+                raise DsgenError(f"initial network {k + 1}: {name} is not finite")
+        if np.any(np.abs(p.a) < options.min_width) or np.any(p.b < options.min_slope):
+            raise DsgenError(f"initial network {k + 1}: needs |a| >= {options.min_width} "
+                             f"and b >= {options.min_slope}")
+
+    n_epochs = int(options.epochs)
+    chunk = -(-n_epochs // PROGRESS_CHUNKS)
+    n_chunks = -(-n_epochs // chunk)
+
+    a0 = np.stack([p.a for p in inits])
+    b0 = np.stack([p.b for p in inits])
+    e0 = np.stack([p.e for p in inits])
+    st0 = initial_state(options.step_size)
+    carry = _Carry(
+        a=a0, b=b0, e=e0,
+        step=StepState(*(np.broadcast_to(v, (n_nets,) + np.shape(v)).copy() for v in st0)),
+        best_chk=np.full((n_nets,), np.inf),
+        best_a=a0, best_b=b0, best_e=e0,
+        best_c=np.zeros((n_nets, inits[0].n_rules)),
+        best_epoch=np.zeros((n_nets,), dtype=np.int64),
+        done=np.zeros((n_nets,), dtype=bool),
+    )
+    hp = _Hyper(n_epochs=np.int64(n_epochs), decrease_rate=np.float64(options.decrease_rate),
+                increase_rate=np.float64(options.increase_rate),
+                error_goal=np.float64(options.error_goal),
+                min_width=np.float64(options.min_width), min_slope=np.float64(options.min_slope),
+                lse_rcond=np.float64(options.lse_rcond))
+    with jf.x64():
+        hists: list[tuple[np.ndarray, ...]] = []
+        for i in range(n_chunks):
+            carry, h = _run_chunk(carry, x, t, xc, tc, hp, length=chunk)
+            h = tuple(np.asarray(v).T for v in h)  # each (K, chunk)
+            hists.append(h)
+            if progress is not None:
+                last = min((i + 1) * chunk, n_epochs)
+                col = h[0][:, min(chunk, last - i * chunk) - 1]
+                cck = h[1][:, min(chunk, last - i * chunk) - 1]
+                progress(f"epoch {last}/{n_epochs} train rmse "
+                         + " ".join(f"{v:.6f}" for v in col)
+                         + " check rmse " + " ".join(f"{v:.6f}" for v in cck))
+        carry = jax.tree_util.tree_map(np.asarray, carry)
+
+    trn, chk, steps = (np.concatenate([h[j] for h in hists], axis=1)[:, :n_epochs]
+                       for j in range(3))
+    runs = np.sum(~np.isnan(trn), axis=1).astype(np.int64)
+    for k in range(n_nets):
+        r = int(runs[k])
+        if not (np.isfinite(trn[k, :r]).all() and np.isfinite(chk[k, :r]).all()):
+            bad = int(np.flatnonzero(~(np.isfinite(trn[k, :r]) & np.isfinite(chk[k, :r])))[0])
+            raise DsgenError(f"ANFIS {k + 1} training diverged at epoch {bad + 1}: training "
+                             f"RMSE {trn[k, bad]!r}, checking RMSE {chk[k, bad]!r} (reduce "
+                             "step_size or check the data)")
+    # finite errors at every run epoch => best_epoch >= 1 and finite best parameters
+    best = tuple(AnfisParams(a=carry.best_a[k].copy(), b=carry.best_b[k].copy(),
+                             e=carry.best_e[k].copy(), c=carry.best_c[k].copy())
+                 for k in range(n_nets))
+    initial_out = tuple(AnfisParams(a=p.a.copy(), b=p.b.copy(), e=p.e.copy(),
+                                    c=np.zeros(p.n_rules)) for p in inits)
+    return BatchFit(params=best, initial=initial_out, train_rmse=trn, check_rmse=chk,
+                    step_size=steps, best_epoch=carry.best_epoch.astype(np.int64),
+                    epochs_run=runs, options=options)
+
+
+def train_anfis(x_train: np.ndarray, y_train: np.ndarray, x_check: np.ndarray,
+                y_check: np.ndarray, *, n_mfs: int = 3, initial: AnfisParams | None = None,
+                options: TrainOptions = TrainOptions(),
+                progress: ProgressFn | None = None) -> BatchFit:
+    """Train one ANFIS (``K = 1``) on targets ``y_train`` ``(N,)``; genfis1 start by default."""
+    init = genfis1(_as_inputs(x_train, "training inputs"), n_mfs) if initial is None else initial
+    return train_batch(x_train, np.asarray(y_train, dtype=np.float64)[None, :], x_check,
+                       np.asarray(y_check, dtype=np.float64)[None, :], init, options, progress)
