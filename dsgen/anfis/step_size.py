@@ -103,8 +103,15 @@ def step_size_schedule(errors: np.ndarray, step_size: float = 0.01, decrease_rat
     if errs.ndim != 1:
         raise ValueError("errors must be a 1-D sequence")
     with x64():
-        def body(state: StepState, err: jax.Array) -> tuple[StepState, jax.Array]:
-            return update_step_size(state, err, decrease_rate, increase_rate), state.step
+        return np.asarray(_schedule(errs, np.float64(step_size), np.float64(decrease_rate),
+                                    np.float64(increase_rate)))
 
-        _, steps = jax.lax.scan(body, initial_state(step_size), jnp.asarray(errs))
-        return np.asarray(steps)
+
+@jax.jit
+def _schedule(errors: jax.Array, step_size: jax.Array, decrease_rate: jax.Array,
+              increase_rate: jax.Array) -> jax.Array:
+    def body(state: StepState, err: jax.Array) -> tuple[StepState, jax.Array]:
+        return update_step_size(state, err, decrease_rate, increase_rate), state.step
+
+    _, steps = jax.lax.scan(body, initial_state(0.0)._replace(step=step_size), errors)
+    return steps
