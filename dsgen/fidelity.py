@@ -202,7 +202,9 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
             dz_count += int(dz.sum())
             y_fix[c] = y * scale_y
             with np.errstate(invalid="ignore", divide="ignore"):
-                y_flt[c] = np.where(Df > 0, Nf / np.where(Df > 0, Df, 1.0), 0.0)
+                np.divide(Nf, Df, out=y_flt[c])
+            if not np.all(Df > 0):  # float D underflowed to 0: y = 0, as in the hardware
+                y_flt[c][~(Df > 0)] = 0.0
             err = np.abs(y_fix[c] - y_flt[c])
             j = int(np.argmax(err))
             if err[j] > max_err[c] or not worst[c]:
@@ -231,7 +233,7 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
 
 
 def trained_like_cores(*, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, seed: int = 0,
-                       n_points: int = 600) -> tuple[AnfisParams, ...]:
+                       n_points: int = 600, ridge: float = 1e-6) -> tuple[AnfisParams, ...]:
     """A reproducible stand-in for a trained model (for tests and benchmarks without a model file).
 
     ``n_cores`` Gaussian blobs in ``[0, 1]**n``; MFs on the genfis1 grid (centres
@@ -251,6 +253,7 @@ def trained_like_cores(*, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, s
         probe = AnfisParams(a=a, b=b, e=e, c=np.zeros(n_mfs**n_inputs))
         w = probe.rule_weights(x)
         phi = w / w.sum(axis=1, keepdims=True)
-        c, *_ = np.linalg.lstsq(phi, (labels == k).astype(np.float64), rcond=None)
+        target = (labels == k).astype(np.float64)
+        c = np.linalg.solve(phi.T @ phi + ridge * n_points * np.eye(phi.shape[1]), phi.T @ target)
         cores.append(AnfisParams(a=a, b=b, e=e, c=c))
     return tuple(cores)

@@ -121,7 +121,7 @@ def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
     dz = d_sum == 0
     neg = n_sum < 0
     a = np.abs(n_sum)
-    d = np.where(dz, 1, d_sum)
+    d = np.where(dz, 1, d_sum) if dz.any() else d_sum
     # Overflow: quotient >= 2**qb  <=>  floor(dividend / 2**qb) >= D, with dividend = a * 2**s
     # (a >> -s if s < 0), i.e. (a >> e) >= D for e = qb - s >= 0, else a >= ceil(D / 2**-e).
     e = spec.div_quotient_bits - spec.div_shift
@@ -135,9 +135,11 @@ def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
 def _divider_finish(spec: DesignSpec, q: np.ndarray, dz, neg, ovf) -> tuple[np.ndarray, np.ndarray]:
     y_fmt = spec.y_fmt
     y = np.where(neg, -q, q)
-    y = np.where(ovf, np.where(neg, y_fmt.min_int, y_fmt.max_int), y)
-    y = np.where(dz, 0, y)
-    return y.astype(np.int64), dz
+    if ovf.any():
+        y = np.where(ovf, np.where(neg, y_fmt.min_int, y_fmt.max_int), y)
+    if dz.any():
+        y = np.where(dz, 0, y)
+    return y.astype(np.int64, copy=False), dz
 
 
 def divider(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -181,7 +183,8 @@ def divider_fast(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tupl
     """
     n_sum, d, dz, neg, a, ovf = _divider_prepare(spec, n_sum, d_sum)
     s = spec.div_shift
-    a = np.where(ovf, 0, a)
+    if ovf.any():
+        a = np.where(ovf, 0, a)
     if s <= 0:
         q = (a >> min(-s, 63)) // d
     elif spec.div_dividend_bits <= 62:
