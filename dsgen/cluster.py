@@ -1,0 +1,150 @@
+"""k-means driving-style clusters with the paper's numbering (Section 4.1).
+
+scikit-learn's ``KMeans`` (``n_init`` restarts, fixed ``random_state``) runs on the
+normalized features. Clusters are then renumbered as in the paper by their THW_RMS centre:
+
+* 1 = lowest THW_RMS centre (most aggressive: highest TETH and TITH),
+* 2 = highest THW_RMS centre (least aggressive),
+* 3 = the remaining one (medium);
+
+for other cluster counts, 1 is the lowest, 2 the highest and 3, 4, ... the rest in ascending
+THW_RMS order (ties broken by k-means' own index, so the result is deterministic).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+import numpy as np
+
+from dsgen.errors import DsgenError
+from dsgen.features import FEATURE_NAMES, FeatureTable
+
+_THW = FEATURE_NAMES.index("thw_rms")
+
+
+def paper_order(thw_centres: np.ndarray) -> np.ndarray:
+    """Paper label (1-based) of each k-means cluster, given its THW_RMS centre."""
+    c = np.asarray(thw_centres, dtype=np.float64)
+    k = len(c)
+    asc = np.argsort(c, kind="stable")
+    order = [asc[0]] if k == 1 else [asc[0], asc[-1], *asc[1:-1]]
+    label = np.empty(k, dtype=np.int64)
+    label[np.asarray(order, dtype=np.int64)] = np.arange(1, k + 1)
+    return label
+
+
+@dataclass(frozen=True, eq=False)
+class Clustering:
+    """k-means result in the paper's numbering; row ``k - 1`` of every array is cluster ``k``.
+
+    Attributes:
+        labels: ``(N,)`` int64, the cluster (1..k) of each segment.
+        centres_norm: ``(k, 3)`` centres in normalized feature space.
+        count: ``(k,)`` segments per cluster.
+        mean_raw, sd_raw: ``(k, 3)`` mean and *sample* standard deviation (``ddof = 1``;
+            0 for a single member) of the raw THW_RMS (s), TETH (s), TITH (s^2) per cluster.
+        seed: the ``random_state`` given to k-means.
+        n_init: k-means restarts.
+        inertia: k-means' sum of squared distances to the centres.
+    """
+
+    labels: np.ndarray
+    centres_norm: np.ndarray
+    count: np.ndarray
+    mean_raw: np.ndarray
+    sd_raw: np.ndarray
+    seed: int
+    n_init: int
+    inertia: float
+
+    @property
+    def n_clusters(self) -> int:
+        return len(self.count)
+
+    def stats(self) -> list[dict[str, float | int]]:
+        """Per cluster: ``count`` and ``<feature>_mean`` / ``<feature>_sd`` of the raw features."""
+        out: list[dict[str, float | int]] = []
+        for k in range(self.n_clusters):
+            d: dict[str, float | int] = {"cluster": k + 1, "count": int(self.count[k])}
+            for j, name in enumerate(FEATURE_NAMES):
+                d[f"{name}_mean"] = float(self.mean_raw[k, j])
+                d[f"{name}_sd"] = float(self.sd_raw[k, j])
+            out.append(d)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no per-segment labels): centres, stats, seed, restarts, inertia."""
+        return {
+            "n_clusters": self.n_clusters,
+            "seed": self.seed,
+            "n_init": self.n_init,
+            "inertia": float(self.inertia),
+            "centres_norm": self.centres_norm.tolist(),
+            "stats": self.stats(),
+        }
+
+
+def _kmeans(x: np.ndarray, n_clusters: int, seed: int, n_init: int):
+    from sklearn.cluster import KMeans
+
+    return KMeans(n_clusters=n_clusters, n_init=n_init, random_state=seed).fit(x)
+
+
+def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_init: int = 10) -> Clustering:
+    """k-means on ``table.norm`` and the paper's renumbering (see the module docstring).
+
+    Raises:
+        DsgenError: fewer segments than clusters, or ``n_clusters`` / ``n_init`` < 1.
+    """
+    if n_clusters < 1 or n_init < 1:
+        raise DsgenError(f"need n_clusters >= 1 and n_init >= 1 (got {n_clusters}, {n_init})")
+    x = np.asarray(table.norm, dtype=np.float64)
+    if len(x) < n_clusters:
+        raise DsgenError(f"{len(x)} segments cannot form {n_clusters} clusters", source=table.source)
+    if len(np.unique(x, axis=0)) < n_clusters:
+        raise DsgenError(f"the segments have fewer than {n_clusters} distinct feature vectors", source=table.source)
+    km = _kmeans(x, n_clusters, seed, n_init)
+    paper = paper_order(km.cluster_centers_[:, _THW])
+    labels = paper[km.labels_]
+    centres = np.empty_like(km.cluster_centers_)
+    centres[paper - 1] = km.cluster_centers_
+    raw = np.asarray(table.raw, dtype=np.float64)
+    count = np.bincount(labels - 1, minlength=n_clusters).astype(np.int64)
+    mean = np.zeros((n_clusters, raw.shape[1]))
+    sd = np.zeros((n_clusters, raw.shape[1]))
+    for k in range(n_clusters):  # a handful of clusters: the loop is not per segment
+        m = raw[labels == k + 1]
+        mean[k] = m.mean(axis=0)
+        sd[k] = m.std(axis=0, ddof=1) if len(m) > 1 else 0.0
+    return Clustering(labels=labels.astype(np.int64), centres_norm=centres, count=count, mean_raw=mean,
+                      sd_raw=sd, seed=int(seed), n_init=int(n_init), inertia=float(km.inertia_))
+
+
+def stability_ari(table: FeatureTable, seeds: Iterable[int] = range(10), n_clusters: int = 3,
+                  n_init: int = 10, reference_seed: int = 0) -> float:
+    """The *minimum* adjusted Rand index of k-means runs with *seeds* vs the run with *reference_seed*.
+
+    1.0 means every seed found the same partition (the paper's "stable and highly
+    reproducible"); the minimum, not the mean, so one diverging seed shows.
+    """
+    from sklearn.metrics import adjusted_rand_score
+
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise DsgenError("stability_ari needs at least one seed")
+    runs = {s: cluster_segments(table, seed=s, n_clusters=n_clusters, n_init=n_init).labels
+            for s in dict.fromkeys([reference_seed, *seeds])}
+    return float(min(adjusted_rand_score(runs[reference_seed], runs[s]) for s in seeds))
+
+
+def format_clustering(c: Clustering, ari: float | None = None) -> str:
+    """Per-cluster count, mean and sd of the raw features as aligned text lines."""
+    lines = [f"{'cluster':>7} {'count':>5}  " + "  ".join(f"{n + ' mean+-sd':>22}" for n in FEATURE_NAMES)]
+    for k in range(c.n_clusters):
+        vals = "  ".join(f"{c.mean_raw[k, j]:>11.3f} +- {c.sd_raw[k, j]:<7.3f}" for j in range(len(FEATURE_NAMES)))
+        lines.append(f"{k + 1:>7} {int(c.count[k]):>5}  {vals}")
+    if ari is not None:
+        lines.append(f"stability: minimum adjusted Rand index across seeds = {ari:.3f}")
+    return "\n".join(lines)
