@@ -156,7 +156,8 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
     T = spec.mf_rom_array()  # (K, n, m, Q)
     C = spec.c_rom_array()  # (K, R)
     x = code_values(W)
-    Mf = np.stack([p.membership(np.repeat(x[:, None], n, axis=1)).transpose(1, 2, 0) for p in cores])
+    with np.errstate(over="ignore"):
+        Mf = np.stack([p.membership(np.repeat(x[:, None], n, axis=1)).transpose(1, 2, 0) for p in cores])
     cf = [np.asarray(p.c, dtype=np.float64) for p in cores]
     shifts = spec.prod_shifts
     inner = min(n, 2)

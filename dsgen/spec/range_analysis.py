@@ -83,7 +83,8 @@ def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize
     same function, but small memberships keep their relative precision and ``D`` stays large.
     """
     x = code_values(input_bits)
-    mu = params.membership(np.repeat(x[:, None], params.n_inputs, axis=1))  # (Q, n, m)
+    with np.errstate(over="ignore"):  # |z|**(2b) overflowing to inf is mu = 0
+        mu = params.membership(np.repeat(x[:, None], params.n_inputs, axis=1))  # (Q, n, m)
     if normalize == "max":
         mx = mu.max(axis=2, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -1,0 +1,99 @@
+"""Register map: default layout (stable offsets), validation, emitter data."""
+
+import pytest
+
+from dsgen import __version__
+from dsgen.errors import SpecError
+from dsgen.fidelity import trained_like_cores
+from dsgen.spec.build import build_spec
+from dsgen.spec.regmap import (ID_MAGIC, MAX_CORES, Field, Register, RegisterMap, default_regmap,
+                               pack_version)
+
+EXPECTED_OFFSETS = {
+    "ID": 0x00, "VERSION": 0x04, "CONFIG": 0x08, "SPEC_HASH": 0x0C, "LATENCY": 0x10, "CONTROL": 0x14,
+    "STATUS": 0x18, "CLASS": 0x1C, "FEATURE_0": 0x20, "FEATURE_1": 0x24, "FEATURE_2": 0x28,
+    "OUTPUT_0": 0x40, "OUTPUT_1": 0x44, "OUTPUT_2": 0x48,
+}
+
+
+def rm(n=3, K=3, **kw):
+    args = dict(n_inputs=n, n_mfs=3, n_cores=K, input_bits=8, arch="paper", latency_cycles=44, version="1.2.3")
+    args.update(kw)
+    return default_regmap(**args)
+
+
+def test_default_offsets_stable():
+    m = rm()
+    assert {r.name: r.offset for r in m} == EXPECTED_OFFSETS
+    # other n and K keep the fixed registers and block bases
+    m2 = rm(n=1, K=5)
+    assert m2["FEATURE_0"].offset == 0x20 and m2["OUTPUT_4"].offset == 0x50 and m2["CLASS"].offset == 0x1C
+
+
+def test_no_overlap_and_aligned():
+    for n, K in [(1, 1), (4, 3), (8, 30)]:
+        m = rm(n=n, K=K)
+        offs = [r.offset for r in m]
+        assert len(set(offs)) == len(offs) and all(o % 4 == 0 for o in offs)
+        assert m.span_bytes >= max(offs) + 4
+    assert rm().addr_bits == 7  # 0x00..0x4B
+
+
+def test_constant_values():
+    m = rm()
+    assert m["ID"].reset == ID_MAGIC == 0x4453474E and m["ID"].constant
+    assert m["VERSION"].reset == 0x010203 and pack_version("0.1.0.dev4") == 0x000100
+    cfg = m["CONFIG"]
+    val = cfg.reset
+    fields = {f.name: (val >> f.lsb) & ((1 << f.width) - 1) for f in cfg.fields}
+    assert fields == {"n_inputs": 3, "n_mfs": 3, "n_cores": 3, "input_bits": 8, "arch": 0}
+    assert m["LATENCY"].reset == 44
+    assert m["CONTROL"].access == "WO" and all(f.self_clearing for f in m["CONTROL"].fields)
+    assert m["STATUS"].field("dz").width == 3 and m["STATUS"].field("dz").lsb == 2
+    assert m["OUTPUT_1"].signed and m["FEATURE_2"].access == "RW"
+    assert m["CLASS"].field("class").width == 2
+
+
+def test_validation_errors():
+    with pytest.raises(SpecError, match="aligned"):
+        Register("X", 0x6, "RO", 0, (Field("a", 0, 1),))
+    with pytest.raises(SpecError, match="overlaps"):
+        Register("X", 0x0, "RO", 0, (Field("a", 0, 4), Field("b", 3, 2)))
+    with pytest.raises(SpecError, match="outside"):
+        Register("X", 0x0, "RO", 0, (Field("a", 30, 4),))
+    with pytest.raises(SpecError, match="access"):
+        Register("X", 0x0, "RW1C", 0, ())
+    with pytest.raises(SpecError, match="share offset"):
+        RegisterMap((Register("A", 0, "RO", 0, ()), Register("B", 0, "RO", 0, ())))
+    with pytest.raises(SpecError, match="duplicate"):
+        RegisterMap((Register("A", 0, "RO", 0, ()), Register("A", 4, "RO", 0, ())))
+    with pytest.raises(SpecError, match="cores"):
+        rm(K=MAX_CORES + 1)
+    with pytest.raises(SpecError, match="inputs"):
+        rm(n=9)
+
+
+def test_lookups_and_dict_round_trip():
+    m = rm()
+    assert m.by_offset(0x18).name == "STATUS" and m.by_offset(0x30) is None
+    with pytest.raises(KeyError):
+        m["NOPE"]
+    assert RegisterMap.from_dict(m.to_dict()) == m
+
+
+def test_emitter_data():
+    m = rm()
+    dec = {d["name"]: d for d in m.vhdl_decoder()}
+    assert dec["ID"]["const_hex"] == "4453474E" and dec["OUTPUT_2"]["word"] == 0x48 // 4
+    macros = {n: v for n, v, _ in m.c_macros("DSGEN")}
+    assert macros["DSGEN_STATUS_OFFSET"] == "0x18u" and macros["DSGEN_ID_VALUE"] == "0x4453474Eu"
+    assert macros["DSGEN_STATUS_DZ_SHIFT"] == "2u" and macros["DSGEN_STATUS_DZ_MASK"] == "0x0000001Cu"
+    hdr = m.render_c_header("DSGEN", banner="/* b */")
+    assert hdr.startswith("/* b */\n#ifndef DSGEN_HW_H") and "#define DSGEN_OUTPUT_0_OFFSET" in hdr
+
+
+def test_spec_regmap_carries_hash_and_version():
+    spec = build_spec(trained_like_cores(), [0] * 3, [1] * 3)
+    assert spec.regmap["SPEC_HASH"].reset == spec.spec_hash32
+    assert spec.regmap["VERSION"].reset == pack_version(__version__)
+    assert spec.regmap["LATENCY"].reset == spec.latency_cycles
