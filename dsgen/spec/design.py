@@ -18,14 +18,17 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
+import os
 from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from dsgen.anfis.params import rule_mf_indices
 from dsgen.errors import SpecError
-from dsgen.io_util import dumps_json
+from dsgen.io_util import atomic_write_text, dumps_json
 from dsgen.spec.fixed import FixFormat
 from dsgen.spec.regmap import RegisterMap
 
@@ -302,3 +305,23 @@ def _plain(v: Any) -> Any:
 
 def _tuples(v: Any) -> Any:
     return tuple(_tuples(x) for x in v) if isinstance(v, list) else v
+
+
+def save_spec(spec: DesignSpec, path: str | os.PathLike[str]) -> None:
+    """Write *spec* as canonical JSON to *path* (atomically; byte-identical for the same spec)."""
+    atomic_write_text(path, spec.to_json())
+
+
+def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
+    """Read a spec written by :func:`save_spec`; a malformed or edited file raises SpecError."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpecError(f"cannot read design spec: {exc.strerror}", source=str(path)) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SpecError(f"not valid JSON: {exc.msg}", source=str(path), line=exc.lineno) from None
+    if not isinstance(data, dict):
+        raise SpecError("expected a JSON object", source=str(path))
+    return DesignSpec.from_dict(data, source=str(path))

@@ -204,3 +204,17 @@ def test_mu_tables_rounding_rule(cores):
     assert np.array_equal(t, expect)
     tn = ra.mu_tables(cores[0], 8, fmt, "max")
     assert np.all(tn.max(axis=1) == fmt.max_int)  # one full-scale word per input and code
+
+
+def test_save_and_load(spec, tmp_path):
+    from dsgen.spec.design import load_spec, save_spec
+    p = tmp_path / "spec.json"
+    save_spec(spec, p)
+    first = p.read_bytes()
+    save_spec(load_spec(p), p)
+    assert p.read_bytes() == first and load_spec(p) == spec
+    p.write_text("{not json")
+    with pytest.raises(SpecError, match="spec.json, line 1: not valid JSON"):
+        load_spec(p)
+    with pytest.raises(SpecError, match="cannot read"):
+        load_spec(tmp_path / "missing.json")
