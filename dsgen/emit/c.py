@@ -1,0 +1,154 @@
+"""C emitter (``dsgen emit-c``): the bare-metal PS application, its driver and the host mocks.
+
+:func:`emit_c` renders ``templates/c`` with the declarations of
+:func:`dsgen.emit.c_decls.c_declarations` into this layout::
+
+    Makefile             make host (gcc, strict C99) / make target (arm-none-eabi, bare metal)
+    MANIFEST.sha256      every file with its SHA-256
+    src/                 the board code: driver (dsgen_hw.h, dsgen_l.h, dsgen.h/.c, dsgen_g.c,
+                         dsgen_sinit.c), parameters, vehicle-bus HAL header, streaming
+                         features, planes, the application's main loop
+    bsp/                 minimal stand-ins of the Xilinx BSP headers (xil_types.h, xil_io.h,
+                         xstatus.h, xparameters.h)
+    target/              board entry point, mailbox HAL binding, start-up code, linker script
+    host/                mock AXI layer over the bit-exact accelerator model, mock HAL (trip
+                         CSV replay + log), host main, exhaustive sweep, vector runner, benchmark
+
+Every file opens with the banner of :mod:`dsgen.emit.banner`; the same spec, model and
+options give byte-identical files.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from dsgen.emit.banner import banner
+from dsgen.emit.c_decls import LOWER, PREFIX, CAppOptions, c_declarations
+from dsgen.emit.manifest import write_manifest
+from dsgen.io_util import atomic_write_text
+from dsgen.model_file import TrainedModel
+from dsgen.progress import ProgressFn, silent
+from dsgen.spec.design import DesignSpec
+from dsgen.templates import environment
+
+#: Compiler flags of the generated Makefile.
+WARN_FLAGS: tuple[str, ...] = ("-Wall", "-Wextra", "-Werror", "-pedantic")
+HOST_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-fno-math-errno", "-ffp-contract=off")
+ARM_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-mcpu=cortex-a9", "-mfpu=vfpv3", "-mfloat-abi=hard", "-marm",
+                              "-ffreestanding", "-fno-math-errno", "-ffp-contract=off",
+                              "-ffunction-sections", "-fdata-sections")
+ARM_LD_FLAGS: tuple[str, ...] = ("-nostdlib", "-nostartfiles", "-Wl,--gc-sections")
+
+
+@dataclass(frozen=True)
+class CFile:
+    """One generated file: its template (``None``: the register map renders it), output path
+    relative to the folder, and comment style of its banner."""
+
+    template: str | None
+    path: str
+    comment: str = "/*"
+
+
+FILES: tuple[CFile, ...] = (
+    CFile("Makefile.j2", "Makefile", "#"),
+    CFile("bsp_xil_types.h.j2", "bsp/xil_types.h"),
+    CFile("bsp_xil_io.h.j2", "bsp/xil_io.h"),
+    CFile("bsp_xstatus.h.j2", "bsp/xstatus.h"),
+    CFile("bsp_xparameters.h.j2", "bsp/xparameters.h"),
+    CFile(None, f"src/{LOWER}_hw.h"),
+    CFile("src_l.h.j2", f"src/{LOWER}_l.h"),
+    CFile("src_drv.h.j2", f"src/{LOWER}.h"),
+    CFile("src_drv.c.j2", f"src/{LOWER}.c"),
+    CFile("src_drv_g.c.j2", f"src/{LOWER}_g.c"),
+    CFile("src_drv_sinit.c.j2", f"src/{LOWER}_sinit.c"),
+    CFile("src_params.h.j2", f"src/{LOWER}_params.h"),
+    CFile("src_params.c.j2", f"src/{LOWER}_params.c"),
+    CFile("src_hal.h.j2", f"src/{LOWER}_hal.h"),
+    CFile("src_features.h.j2", f"src/{LOWER}_features.h"),
+    CFile("src_features.c.j2", f"src/{LOWER}_features.c"),
+    CFile("src_planes.h.j2", f"src/{LOWER}_planes.h"),
+    CFile("src_planes.c.j2", f"src/{LOWER}_planes.c"),
+    CFile("src_app.h.j2", f"src/{LOWER}_app.h"),
+    CFile("src_app.c.j2", f"src/{LOWER}_app.c"),
+    CFile("target_main.c.j2", "target/main.c"),
+    CFile("target_hal_mailbox.c.j2", "target/hal_mailbox.c"),
+    CFile("target_startup.S.j2", "target/startup.S"),
+    CFile("target_link.ld.j2", "target/link.ld"),
+    CFile("host_xil_io.h.j2", "host/xil_io.h"),
+    CFile("host_accel_model.h.j2", "host/accel_model.h"),
+    CFile("host_accel_model.c.j2", "host/accel_model.c"),
+    CFile("host_mock_axi.h.j2", "host/mock_axi.h"),
+    CFile("host_mock_axi.c.j2", "host/mock_axi.c"),
+    CFile("host_mock_hal.h.j2", "host/mock_hal.h"),
+    CFile("host_mock_hal.c.j2", "host/mock_hal.c"),
+    CFile("host_main.c.j2", "host/main.c"),
+    CFile("host_sweep.c.j2", "host/sweep.c"),
+    CFile("host_vectors.c.j2", "host/vectors.c"),
+    CFile("host_bench.c.j2", "host/bench.c"),
+)
+
+#: The board application's sources (driver, features, planes, main loop).
+APP_SOURCES: tuple[str, ...] = tuple(f"src/{LOWER}{s}.c" for s in ("", "_g", "_sinit", "_params", "_features",
+                                                                     "_planes", "_app"))
+DRIVER_SOURCES: tuple[str, ...] = APP_SOURCES[:3]
+TARGET_SOURCES: tuple[str, ...] = ("target/startup.S", "target/main.c", "target/hal_mailbox.c")
+MOCK_SOURCES: tuple[str, ...] = ("host/mock_axi.c", "host/accel_model.c")
+
+#: Host programs: name -> sources.
+HOST_PROGRAMS: dict[str, tuple[str, ...]] = {
+    f"{LOWER}_host": APP_SOURCES + MOCK_SOURCES + ("host/mock_hal.c", "host/main.c"),
+    f"{LOWER}_vectors": DRIVER_SOURCES + MOCK_SOURCES + ("host/vectors.c",),
+    f"{LOWER}_sweep": ("host/accel_model.c", "host/sweep.c"),
+    f"{LOWER}_bench": DRIVER_SOURCES + (f"src/{LOWER}_params.c", f"src/{LOWER}_features.c") + MOCK_SOURCES
+    + ("host/bench.c",),
+}
+#: The bare-metal image, relative to the folder, after ``make target``.
+TARGET_ELF: str = f"build/target/{LOWER}_app.elf"
+
+
+def host_program(c_dir: str | os.PathLike[str], name: str) -> Path:
+    """Path of host program *name* (a key of :data:`HOST_PROGRAMS`) after ``make host``."""
+    if name not in HOST_PROGRAMS:
+        raise KeyError(f"no host program {name!r}; expected one of {sorted(HOST_PROGRAMS)}")
+    return Path(c_dir) / "build" / "host" / name
+
+
+def render_c(spec: DesignSpec, model: TrainedModel, options: CAppOptions = CAppOptions()) -> dict[str, str]:
+    """``{relative path: text}`` of every generated file (without the manifest)."""
+    decls = c_declarations(spec, model, options)
+    decls["flags"] = {"warn": WARN_FLAGS, "host": HOST_FLAGS, "arm": ARM_FLAGS, "arm_ld": ARM_LD_FLAGS}
+    decls["files"] = {"app": APP_SOURCES, "target": TARGET_SOURCES, "host_common": MOCK_SOURCES}
+    decls["programs"] = [{"name": k, "sources": v} for k, v in HOST_PROGRAMS.items()]
+    env = environment("c")
+    out: dict[str, str] = {}
+    for f in FILES:
+        text_banner = banner(spec, f.comment).rstrip("\n")
+        if f.template is None:
+            out[f.path] = spec.regmap.render_c_header(PREFIX, guard=f"{PREFIX}_HW_H", banner=text_banner + "\n")
+            continue
+        ctx = dict(decls, banner=text_banner, banner_make=text_banner, banner_asm=text_banner)
+        out[f.path] = env.get_template(f.template).render(**ctx)
+    return out
+
+
+def emit_c(spec: DesignSpec, model: TrainedModel, out_dir: str | os.PathLike[str], *,
+           options: CAppOptions = CAppOptions(), progress: ProgressFn = silent) -> list[Path]:
+    """Write the C application for *spec* and *model* into *out_dir*; return the written paths.
+
+    Raises:
+        SpecError: the spec does not fit the 64-bit C model.
+        DsgenError: the model does not belong to the spec, or an option is invalid.
+    """
+    root = Path(out_dir)
+    texts = render_c(spec, model, options)
+    paths = []
+    for rel, text in texts.items():
+        p = root / rel
+        atomic_write_text(p, text)
+        paths.append(p)
+    paths.append(write_manifest(spec, root, paths, kind="c"))
+    progress(f"emit-c: wrote {len(paths)} files to {root}")
+    return paths

@@ -1,0 +1,479 @@
+"""Running the emitted C host programs and checking them against the Python reference.
+
+Three checks, each bit-exact, make up the ``c`` section of the ``dsgen verify`` report
+(:func:`verify_c`):
+
+* vectors: the VHDL test vectors (:func:`dsgen.verify.vectors.make_vectors`) through the C
+  driver path (``<lower>_vectors``: FEATURE writes, start, STATUS polling, OUTPUT/CLASS/dz
+  reads over the mock AXI layer) and the C model's N and D, against
+  :func:`dsgen.reference.accelerator`;
+* exhaustive: all ``2**(n Wx)`` code vectors (``<lower>_sweep``, per-block digests of y, class
+  and dz, see ``templates/c/host_sweep.c.j2``) against the same digests of the reference,
+  computed vectorized (:func:`reference_block`); blocks that differ are dumped code by code to
+  count the mismatching vectors;
+* trip replay: the C application (``<lower>_host``) on canonical trip CSV, its classification
+  log against :func:`dsgen.personalize.personalize`'s (same segments; features to 1e-9
+  relative; codes, outputs, classes, THW exactly), and the streaming features against
+  :func:`dsgen.features.extract_features`.
+
+Fault cases (:func:`fault_checks`): a wrong SPEC_HASH is refused at init, a stuck busy bit
+gives ``XST_TIMEOUT`` (never a hang), forced D = 0 gives y = 0 with the dz flags.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from dsgen import reference
+from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
+from dsgen.data.schema import Trips
+from dsgen.emit.c import TARGET_ELF, host_program
+from dsgen.emit.c_decls import DIGEST, LOWER, XSTATUS
+from dsgen.errors import DsgenError, ToolError, VerificationError
+from dsgen.io_util import atomic_write_bytes
+from dsgen.model_file import TrainedModel
+from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, compare_logs, personalize, premises_of
+from dsgen.progress import ProgressFn, silent
+from dsgen.spec.design import DesignSpec
+
+#: Largest exhaustive sweep (input bits), as the fidelity sweep.
+MAX_SWEEP_BITS: int = 24
+#: Mismatching sweep blocks dumped code by code (beyond: only the block count is exact).
+MAX_DUMPED_BLOCKS: int = 8
+#: Seconds before a host program is considered hung.
+RUN_TIMEOUT_S: float = 600.0
+#: Relative tolerance of the features against the vectorized pipeline.
+FEATURE_REL_TOL: float = 1e-9
+_U64 = np.uint64
+
+
+def _run(cmd: Sequence[str], *, stdin: str | None = None, timeout: float = RUN_TIMEOUT_S) -> subprocess.CompletedProcess:
+    try:
+        return subprocess.run(list(cmd), input=stdin, capture_output=True, text=True, timeout=timeout)
+    except FileNotFoundError:
+        raise ToolError(f"{cmd[0]} not found: build the host programs first (make host)") from None
+    except subprocess.TimeoutExpired:
+        raise VerificationError(f"{Path(cmd[0]).name} did not finish within {timeout:g} s (a hang)") from None
+
+
+# ---------------------------------------------------------------------------- vectors
+@dataclass(frozen=True, eq=False)
+class VectorRun:
+    """Output of the C vector runner: per vector the driver's status, class, dz mask, polls,
+    outputs ``y (N, K)`` and the model's ``n``, ``d`` ``(N, K)``."""
+
+    status: np.ndarray
+    cls: np.ndarray
+    dz: np.ndarray
+    polls: np.ndarray
+    y: np.ndarray
+    n: np.ndarray
+    d: np.ndarray
+
+
+def run_vectors(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray, *,
+                faults: Sequence[str] = ()) -> VectorRun:
+    """Run *codes* ``(N, n)`` through ``<lower>_vectors`` (with mock fault flags *faults*)."""
+    codes = np.asarray(codes, dtype=np.int64).reshape(-1, spec.n_inputs)
+    text = "".join(" ".join(str(int(v)) for v in row) + "\n" for row in codes)
+    proc = _run([str(host_program(c_dir, f"{LOWER}_vectors")), *faults], stdin=text)
+    if proc.returncode != 0:
+        raise VerificationError(f"{LOWER}_vectors exit {proc.returncode}: {proc.stderr.strip()}")
+    K = spec.n_cores
+    rows = [ln.split() for ln in proc.stdout.splitlines() if ln.strip()]
+    if len(rows) != len(codes) or any(len(r) != 4 + 3 * K for r in rows):
+        raise VerificationError(f"{LOWER}_vectors printed {len(rows)} lines for {len(codes)} vectors "
+                                f"(or malformed lines)")
+    a = np.array(rows, dtype=np.int64).reshape(len(codes), 4 + 3 * K)
+    nd = a[:, 4 + K:].reshape(-1, K, 2)
+    return VectorRun(status=a[:, 0], cls=a[:, 1], dz=a[:, 2], polls=a[:, 3], y=a[:, 4:4 + K],
+                     n=nd[:, :, 0], d=nd[:, :, 1])
+
+
+def dz_mask(dz: np.ndarray) -> np.ndarray:
+    """Bool ``(N, K)`` dz flags -> the STATUS dz field (bit k = core k)."""
+    dz = np.asarray(dz, dtype=np.int64)
+    return (dz << np.arange(dz.shape[1], dtype=np.int64)[None, :]).sum(axis=1)
+
+
+def check_vectors(spec: DesignSpec, codes: np.ndarray, run: VectorRun,
+                  expected: reference.AcceleratorTrace | None = None) -> dict[str, Any]:
+    """Compare a :class:`VectorRun` with the reference: ``{vectors, mismatches, first_mismatch}``.
+
+    ``first_mismatch`` names the first stage that differs (``status``, ``N``, ``D``, ``y``,
+    ``dz``, ``class``), the vector's codes, the expected and the actual values.
+    """
+    codes = np.asarray(codes, dtype=np.int64)
+    exp = expected if expected is not None else reference.accelerator(spec, codes)
+    n_exp = np.stack([t.n for t in exp.cores], axis=1)
+    d_exp = np.stack([t.d for t in exp.cores], axis=1)
+    dz_exp = dz_mask(exp.dz)
+    checks = [
+        ("status", run.status[:, None], np.full((len(codes), 1), XSTATUS["XST_SUCCESS"])),
+        ("N", run.n, n_exp), ("D", run.d, d_exp), ("y", run.y, exp.y),
+        ("dz", run.dz[:, None], dz_exp[:, None]), ("class", run.cls[:, None], exp.cls[:, None]),
+    ]
+    bad = np.zeros(len(codes), dtype=bool)
+    for _, got, want in checks:
+        bad |= np.any(got != want, axis=1)
+    first = None
+    if bad.any():
+        v = int(np.argmax(bad))
+        for stage, got, want in checks:
+            if np.any(got[v] != want[v]):
+                first = {"vector": v, "codes": codes[v].tolist(), "stage": stage,
+                         "expected": want[v].tolist(), "actual": got[v].tolist()}
+                break
+    return {"vectors": int(len(codes)), "mismatches": int(bad.sum()), "first_mismatch": first,
+            "max_polls": int(run.polls.max()) if len(codes) else 0}
+
+
+# ---------------------------------------------------------------------------- exhaustive sweep
+def _mix(z: np.ndarray) -> np.ndarray:
+    z = (z ^ (z >> _U64(DIGEST.s1))) * _U64(DIGEST.m1)
+    z = (z ^ (z >> _U64(DIGEST.s2))) * _U64(DIGEST.m2)
+    return z ^ (z >> _U64(DIGEST.s3))
+
+
+def code_digests(index: np.ndarray, y: np.ndarray, cls: np.ndarray, dz: np.ndarray) -> np.ndarray:
+    """Per code vector the digest word of ``templates/c/host_sweep.c.j2`` (uint64 ``(N,)``).
+
+    *index* ``(N,)`` code-vector numbers, *y* ``(N, K)``, *cls* ``(N,)``, *dz* ``(N,)`` masks.
+    """
+    with np.errstate(over="ignore"):
+        h = _mix(_U64(DIGEST.seed) ^ np.asarray(index, dtype=np.uint64))
+        for k in range(y.shape[1]):
+            h = _mix(h ^ (np.asarray(y[:, k], dtype=np.int64) & 0xFFFFFFFF).astype(np.uint64))
+        h = _mix(h ^ np.asarray(cls, dtype=np.uint64))
+        h = _mix(h ^ np.asarray(dz, dtype=np.uint64))
+    return h
+
+
+def sweep_layout(spec: DesignSpec) -> tuple[int, int]:
+    """``(prefix inputs, inner inputs)`` of the vectorized sweep: the last one or two inputs
+    form a block of ``Q**inner`` consecutive code vectors."""
+    inner = min(spec.n_inputs, 2)
+    return spec.n_inputs - inner, inner
+
+
+def reference_block(spec: DesignSpec, prefix: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(y (B, K), cls (B,), dz mask (B,))`` of the reference for every code vector that starts
+    with the codes *prefix* (the earlier inputs), the last ``inner`` inputs enumerated in index
+    order (last input fastest).
+
+    The same integer stages as :func:`dsgen.reference.accelerator` (MF words of the spec's ROMs,
+    ``p_k = (p_{k-1} mu_k) >> s_k``, exact N and D, :func:`dsgen.reference.divider_fast`,
+    :func:`dsgen.reference.argmax`), using the grid: the products of the prefix inputs are
+    computed once per block. Equal to ``accelerator`` (checked on samples by :func:`exhaustive`).
+    """
+    n, m, K, Q = spec.n_inputs, spec.n_mfs, spec.n_cores, spec.code_max + 1
+    n_prefix, inner = sweep_layout(spec)
+    if len(prefix) != n_prefix:
+        raise DsgenError(f"expected {n_prefix} prefix codes, got {len(prefix)}")
+    T = spec.mf_rom_array()
+    C = spec.c_rom_array()
+    shifts = spec.prod_shifts
+    ys, dzs = [], []
+    for c in range(K):
+        if inner == 1:
+            w = T[c, 0]  # (m, Q)
+        else:
+            p = np.ones(1, dtype=np.int64)
+            for i, q in enumerate(prefix):
+                p = (p[:, None] * T[c, i, :, q][None, :]).reshape(-1)
+                if i > 0:
+                    p = p >> shifts[i - 1]
+            i2, i3 = n - 2, n - 1
+            if n_prefix == 0:
+                P = T[c, i2]
+            else:
+                P = ((p[:, None, None] * T[c, i2][None]) >> shifts[i2 - 1]).reshape(-1, Q)
+            w = np.multiply(P[:, None, :, None], T[c, i3][None, :, None, :])
+            np.right_shift(w, shifts[i3 - 1], out=w)
+            w = w.reshape(m**n, Q * Q)
+        # exact sums, rule by rule over contiguous rows (faster than an int64 matmul)
+        n_sum = np.zeros(w.shape[1], dtype=np.int64)
+        d_sum = np.zeros(w.shape[1], dtype=np.int64)
+        for r in range(w.shape[0]):
+            n_sum += C[c, r] * w[r]
+            d_sum += w[r]
+        y, dz = reference.divider_fast(spec, n_sum, d_sum)
+        ys.append(y)
+        dzs.append(dz)
+    y = np.stack(ys, axis=1)
+    dz = np.stack(dzs, axis=1)
+    return y, reference.argmax(y), dz_mask(dz)
+
+
+def _parse_sweep(text: str) -> tuple[list[int], int, int]:
+    blocks: list[int] = []
+    total = None
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "block":
+            if int(parts[1]) != len(blocks):
+                raise VerificationError(f"{LOWER}_sweep: block {parts[1]} out of order")
+            blocks.append(int(parts[2], 16))
+        elif len(parts) == 3 and parts[0] == "total":
+            total = (int(parts[1]), int(parts[2], 16))
+    if total is None:
+        raise VerificationError(f"{LOWER}_sweep printed no total line")
+    return blocks, total[0], total[1]
+
+
+def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: ProgressFn = silent) -> dict[str, Any]:
+    """All ``2**(n Wx)`` code vectors: the C model against the reference (module doc).
+
+    Returns ``{codes, blocks, mismatched_blocks, mismatches, mismatches_exact, digest,
+    first_mismatch}``; ``mismatches`` is exact when ``mismatches_exact`` (at most
+    :data:`MAX_DUMPED_BLOCKS` blocks differ), else a lower bound.
+    """
+    n, Q = spec.n_inputs, spec.code_max + 1
+    bits = n * spec.input_bits
+    if bits > MAX_SWEEP_BITS:
+        raise DsgenError(f"an exhaustive sweep of 2**{bits} codes is too large (at most 2**{MAX_SWEEP_BITS})")
+    n_prefix, inner = sweep_layout(spec)
+    block_bits = inner * spec.input_bits
+    exe = str(host_program(c_dir, f"{LOWER}_sweep"))
+    progress(f"exhaustive: C sweep of {1 << bits} code vectors started (blocks of 2**{block_bits})")
+    try:
+        proc = subprocess.Popen([exe, "--block-bits", str(block_bits)], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    except FileNotFoundError:
+        raise ToolError(f"{exe} not found: build the host programs first (make host)") from None
+    try:
+        prefixes = list(np.ndindex(*(Q,) * n_prefix)) if n_prefix else [()]
+        ref_blocks: list[int] = []
+        block_size = Q**inner
+        for b, prefix in enumerate(prefixes):
+            y, cls, dz = reference_block(spec, prefix)
+            if b == 0:  # the grid evaluation is the reference's: check a sample of the first block
+                sample = np.unique(np.linspace(0, block_size - 1, min(block_size, 257)).astype(np.int64))
+                codes = np.array([list(prefix) + list(np.unravel_index(j, (Q,) * inner)) for j in sample],
+                                 dtype=np.int64)
+                tr = reference.accelerator(spec, codes, check=False)
+                if not (np.array_equal(tr.y, y[sample]) and np.array_equal(tr.cls, cls[sample])
+                        and np.array_equal(dz_mask(tr.dz), dz[sample])):
+                    raise DsgenError("internal error: the vectorized sweep disagrees with reference.accelerator")
+            index = np.arange(b * block_size, (b + 1) * block_size, dtype=np.uint64)
+            with np.errstate(over="ignore"):
+                ref_blocks.append(int(code_digests(index, y, cls, dz).sum(dtype=np.uint64)))
+            if n_prefix and b % 64 == 63:
+                progress(f"exhaustive: reference {b + 1}/{len(prefixes)} blocks")
+        out, err = proc.communicate(timeout=RUN_TIMEOUT_S)
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+    if proc.returncode != 0:
+        raise VerificationError(f"{LOWER}_sweep exit {proc.returncode}: {err.strip()}")
+    c_blocks, total, c_digest = _parse_sweep(out)
+    if total != 1 << bits or len(c_blocks) != len(ref_blocks):
+        raise VerificationError(f"{LOWER}_sweep covered {total} codes in {len(c_blocks)} blocks, expected "
+                                f"{1 << bits} in {len(ref_blocks)}")
+    bad = [b for b, (x, r) in enumerate(zip(c_blocks, ref_blocks)) if x != r]
+    mismatches = len(bad)  # at least one per bad block
+    first = None
+    exact = len(bad) <= MAX_DUMPED_BLOCKS
+    if bad:
+        mismatches = 0 if exact else len(bad)
+        for b in bad[:MAX_DUMPED_BLOCKS]:
+            dump = _run([exe, "--dump", str(b * block_size), str(block_size)])
+            got = np.array([ln.split() for ln in dump.stdout.splitlines()], dtype=np.int64)
+            prefix = prefixes[b]
+            y, cls, dz = reference_block(spec, prefix)
+            want = np.column_stack([np.arange(b * block_size, (b + 1) * block_size), y, cls, dz])
+            diff = np.any(got != want, axis=1) if got.shape == want.shape else np.ones(block_size, dtype=bool)
+            if exact:
+                mismatches += int(diff.sum())
+            if first is None and diff.any():
+                j = int(np.argmax(diff))
+                first = {"index": int(want[j, 0]), "expected": want[j, 1:].tolist(),
+                         "actual": got[j, 1:].tolist() if got.shape == want.shape else None}
+    with np.errstate(over="ignore"):
+        ref_total = int(np.array(ref_blocks, dtype=np.uint64).sum(dtype=np.uint64))
+    progress(f"exhaustive: {1 << bits} code vectors, {mismatches} mismatches")
+    return {"codes": 1 << bits, "blocks": len(ref_blocks), "mismatched_blocks": len(bad),
+            "mismatches": mismatches, "mismatches_exact": exact, "digest": f"{ref_total:016x}",
+            "c_digest": f"{c_digest:016x}", "first_mismatch": first}
+
+
+# ---------------------------------------------------------------------------- trip replay
+def canonical_trips(trips: Trips) -> tuple[bytes, Trips]:
+    """The canonical CSV bytes of *trips* and the trips parsed back from them (what C reads)."""
+    data = trips_to_csv_bytes(trips)
+    return data, parse_trips_csv(data.decode("utf-8"), source=trips.source)
+
+
+def run_host_app(c_dir: str | os.PathLike[str], trips_csv: str | os.PathLike[str],
+                 log_path: str | os.PathLike[str], *, faults: Sequence[str] = ()) -> subprocess.CompletedProcess:
+    """Run ``<lower>_host --trips TRIPS --log LOG [faults]``; the completed process."""
+    return _run([str(host_program(c_dir, f"{LOWER}_host")), "--trips", str(trips_csv), "--log", str(log_path),
+                 *faults])
+
+
+def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
+    """The streaming features of :func:`dsgen.personalize.stream_segments` against
+    :func:`dsgen.features.extract_features`: ``{segments, same_segments, max_rel_err}``."""
+    from dsgen.features import extract_features
+    from dsgen.personalize import stream_segments
+
+    premises = premises_of(model)
+    segs, raw = stream_segments(trips, premises)
+    try:
+        table = extract_features(trips, premises)
+        ref_segs, ref_raw = table.segments, table.raw
+    except DsgenError:
+        ref_segs, ref_raw = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 3))
+    same = segs.shape == ref_segs.shape and bool(np.array_equal(segs, ref_segs))
+    err = float("inf")
+    if same:
+        denom = np.maximum(np.abs(ref_raw), np.finfo(float).tiny)
+        err = float(np.max(np.where(raw == ref_raw, 0.0, np.abs(raw - ref_raw) / denom))) if len(raw) else 0.0
+    return {"segments": int(len(ref_segs)), "same_segments": same, "max_rel_err": err}
+
+
+def trip_replay(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel, trips: Trips, *,
+                learning_segments: int = DEFAULT_LEARNING_SEGMENTS, work: str | os.PathLike[str] | None = None,
+                progress: ProgressFn = silent) -> dict[str, Any]:
+    """The C application on *trips* against :func:`dsgen.personalize.personalize`.
+
+    *learning_segments* must be the value the C was emitted with. Returns ``{trip_segments,
+    trip_mismatches, identical, first_mismatch, pipeline}``; ``trip_mismatches`` counts log rows
+    that differ plus 1 if the streaming features disagree with the pipeline's (segments, or a
+    relative error above :data:`FEATURE_REL_TOL`).
+    """
+    work_dir = Path(work) if work is not None else Path(c_dir) / "build" / "replay"
+    work_dir.mkdir(parents=True, exist_ok=True)
+    data, parsed = canonical_trips(trips)
+    csv_path = work_dir / "trips.csv"
+    log_path = work_dir / "c_log.csv"
+    atomic_write_bytes(csv_path, data)
+    progress(f"trip replay: {parsed.n_trips} trips, {parsed.n_samples} samples through {LOWER}_host")
+    proc = run_host_app(c_dir, csv_path, log_path)
+    if proc.returncode != 0:
+        raise VerificationError(f"{LOWER}_host exit {proc.returncode}: {proc.stderr.strip()}")
+    expected = personalize(parsed, model, spec, learning_segments=learning_segments)
+    exp_text = expected.log_text()
+    atomic_write_bytes(work_dir / "py_log.csv", exp_text.encode("utf-8"))
+    cmp = compare_logs(exp_text, log_path.read_text(encoding="utf-8"), rel_tol=FEATURE_REL_TOL, source=str(log_path))
+    pipe = pipeline_feature_check(parsed, model)
+    pipe_ok = pipe["same_segments"] and pipe["max_rel_err"] <= FEATURE_REL_TOL
+    progress(f"trip replay: {cmp['segments']} segments, {cmp['mismatches']} log mismatches; pipeline features "
+             f"{'agree' if pipe_ok else 'DISAGREE'} (max rel err {pipe['max_rel_err']:.3g})")
+    return {"trip_segments": cmp["segments"], "trip_mismatches": cmp["mismatches"] + (0 if pipe_ok else 1),
+            "identical": cmp["identical"], "first_mismatch": cmp["first_mismatch"], "pipeline": pipe,
+            "thw_sent": expected.n_sent, "drives": expected.n_drives}
+
+
+# ---------------------------------------------------------------------------- faults
+def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray) -> dict[str, bool]:
+    """The documented fault behaviour, each ``True`` when it holds:
+
+    * ``spec_hash``: with a SPEC_HASH of another spec, init fails with XST_INVALID_VERSION (exit 1);
+    * ``stuck_busy``: a busy bit that never clears gives XST_TIMEOUT for every vector after the
+      poll limit, and the program still ends;
+    * ``d_zero``: forced D = 0 on core 0 gives y = 0, dz bit 0, and the class of the others.
+    """
+    codes = np.asarray(codes, dtype=np.int64)[:16]
+    exe = str(host_program(c_dir, f"{LOWER}_vectors"))
+    text = "".join(" ".join(str(int(v)) for v in row) + "\n" for row in codes)
+    p = _run([exe, "--fault-spec-hash"], stdin=text)
+    spec_ok = p.returncode == 1 and f"status {XSTATUS['XST_INVALID_VERSION']}" in p.stderr
+    stuck = run_vectors(c_dir, spec, codes, faults=["--fault-stuck-busy"])
+    stuck_ok = bool(np.all(stuck.status == XSTATUS["XST_TIMEOUT"]) and np.all(stuck.polls == stuck.polls.max())
+                    and stuck.polls.max() > 0)
+    dzr = run_vectors(c_dir, spec, codes, faults=["--fault-dz", "1"])
+    exp = reference.accelerator(spec, codes)
+    y = exp.y.copy()
+    y[:, 0] = 0
+    dz_ok = bool(np.all(dzr.status == 0) and np.all(dzr.y == y) and np.all(dzr.dz & 1)
+                 and np.array_equal(dzr.cls, reference.argmax(y)))
+    return {"spec_hash": spec_ok, "stuck_busy": stuck_ok, "d_zero": dz_ok}
+
+
+# ---------------------------------------------------------------------------- the report section
+def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str], *, vectors: Any,
+             trips: Trips | None = None, learning_segments: int = DEFAULT_LEARNING_SEGMENTS,
+             exhaustive_sweep: bool = True, build_board: bool = True,
+             progress: ProgressFn | None = None) -> dict[str, Any]:
+    """Build the emitted C in *c_dir* and verify it (module doc); the report's ``c`` section.
+
+    Args:
+        spec, model: the design spec and the model the C was emitted from.
+        c_dir: the folder written by :func:`dsgen.emit.c.emit_c`.
+        vectors: a :class:`dsgen.verify.vectors.VectorSet` (the GHDL vectors) or a count.
+        trips: trips to replay (default: the embedded synthetic default data).
+        learning_segments: the value the C was emitted with.
+        exhaustive_sweep: run the sweep over all codes (when ``n * Wx <= 24``).
+        build_board: also cross-build the bare-metal ELF (``make target``).
+
+    Returns:
+        ``{vectors, mismatches, first_mismatch, exhaustive, trip_segments, trip_mismatches,
+        trip_identical, faults, host_build, target_build, ok}``; ``exhaustive`` is the dict of
+        :func:`exhaustive` or ``None`` (with ``exhaustive_skipped`` saying why).
+
+    Raises:
+        ToolError: gcc, make or arm-none-eabi-gcc missing, or a build failed.
+    """
+    from dsgen.verify import gcc
+    from dsgen.verify.vectors import make_vectors
+
+    say = progress or silent
+    host = gcc.build_host(c_dir, progress=say)
+    report: dict[str, Any] = {"host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings}}
+    if build_board:
+        tgt = gcc.build_target(c_dir, progress=say)
+        report["target_build"] = {"seconds": round(tgt.seconds, 3), "warnings": tgt.warnings,
+                                  "elf": str(Path(c_dir) / TARGET_ELF), "bare_metal": True}
+    else:
+        report["target_build"] = None
+    vs = make_vectors(spec, int(vectors)) if isinstance(vectors, (int, np.integer)) else vectors
+    say(f"vectors: {len(vs)} through the C driver path")
+    vres = check_vectors(spec, vs.codes, run_vectors(c_dir, spec, vs.codes), vs.expected)
+    report.update(vectors=vres["vectors"], mismatches=vres["mismatches"], first_mismatch=vres["first_mismatch"],
+                  max_polls=vres["max_polls"])
+    if exhaustive_sweep and spec.n_inputs * spec.input_bits <= MAX_SWEEP_BITS:
+        report["exhaustive"] = exhaustive(c_dir, spec, progress=say)
+    else:
+        report["exhaustive"] = None
+        report["exhaustive_skipped"] = ("disabled" if not exhaustive_sweep else
+                                        f"2**{spec.n_inputs * spec.input_bits} codes exceed 2**{MAX_SWEEP_BITS}")
+    if trips is None:
+        from dsgen.pipeline import default_trips
+
+        trips = default_trips().trips
+    rep = trip_replay(c_dir, spec, model, trips, learning_segments=learning_segments, progress=say)
+    report.update(trip_segments=rep["trip_segments"], trip_mismatches=rep["trip_mismatches"],
+                  trip_identical=rep["identical"], trip_first_mismatch=rep["first_mismatch"],
+                  trip_pipeline=rep["pipeline"])
+    report["faults"] = fault_checks(c_dir, spec, vs.codes)
+    ex = report["exhaustive"]
+    report["ok"] = bool(report["mismatches"] == 0 and (ex is None or ex["mismatches"] == 0)
+                        and report["trip_mismatches"] == 0 and all(report["faults"].values()))
+    return report
+
+
+def summary(report: dict[str, Any]) -> str:
+    """A few lines of text for the ``c`` section of a verify report."""
+    ex = report.get("exhaustive")
+    ex_txt = (f"exhaustive {ex['codes']} code vectors: {ex['mismatches']} mismatches (digest {ex['digest']})"
+              if ex else f"exhaustive sweep skipped ({report.get('exhaustive_skipped')})")
+    tb = report.get("target_build")
+    faults = ", ".join(f"{k} {'ok' if v else 'FAILED'}" for k, v in report.get("faults", {}).items())
+    return "\n".join([
+        f"C: host build clean ({report['host_build']['warnings']} warnings); board ELF "
+        + (f"built, bare metal ({tb['warnings']} warnings)" if tb else "not built"),
+        f"C driver path: {report['vectors']} vectors, {report['mismatches']} mismatches (max {report['max_polls']} polls)",
+        f"C model: {ex_txt}",
+        f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
+        + (" (log byte-identical)" if report.get("trip_identical") else ""),
+        f"C faults: {faults}",
+    ])
+
