@@ -1,0 +1,107 @@
+"""``dsgen emit-c`` and ``dsgen personalize``: the software half of dsgen (the PS application).
+
+Thin layers over :func:`dsgen.emit.c.emit_c` and :func:`dsgen.personalize.personalize`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from dsgen.commands.common import echo_progress, input_format_from, input_format_options
+
+
+def _int_auto(value: str) -> int:
+    try:
+        return int(value, 0)
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not an integer (decimal or 0x hex)") from None
+
+
+def _spec_for(model, spec_json: Path | None):
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.design import load_spec
+
+    return load_spec(spec_json) if spec_json is not None else spec_from_model(model)
+
+
+_SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the model with the default options."
+
+
+@click.command("emit-c")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder to write the C application into (created if missing).")
+@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@click.option("--learning-segments", type=click.IntRange(1, 1_000_000), default=None,
+              help="Valid classifications of a drive before the first THW is sent (default: 3).")
+@click.option("--poll-limit", type=click.IntRange(1, 0xFFFFFFFF), default=None,
+              help="STATUS reads before the driver times out (default: 16 x the latency in cycles).")
+@click.option("--base-address", type=str, default=None,
+              help="AXI4-Lite base address of the accelerator in xparameters.h (default 0x43C00000).")
+def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_segments: int | None,
+               poll_limit: int | None, base_address: str | None) -> None:
+    """Write the bare-metal C application for MODEL_JSON: AXI driver, vehicle-bus HAL, streaming
+    features, THW planes, main loop, host mocks and a Makefile (make host / make target)."""
+    from dataclasses import replace
+
+    from dsgen.emit.c import emit_c
+    from dsgen.emit.c_decls import BoardOptions, CAppOptions
+    from dsgen.model_file import load_model
+
+    model = load_model(model_json)
+    spec = _spec_for(model, spec_json)
+    opts = CAppOptions()
+    if learning_segments is not None:
+        opts = replace(opts, learning_segments=learning_segments)
+    if poll_limit is not None:
+        opts = replace(opts, poll_limit=poll_limit)
+    if base_address is not None:
+        opts = replace(opts, board=replace(BoardOptions(), base_address=_int_auto(base_address)))
+    paths = emit_c(spec, model, out, options=opts, progress=echo_progress)
+    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}); build with: make -C {out} host")
+
+
+@click.command("personalize")
+@click.argument("trips_csv", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--model", "model_json", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="The trained model (model.json).")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write the classification log (the C host program's format) to this CSV.")
+@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@click.option("--learning-segments", type=click.IntRange(1, 1_000_000), default=None,
+              help="Valid classifications of a drive before the first THW is sent (default: 3).")
+@input_format_options
+def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | None, spec_json: Path | None,
+                    learning_segments: int | None, column_specs, unit_specs, range_rate_sign, delimiter) -> None:
+    """Replay TRIPS_CSV through the PS application's logic in Python: streaming segments,
+    bit-accurate classification, personalized THW per drive (one drive per trip).
+
+    Prints one line per trip (segments, last class, THW in force at the end). TRIPS_CSV
+    omitted: the embedded synthetic default. For a line-by-line comparison with the C host
+    program, give both the same canonical trip CSV.
+    """
+    from dsgen.model_file import load_model
+    from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, personalize, write_log
+    from dsgen.pipeline import load_trips
+
+    model = load_model(model_json)
+    spec = _spec_for(model, spec_json)
+    loaded = load_trips(trips_csv, input_format_from(column_specs, unit_specs, range_rate_sign, delimiter))
+    result = personalize(loaded.trips, model, spec,
+                         learning_segments=learning_segments or DEFAULT_LEARNING_SEGMENTS)
+    if log_path is not None:
+        write_log(result, log_path)
+    trips = loaded.trips
+    click.echo("trip_id,driver_id,segments,last_class,thw_s")
+    per_trip: dict[str, list] = {}
+    for row in result.rows:
+        per_trip.setdefault(row.trip_id, []).append(row)
+    for k, name in enumerate(trips.trip_names):
+        rows = per_trip.get(name, [])
+        last = rows[-1].cls if rows else 0
+        click.echo(f"{name},{trips.driver_of_trip[k]},{len(rows)},{last},{result.final_thw_s[k]:.3f}")
+    click.echo(f"# {result.n_drives} drives, {len(result.rows)} segments classified, {result.n_sent} THW values sent"
+               + (f"; log {log_path}" if log_path else ""), err=True)
+    echo_progress(f"personalize: model {model_json}, spec {spec.spec_hash[:12]}")
