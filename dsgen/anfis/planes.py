@@ -32,11 +32,14 @@ COLLINEAR_TOL = 1e-9
 @dataclass(frozen=True, eq=False)
 class Plane:
     """One cluster's plane. ``coefficients`` ``(p0, p1, p2)``; ``points`` ``(3, 3)``, rows
-    ``(THW_RMS s, TITH norm, THW_hat s)`` of p1, p2, p3; ``min_thw_s`` the floor."""
+    ``(THW_RMS s, TITH norm, THW_hat s)`` of p1, p2, p3; ``min_thw_s`` the floor;
+    ``degenerate``: the points were collinear and the plane is the least-squares fallback
+    (see :func:`fit_plane`, ``on_collinear="lstsq"``)."""
 
     coefficients: np.ndarray
     points: np.ndarray
     min_thw_s: float
+    degenerate: bool = False
 
     def __post_init__(self) -> None:
         if np.shape(self.coefficients) != (3,) or np.shape(self.points) != (3, 3):
@@ -57,7 +60,8 @@ class Plane:
         """JSON-ready dict."""
         return {"coefficients": [float(v) for v in self.coefficients],
                 "points": np.asarray(self.points, dtype=np.float64).tolist(),
-                "min_thw_s": float(self.min_thw_s)}
+                "min_thw_s": float(self.min_thw_s),
+                "degenerate": bool(self.degenerate)}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Plane":
@@ -66,6 +70,7 @@ class Plane:
             coef = np.asarray(d["coefficients"], dtype=np.float64)
             pts = np.asarray(d["points"], dtype=np.float64)
             floor = float(d["min_thw_s"])
+            degenerate = d.get("degenerate", False)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"malformed plane: {exc}") from exc
         if coef.shape != (3,) or pts.shape != (3, 3):
@@ -73,7 +78,9 @@ class Plane:
                                  ", expected (3,) and (3, 3)")
         if not (np.all(np.isfinite(coef)) and np.all(np.isfinite(pts)) and np.isfinite(floor)):
             raise ModelFileError("malformed plane: non-finite value")
-        return cls(coefficients=coef, points=pts, min_thw_s=floor)
+        if not isinstance(degenerate, bool):
+            raise ModelFileError("malformed plane: degenerate must be true or false")
+        return cls(coefficients=coef, points=pts, min_thw_s=floor, degenerate=degenerate)
 
 
 def plane_points(thw_rms_s: np.ndarray, tith_norm: np.ndarray) -> np.ndarray:
@@ -88,15 +95,24 @@ def plane_points(thw_rms_s: np.ndarray, tith_norm: np.ndarray) -> np.ndarray:
 
 
 def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
-              min_thw_s: float = MIN_SAFE_THW_S) -> Plane:
+              min_thw_s: float = MIN_SAFE_THW_S, *, on_collinear: str = "error") -> Plane:
     """The plane of one cluster through :func:`plane_points` (solves the 3x3 system).
 
-    Raises :class:`DsgenError` for fewer than two segments, non-finite values, mismatched
-    lengths, or collinear points (no unique plane): after scaling ``THW_RMS`` and ``TITH`` to
-    their spans, p1 = (0, 1) and p2 = (1, 0), so the points are collinear when either span is
-    zero (e.g. every ``TITH`` is 0) or the scaled p3 = (u, v) has ``|u + v - 1| <``
-    :data:`COLLINEAR_TOL`.
+    The points are collinear (no unique plane) when, after scaling ``THW_RMS`` and ``TITH`` to
+    their spans (so p1 = (0, 1) and p2 = (1, 0)), either span is zero (typically: every
+    ``TITH`` of a least-aggressive cluster is 0, because its THW never drops below THW*) or the
+    scaled p3 = (u, v) has ``|u + v - 1| <`` :data:`COLLINEAR_TOL`. Then ``on_collinear``
+    decides: ``"error"`` (default) raises :class:`DsgenError`; ``"lstsq"`` returns the
+    least-squares fallback, marked ``degenerate=True``: a constant input gets coefficient 0 and
+    the other two coefficients are the least-squares line through the three points (e.g.
+    ``THW_hat = p0 + p1 * THW_RMS`` when TITH is constant); otherwise the minimum-norm
+    least-squares solution of the 3x3 system.
+
+    Raises :class:`DsgenError` also for fewer than two segments, non-finite values or
+    mismatched lengths.
     """
+    if on_collinear not in ("error", "lstsq"):
+        raise DsgenError(f"on_collinear must be 'error' or 'lstsq', got {on_collinear!r}")
     thw = np.asarray(thw_rms_s, dtype=np.float64)
     tith = np.asarray(tith_norm, dtype=np.float64)
     if thw.ndim != 1 or thw.shape != tith.shape:
@@ -109,26 +125,35 @@ def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
     if isinstance(min_thw_s, bool) or not np.isfinite(min_thw_s):
         raise DsgenError(f"min_thw_s must be a finite number, got {min_thw_s!r}")
     pts = plane_points(thw, tith)
+    m = np.column_stack([np.ones(3), pts[:, 0], pts[:, 1]])
     span_t = pts[1, 0] - pts[0, 0]
     span_i = pts[0, 1] - pts[1, 1]
     if span_t <= 0 or span_i <= 0:
         which = "THW_RMS" if span_t <= 0 else "TITH"
-        raise DsgenError(f"the three plane points are collinear: every segment has the same "
-                         f"{which} ({pts[0, 0] if span_t <= 0 else pts[0, 1]!r}), so no unique "
-                         "plane exists")
-    u = (pts[2, 0] - pts[0, 0]) / span_t
-    v = (pts[2, 1] - pts[1, 1]) / span_i
-    if abs(u + v - 1.0) < COLLINEAR_TOL:
-        raise DsgenError("the three plane points are collinear (the mean point lies on the "
-                         "line through the min/max points), so no unique plane exists")
-    m = np.column_stack([np.ones(3), pts[:, 0], pts[:, 1]])
-    coef = np.linalg.solve(m, pts[:, 2])
-    return Plane(coefficients=coef, points=pts, min_thw_s=float(min_thw_s))
+        value = pts[0, 0] if span_t <= 0 else pts[0, 1]
+        reason = f"every segment has the same {which} ({float(value)!r})"
+        keep = [0, 2] if span_t <= 0 else [0, 1]
+    else:
+        u = (pts[2, 0] - pts[0, 0]) / span_t
+        v = (pts[2, 1] - pts[1, 1]) / span_i
+        if abs(u + v - 1.0) >= COLLINEAR_TOL:
+            coef = np.linalg.solve(m, pts[:, 2])
+            return Plane(coefficients=coef, points=pts, min_thw_s=float(min_thw_s))
+        reason = "the mean point lies on the line through the min/max points"
+        keep = [0, 1, 2]
+    if on_collinear == "error":
+        raise DsgenError(f"the three plane points are collinear: {reason}, so no unique plane "
+                         "exists (on_collinear='lstsq' fits a least-squares fallback)")
+    coef = np.zeros(3)
+    coef[keep] = np.linalg.lstsq(m[:, keep], pts[:, 2], rcond=None)[0]
+    return Plane(coefficients=coef, points=pts, min_thw_s=float(min_thw_s), degenerate=True)
 
 
 def fit_planes(thw_rms_s: np.ndarray, tith_norm: np.ndarray, labels: np.ndarray,
-               n_classes: int = 3, min_thw_s: float = MIN_SAFE_THW_S) -> tuple[Plane, ...]:
-    """One :func:`fit_plane` per cluster 1..K (index ``k - 1`` = cluster ``k``)."""
+               n_classes: int = 3, min_thw_s: float = MIN_SAFE_THW_S, *,
+               on_collinear: str = "error") -> tuple[Plane, ...]:
+    """One :func:`fit_plane` per cluster 1..K (index ``k - 1`` = cluster ``k``); errors name
+    the cluster."""
     thw = np.asarray(thw_rms_s, dtype=np.float64)
     tith = np.asarray(tith_norm, dtype=np.float64)
     lab = np.asarray(labels)
@@ -139,7 +164,7 @@ def fit_planes(thw_rms_s: np.ndarray, tith_norm: np.ndarray, labels: np.ndarray,
     for k in range(1, n_classes + 1):
         sel = lab == k
         try:
-            planes.append(fit_plane(thw[sel], tith[sel], min_thw_s))
+            planes.append(fit_plane(thw[sel], tith[sel], min_thw_s, on_collinear=on_collinear))
         except DsgenError as exc:
             raise DsgenError(f"cluster {k}: {exc}") from exc
     return tuple(planes)

@@ -64,7 +64,7 @@ class TrainOptions:
     error_goal: float = 0.0
     min_width: float = 1e-6
     min_slope: float = 1e-3
-    lse_rcond: float = 1e-6
+    lse_rcond: float = 1e-4
 
     def __post_init__(self) -> None:
         if isinstance(self.epochs, bool) or not isinstance(self.epochs, (int, np.integer)) \
@@ -173,6 +173,14 @@ class _Hyper(NamedTuple):
     lse_rcond: jax.Array
 
 
+def apply_guards(a: jax.Array, b: jax.Array, min_width: float | jax.Array,
+                 min_slope: float | jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Keep the MFs valid: ``|a| >= min_width`` (sign kept, ``0`` becomes ``+min_width``) and
+    ``b >= min_slope``. Applied after every gradient step."""
+    a = jnp.where(jnp.abs(a) < min_width, jnp.where(a < 0, -min_width, min_width), a)
+    return a, jnp.maximum(b, min_slope)
+
+
 def _sq_error(a: jax.Array, b: jax.Array, e: jax.Array, c: jax.Array, x: jax.Array,
               t: jax.Array) -> jax.Array:
     r = jf.evaluate(a, b, e, c, x) - t
@@ -202,9 +210,7 @@ def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
     ga, gb, ge = jax.grad(_sq_error, argnums=(0, 1, 2))(a, b, e, c, x, t)
     gnorm = jnp.sqrt(jnp.sum(ga * ga) + jnp.sum(gb * gb) + jnp.sum(ge * ge))
     scale = jnp.where(gnorm > 0, carry.step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
-    a1 = a - scale * ga
-    a1 = jnp.where(jnp.abs(a1) < hp.min_width, jnp.where(a1 < 0, -hp.min_width, hp.min_width), a1)
-    b1 = jnp.maximum(b - scale * gb, hp.min_slope)
+    a1, b1 = apply_guards(a - scale * ga, b - scale * gb, hp.min_width, hp.min_slope)
     e1 = e - scale * ge
 
     move = active & finite & ~goal
@@ -245,15 +251,92 @@ def _run_chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax
 # Public API
 # ---------------------------------------------------------------------------------------------
 
+def _rows(h: np.ndarray, runs: np.ndarray) -> list[list[float]]:
+    return [h[k, : int(n)].tolist() for k, n in enumerate(runs)]
+
+
+@dataclass(frozen=True, eq=False)
+class TrainingHistory:
+    """Per-epoch record of K networks trained together (what ``model.json`` stores).
+
+    ``train_rmse``, ``check_rmse``, ``step_size``: ``(K, E)``, ``E`` the maximum number of
+    epochs; ``step_size[k, i]`` is the step used in epoch ``i + 1`` (as MATLAB's ``stepSize``
+    output). Entries after ``epochs_run[k]`` (error goal reached) are NaN. ``best_epoch``:
+    ``(K,)`` 1-based epoch of the lowest checking RMSE, whose parameters were kept.
+    """
+
+    train_rmse: np.ndarray
+    check_rmse: np.ndarray
+    step_size: np.ndarray
+    best_epoch: np.ndarray
+    epochs_run: np.ndarray
+
+    @property
+    def epochs(self) -> int:
+        """Maximum number of epochs ``E``."""
+        return int(self.train_rmse.shape[1])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict; each history row is cut at ``epochs_run`` (so no NaN)."""
+        return {
+            "train_rmse": _rows(self.train_rmse, self.epochs_run),
+            "check_rmse": _rows(self.check_rmse, self.epochs_run),
+            "step_size": _rows(self.step_size, self.epochs_run),
+            "best_epoch": [int(v) for v in self.best_epoch],
+            "epochs_run": [int(v) for v in self.epochs_run],
+            "epochs": self.epochs,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "TrainingHistory":
+        """Inverse of :meth:`to_dict`; a malformed dict raises :class:`ModelFileError`."""
+        if not isinstance(d, dict):
+            raise ModelFileError("training history must be an object")
+        keys = ("train_rmse", "check_rmse", "step_size", "best_epoch", "epochs_run", "epochs")
+        missing = [k for k in keys if k not in d]
+        if missing:
+            raise ModelFileError(f"training history lacks {', '.join(missing)}")
+        try:
+            runs = np.asarray(d["epochs_run"], dtype=np.int64)
+            best = np.asarray(d["best_epoch"], dtype=np.int64)
+            n_epochs = int(d["epochs"])
+        except (TypeError, ValueError) as exc:
+            raise ModelFileError(f"malformed training history: {exc}") from exc
+        k = runs.size
+        if runs.shape != (k,) or best.shape != (k,) or k == 0:
+            raise ModelFileError("training history: best_epoch and epochs_run must be equal-length "
+                                 "non-empty lists")
+        if n_epochs < 1 or np.any(runs < 1) or np.any(runs > n_epochs) or np.any(best < 1) \
+                or np.any(best > runs):
+            raise ModelFileError("training history: epochs / epochs_run / best_epoch out of range")
+
+        def hist(name: str) -> np.ndarray:
+            rows = d[name]
+            if not isinstance(rows, list) or len(rows) != k:
+                raise ModelFileError(f"training history: {name} must have {k} rows")
+            out = np.full((k, n_epochs), np.nan)
+            for i, row in enumerate(rows):
+                if not isinstance(row, list) or len(row) != runs[i]:
+                    raise ModelFileError(f"training history: {name}[{i}] must have "
+                                         f"{int(runs[i])} values")
+                try:
+                    out[i, : runs[i]] = np.asarray(row, dtype=np.float64)
+                except (TypeError, ValueError) as exc:
+                    raise ModelFileError(f"training history: {name}[{i}]: {exc}") from exc
+            return out
+
+        return cls(train_rmse=hist("train_rmse"), check_rmse=hist("check_rmse"),
+                   step_size=hist("step_size"), best_epoch=best, epochs_run=runs)
+
+
 @dataclass(frozen=True, eq=False)
 class BatchFit:
     """Result of training K networks together.
 
     ``params[k]``: network ``k`` at its best epoch (lowest checking RMSE). ``initial[k]``: its
     starting parameters (premises; consequents 0). ``train_rmse``, ``check_rmse``,
-    ``step_size``: ``(K, E)`` per-epoch histories (``step_size[k, i]`` is the step used in epoch
-    ``i + 1``); entries after ``epochs_run[k]`` (error goal reached) are NaN. ``best_epoch``:
-    ``(K,)`` 1-based. ``options``: the options used.
+    ``step_size``, ``best_epoch``, ``epochs_run``: as in :class:`TrainingHistory` (also
+    available bundled as :attr:`history`). ``options``: the options used.
     """
 
     params: tuple[AnfisParams, ...]
@@ -265,60 +348,54 @@ class BatchFit:
     epochs_run: np.ndarray
     options: TrainOptions
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: parameters, histories (each row cut at ``epochs_run``), options."""
-        def rows(h: np.ndarray) -> list[list[float]]:
-            return [h[k, : int(n)].tolist() for k, n in enumerate(self.epochs_run)]
+    @property
+    def history(self) -> TrainingHistory:
+        """The per-epoch record as a :class:`TrainingHistory`."""
+        return TrainingHistory(train_rmse=self.train_rmse, check_rmse=self.check_rmse,
+                               step_size=self.step_size, best_epoch=self.best_epoch,
+                               epochs_run=self.epochs_run)
 
-        return {
-            "params": [p.to_dict() for p in self.params],
-            "initial": [p.to_dict() for p in self.initial],
-            "train_rmse": rows(self.train_rmse),
-            "check_rmse": rows(self.check_rmse),
-            "step_size": rows(self.step_size),
-            "best_epoch": [int(v) for v in self.best_epoch],
-            "epochs_run": [int(v) for v in self.epochs_run],
-            "options": self.options.to_dict(),
-        }
+    def history_dict(self) -> dict[str, Any]:
+        """``self.history.to_dict()``: the histories alone, for ``model.json``."""
+        return self.history.to_dict()
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: parameters, initial parameters, options and the history."""
+        return {"params": [p.to_dict() for p in self.params],
+                "initial": [p.to_dict() for p in self.initial],
+                "options": self.options.to_dict(),
+                **self.history_dict()}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BatchFit":
         """Inverse of :meth:`to_dict`; a malformed dict raises :class:`ModelFileError`."""
-        keys = ("params", "initial", "train_rmse", "check_rmse", "step_size", "best_epoch",
-                "epochs_run", "options")
-        missing = [k for k in keys if k not in d]
+        if not isinstance(d, dict):
+            raise ModelFileError("training record must be an object")
+        missing = [k for k in ("params", "initial", "options") if k not in d]
         if missing:
             raise ModelFileError(f"training record lacks {', '.join(missing)}")
         try:
             params = tuple(AnfisParams.from_dict(p) for p in d["params"])
             initial = tuple(AnfisParams.from_dict(p) for p in d["initial"])
-            options = TrainOptions.from_dict(d["options"])
-            runs = np.asarray(d["epochs_run"], dtype=np.int64)
-            best = np.asarray(d["best_epoch"], dtype=np.int64)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"malformed training record: {exc}") from exc
-        k = len(params)
-        if len(initial) != k or runs.shape != (k,) or best.shape != (k,):
-            raise ModelFileError(f"training record: expected {k} networks in every field")
-        if np.any(runs < 1) or np.any(runs > options.epochs) or np.any(best < 1) \
-                or np.any(best > runs):
-            raise ModelFileError("training record: epochs_run / best_epoch out of range")
-
-        def hist(name: str) -> np.ndarray:
-            rows = d[name]
-            if not isinstance(rows, list) or len(rows) != k:
-                raise ModelFileError(f"training record: {name} must have {k} rows")
-            out = np.full((k, options.epochs), np.nan)
-            for i, row in enumerate(rows):
-                if not isinstance(row, list) or len(row) != runs[i]:
-                    raise ModelFileError(f"training record: {name}[{i}] must have "
-                                         f"{int(runs[i])} values")
-                out[i, : runs[i]] = np.asarray(row, dtype=np.float64)
-            return out
-
-        return cls(params=params, initial=initial, train_rmse=hist("train_rmse"),
-                   check_rmse=hist("check_rmse"), step_size=hist("step_size"),
-                   best_epoch=best, epochs_run=runs, options=options)
+        if not isinstance(d["options"], dict):
+            raise ModelFileError("training record: options must be an object")
+        try:
+            options = TrainOptions.from_dict(d["options"])
+        except DsgenError as exc:
+            raise ModelFileError(f"training record: {exc.bare_message}") from exc
+        hist = TrainingHistory.from_dict({k: v for k, v in d.items()
+                                          if k not in ("params", "initial", "options")})
+        if len(params) != hist.epochs_run.size or len(initial) != len(params):
+            raise ModelFileError(f"training record: {len(params)} networks but "
+                                 f"{len(initial)} initial and {hist.epochs_run.size} histories")
+        if hist.epochs != options.epochs:
+            raise ModelFileError(f"training record: history has {hist.epochs} epochs, options "
+                                 f"say {options.epochs}")
+        return cls(params=params, initial=initial, train_rmse=hist.train_rmse,
+                   check_rmse=hist.check_rmse, step_size=hist.step_size,
+                   best_epoch=hist.best_epoch, epochs_run=hist.epochs_run, options=options)
 
 
 def _as_inputs(x: np.ndarray, name: str, n_inputs: int | None = None) -> np.ndarray:
