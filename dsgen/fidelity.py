@@ -82,7 +82,8 @@ def _check_cores(spec: DesignSpec, cores: Sequence[AnfisParams]) -> None:
     for k, p in enumerate(cores):
         if (p.n_inputs, p.n_mfs) != (spec.n_inputs, spec.n_mfs):
             raise SpecError(f"core {k}: {p.n_inputs} x {p.n_mfs} MFs, the spec has {spec.n_inputs} x {spec.n_mfs}")
-        if not np.array_equal(mu_tables(p, spec.input_bits, spec.mu_fmt, spec.mu_normalize), spec.mf_rom_array()[k]):
+        if not np.array_equal(mu_tables(p, spec.input_bits, spec.mu_fmt, spec.mu_normalize,
+                                             spec.mu_fit_candidates), spec.mf_rom_array()[k]):
             raise SpecError(f"core {k}: its MF tables differ from the spec's (not the model of this spec)")
 
 

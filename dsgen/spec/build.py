@@ -76,7 +76,7 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
     o = options
 
     mu_fmt = ra.choose_mu_format(o)
-    tables = np.stack([ra.mu_tables(p, o.input_bits, mu_fmt, o.mu_normalize) for p in cores])  # (K, n, m, Q)
+    tables = np.stack([ra.mu_tables(p, o.input_bits, mu_fmt, o.mu_normalize, o.mu_fit_candidates) for p in cores])  # (K, n, m, Q)
     plan = ra.plan_products(tables.max(axis=3), mu_fmt, o)
     c_fmt = ra.choose_c_format(ra.max_abs([p.c for p in cores]), o)
     c_int = np.stack([ra.quantize_consequents(p.c, c_fmt) for p in cores])  # (K, R)
@@ -95,7 +95,8 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
         input_bits=o.input_bits,
         in_fmt=FixFormat(0, 0, o.input_bits),
         input_rounding="round_half_up", input_saturation="saturate",
-        mu_fmt=mu_fmt, mu_normalize=o.mu_normalize, mu_rounding="round_half_up", mu_saturation="saturate",
+        mu_fmt=mu_fmt, mu_normalize=o.mu_normalize,
+        mu_fit_candidates=o.mu_fit_candidates, mu_rounding="round_half_up", mu_saturation="saturate",
         prod_fmts=plan.prod_fmts, prod_shifts=plan.prod_shifts, prod_rounding="floor",
         w_fmt=plan.w_fmt,
         c_fmt=c_fmt, c_rounding="round_half_away",

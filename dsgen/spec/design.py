@@ -88,9 +88,10 @@ class DesignSpec:
             (not ``q * 2**-Wx``: codes 0 and ``2**Wx - 1`` are exactly 0 and 1).
         input_rounding, input_saturation: ``"round_half_up"``, ``"saturate"`` (stage 0).
         mu_fmt: unsigned format of the membership degrees (ROM words).
-        mu_normalize: ``"max"``: the words of each input at each code are scaled so the largest
-            is ``mu_fmt.max_int`` (a common factor that cancels in ``N / D``); ``"none"``: the
-            words are ``mu * 2**F_mu``.
+        mu_normalize: ``"fit"``/``"max"``: the words of each input at each code are scaled by a
+            common factor (it cancels in ``N / D``) so the largest is (near) ``mu_fmt.max_int``;
+            ``"none"``: the words are ``mu * 2**F_mu``. See ``docs/datapath.md``, stage 1.
+        mu_fit_candidates: full-scale values the ``"fit"`` scaling tried per input and code.
         mu_rounding, mu_saturation: ``"round_half_up"``, ``"saturate"`` (table build).
         prod_fmts: unsigned formats of the rule-product stages ``p_2..p_n`` (n - 1 entries).
         prod_shifts: right shift (floor) after each product stage (n - 1 entries).
@@ -134,6 +135,7 @@ class DesignSpec:
     input_saturation: str
     mu_fmt: FixFormat
     mu_normalize: str
+    mu_fit_candidates: int
     mu_rounding: str
     mu_saturation: str
     prod_fmts: tuple[FixFormat, ...]

@@ -17,7 +17,7 @@ from dsgen.errors import SpecError
 ARCH_IDS: dict[str, int] = {"paper": 0, "stream": 1}
 
 #: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.spec.range_analysis.mu_tables`.
-MU_NORMALIZE: tuple[str, ...] = ("max", "none")
+MU_NORMALIZE: tuple[str, ...] = ("fit", "max", "none")
 
 #: Names of the rounding and saturation rules used in the spec (documented in docs/datapath.md).
 ROUNDING_RULES: dict[str, str] = {
@@ -44,9 +44,12 @@ class SpecOptions:
             (``dsp_b_bits - 1`` = 17 bits for DSP48E1).
         mu_frac: fractional bits of mu. ``None``: ``mu_bits`` (format ``(0,0,mu_bits)``, 1.0
             saturates to ``1 - 2**-mu_bits``). ``mu_bits - 1`` makes 1.0 representable.
-        mu_normalize: ``"max"`` (default): each input's MF words at a code are scaled so the
-            largest is full scale (``y`` unchanged, precision kept where all MFs are small);
+        mu_normalize: how the MF ROM words are scaled (``y = N / D`` is unchanged by a common
+            factor per input and code): ``"fit"`` (default): the largest word of each input and
+            code is near full scale, at the scale (one of ``mu_fit_candidates``) that puts all
+            words closest to integers; ``"max"``: the largest word is exactly full scale;
             ``"none"``: the words are the memberships themselves, as in the paper.
+        mu_fit_candidates: number of full-scale values ``"fit"`` tries per input and code.
         prod_bits: width of every rule-product stage output ``p_2..p_n`` (int for all stages,
             or a tuple with one width per stage). ``None``: the DSP A port (``dsp_a_bits - 1``).
         prod_shifts: right shifts of the product stages (tuple, one per stage). ``None``:
@@ -62,7 +65,8 @@ class SpecOptions:
     input_bits: int = 8
     mu_bits: int | None = None
     mu_frac: int | None = None
-    mu_normalize: str = "max"
+    mu_normalize: str = "fit"
+    mu_fit_candidates: int = 1024
     prod_bits: int | tuple[int, ...] | None = None
     prod_shifts: tuple[int, ...] | None = None
     c_bits: int = 18
@@ -78,6 +82,7 @@ class SpecOptions:
         if self.mu_normalize not in MU_NORMALIZE:
             raise SpecError(f"option mu_normalize={self.mu_normalize!r}: expected one of {list(MU_NORMALIZE)}")
         _int_range("input_bits", self.input_bits, 1, 16)
+        _int_range("mu_fit_candidates", self.mu_fit_candidates, 1, 1 << 20)
         _int_range("dsp_a_bits", self.dsp_a_bits, 2, 64)
         _int_range("dsp_b_bits", self.dsp_b_bits, 2, 64)
         _int_range("c_bits", self.c_bits, 2, 64)

@@ -73,7 +73,8 @@ def choose_mu_format(options: SpecOptions) -> FixFormat:
     return FixFormat(0, bits - frac, frac)
 
 
-def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize: str = "max") -> np.ndarray:
+def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize: str = "fit",
+              fit_candidates: int = 1024) -> np.ndarray:
     """``(n, m, 2**Wx)`` int64 ROM words of the MFs of *params* at ``x_q = q / (2**Wx - 1)``.
 
     ``normalize="none"``: ``T_ij[q] = clamp(round_half_up(mu_ij(x_q) * 2**F_mu), 0, max_int)``.
@@ -81,6 +82,11 @@ def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize
     (0 where every MF of the input is 0): the largest word of every input and code is full
     scale. A common factor per input and code cancels in ``y = N / D``, so the output is the
     same function, but small memberships keep their relative precision and ``D`` stays large.
+    ``normalize="fit"``: as ``"max"``, but the full-scale value ``s`` of each input and code is
+    the integer among ``max_int, max_int - 1, ..., max_int - fit_candidates + 1`` whose words
+    ``rel * s`` lie closest to integers (least sum of squared rounding residuals, ties to the
+    largest ``s``): the ratios between the words, which are all that ``y`` depends on, are
+    then represented far more exactly than by rounding at one fixed scale.
     """
     x = code_values(input_bits)
     with np.errstate(over="ignore"):  # |z|**(2b) overflowing to inf is mu = 0
@@ -90,11 +96,33 @@ def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.where(mx > 0, mu / np.where(mx > 0, mx, 1.0), 0.0)
         t = np.clip(round_half_up(rel * float(mu_fmt.max_int)), 0, mu_fmt.max_int)
+    elif normalize == "fit":
+        mx = mu.max(axis=2, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.where(mx > 0, mu / np.where(mx > 0, mx, 1.0), 0.0)
+        t = np.empty(rel.shape, dtype=np.int64)
+        for i in range(rel.shape[1]):
+            scale = _best_scales(rel[:, i, :], mu_fmt.max_int, fit_candidates)  # (Q,)
+            t[:, i, :] = round_half_up(rel[:, i, :] * scale[:, None])
+        t = np.clip(t, 0, mu_fmt.max_int)
     elif normalize == "none":
         t = np.clip(round_half_up(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
     else:
-        raise SpecError(f"option mu_normalize={normalize!r}: expected 'max' or 'none'")
+        raise SpecError(f"option mu_normalize={normalize!r}: expected 'fit', 'max' or 'none'")
     return np.ascontiguousarray(t.transpose(1, 2, 0))
+
+
+def _best_scales(rel: np.ndarray, max_int: int, n_candidates: int) -> np.ndarray:
+    """Per row of *rel* ``(Q, m)`` (largest entry 1), the integer scale ``s <= max_int`` among
+    the top *n_candidates* whose words ``rel * s`` are closest to integers (least sum of
+    squared rounding residuals; ties to the largest ``s``)."""
+    n_cand = max(1, min(n_candidates, (max_int + 1) // 2))
+    cand = (max_int - np.arange(n_cand)).astype(np.float64)  # descending
+    cost = np.zeros((rel.shape[0], n_cand))
+    for j in range(rel.shape[1]):  # fixed summation order: byte-stable on every machine
+        v = rel[:, j, None] * cand[None, :]
+        cost += (v - np.floor(v + 0.5)) ** 2
+    return cand[np.argmin(cost, axis=1)]
 
 
 # ---- consequents ---------------------------------------------------------------------------

@@ -78,14 +78,15 @@ def test_range_analysis_never_overflows(cores, factor):
     assert np.abs(y).max() <= cmax * (1 + 1e-6)
 
 
-def test_mu_normalize_none_also_safe(cores):
-    spec = build_spec(cores, LO, HI, SpecOptions(mu_normalize="none"))
-    assert spec.mu_normalize == "none"
+@pytest.mark.parametrize("norm", ["max", "none"])
+def test_other_mu_normalizations_also_safe(cores, norm):
+    spec = build_spec(cores, LO, HI, SpecOptions(mu_normalize=norm))
+    assert spec.mu_normalize == norm
     ref.accelerator(spec, corner_and_random_codes(spec), check=True)
 
 
 def test_d_min_bound_is_a_lower_bound(cores):
-    for norm in ("max", "none"):
+    for norm in ("fit", "max", "none"):
         spec = build_spec(cores, LO, HI, SpecOptions(mu_normalize=norm))
         codes = corner_and_random_codes(spec, n_random=20000)
         d = np.stack([ref.anfis_core(spec, k, codes).d for k in range(spec.n_cores)])
@@ -204,6 +205,14 @@ def test_mu_tables_rounding_rule(cores):
     assert np.array_equal(t, expect)
     tn = ra.mu_tables(cores[0], 8, fmt, "max")
     assert np.all(tn.max(axis=1) == fmt.max_int)  # one full-scale word per input and code
+    tf = ra.mu_tables(cores[0], 8, fmt, "fit", 64)
+    top = tf.max(axis=1)  # (n, Q): the chosen scale of each input and code
+    assert np.all((top <= fmt.max_int) & (top > fmt.max_int - 64))
+    rel = mu / mu.max(axis=2, keepdims=True)  # (Q, n, m)
+    assert np.array_equal(tf, np.floor(rel * top.T[:, :, None] + 0.5).astype(np.int64).transpose(1, 2, 0))
+    # the fitted scale rounds at least as well as full scale
+    res = lambda t, s: (np.abs(rel * s[:, :, None] - t.transpose(2, 0, 1))**2).sum()
+    assert res(tf, top.T.astype(float)) <= res(tn, np.full(top.T.shape, float(fmt.max_int)))
 
 
 def test_save_and_load(spec, tmp_path):
