@@ -141,10 +141,13 @@ def stability_ari(table: FeatureTable, seeds: Iterable[int] = range(10), n_clust
 
 def format_clustering(c: Clustering, ari: float | None = None) -> str:
     """Per-cluster count, mean and sd of the raw features as aligned text lines."""
-    lines = [f"{'cluster':>7} {'count':>5}  " + "  ".join(f"{n + ' mean+-sd':>22}" for n in FEATURE_NAMES)]
+    cells = [[f"{c.mean_raw[k, j]:.3f} +- {c.sd_raw[k, j]:.3f}" for j in range(len(FEATURE_NAMES))]
+             for k in range(c.n_clusters)]
+    heads = [f"{n} mean +- sd" for n in FEATURE_NAMES]
+    widths = [max(len(h), *(len(r[j]) for r in cells)) for j, h in enumerate(heads)]
+    lines = ["cluster  count  " + "  ".join(h.rjust(w) for h, w in zip(heads, widths))]
     for k in range(c.n_clusters):
-        vals = "  ".join(f"{c.mean_raw[k, j]:>11.3f} +- {c.sd_raw[k, j]:<7.3f}" for j in range(len(FEATURE_NAMES)))
-        lines.append(f"{k + 1:>7} {int(c.count[k]):>5}  {vals}")
+        lines.append(f"{k + 1:>7}  {int(c.count[k]):>5}  " + "  ".join(v.rjust(w) for v, w in zip(cells[k], widths)))
     if ari is not None:
         lines.append(f"stability: minimum adjusted Rand index across seeds = {ari:.3f}")
     return "\n".join(lines)
