@@ -126,6 +126,10 @@ def _best_scales(rel: np.ndarray, max_int: int, n_candidates: int) -> np.ndarray
 
 
 # ---- consequents ---------------------------------------------------------------------------
+#: Fewest integer bits of ``c_fmt`` (negative: all consequents well below 1 gain fraction bits).
+C_MIN_INT_BITS: int = -8
+
+
 def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
     """Signed ``c_bits`` format with the fewest integer bits that hold every rounded ``c``."""
     bits = options.c_bits
@@ -137,7 +141,11 @@ def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
     def fits(i: int) -> bool:
         return int(round_half_away(np.array(max_abs_c * 2.0 ** (bits - 1 - i)))) <= top
 
-    safe = next(i for i in range(-8, 1100) if fits(i))
+    # the fewest integer bits: start just below log2(max|c|) and step up until the rounded
+    # largest consequent fits (rounding can carry into the next power of two)
+    safe = C_MIN_INT_BITS if max_abs_c == 0 else max(C_MIN_INT_BITS, math.frexp(max_abs_c)[1] - 1)
+    while not fits(safe):
+        safe += 1
     if options.c_int_bits is None:
         return FixFormat(1, safe, bits - 1 - safe)
     if options.c_int_bits < safe:
@@ -204,6 +212,9 @@ def plan_products(table_max: np.ndarray, mu_fmt: FixFormat, options: SpecOptions
     for k in range(1, n):
         raw = [[p_max[c][r] * tmax[c][k][idx[r, k]] for r in range(m**n)] for c in range(K)]
         raw_max = max(max(row) for row in raw)
+        if raw_max.bit_length() > INT64_BITS:
+            raise SpecError(f"product stage p{k + 1} needs {raw_max.bit_length()} bits before its shift "
+                            f"(> {INT64_BITS}); reduce mu_bits or prod_bits")
         min_shift = max(0, raw_max.bit_length() - widths[k - 1])
         if options.prod_shifts is None:
             s = min_shift
