@@ -234,6 +234,52 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
     )
 
 
+def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 1 << 20, *, seed: int = 0,
+                 chunk: int = 1 << 16, progress: ProgressFn = silent) -> FidelityReport:
+    """:func:`sweep` on *n_codes* uniformly random code vectors (for ``n * Wx > 24``).
+
+    The corner codes (every input 0 or ``2**Wx - 1``) are always included; the rest is drawn
+    with ``numpy.random.default_rng(seed)``, so the report is reproducible. Uses
+    :func:`dsgen.reference.accelerator` directly.
+    """
+    from dsgen.reference import accelerator, y_to_float  # local: the sweep above needs only the divider
+
+    _check_cores(spec, cores)
+    n, K = spec.n_inputs, spec.n_cores
+    if n_codes < 1:
+        raise SpecError(f"n_codes must be >= 1, got {n_codes}")
+    corners = np.array(list(itertools.product((0, spec.code_max), repeat=n)), dtype=np.int64)
+    rng = np.random.default_rng(seed)
+    codes_all = np.concatenate([corners, rng.integers(0, spec.code_max + 1, (max(0, n_codes - len(corners)), n))])
+    max_err = np.zeros(K)
+    worst: list[tuple[int, ...]] = [tuple(int(v) for v in codes_all[0])] * K
+    sum_err, mismatches, dz_count = 0.0, 0, 0
+    for start in range(0, len(codes_all), chunk):
+        codes = codes_all[start:start + chunk]
+        tr = accelerator(spec, codes, check=False)
+        xq = codes / float(spec.code_max)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            y_flt = np.stack([p.evaluate(xq) for p in cores], axis=1)
+        y_flt = np.where(np.isfinite(y_flt), y_flt, 0.0)
+        err = np.abs(y_to_float(spec, tr.y) - y_flt)
+        for k in range(K):
+            j = int(np.argmax(err[:, k]))
+            if err[j, k] > max_err[k]:
+                max_err[k] = err[j, k]
+                worst[k] = tuple(int(v) for v in codes[j])
+        sum_err += float(err.sum())
+        mismatches += int(np.count_nonzero(tr.cls != _argmax_rows(y_flt.T) + 1))
+        dz_count += int(tr.dz.sum())
+        progress(f"fidelity sample: {min(start + chunk, len(codes_all))}/{len(codes_all)} codes")
+    total = len(codes_all)
+    kw = int(np.argmax(max_err))
+    return FidelityReport(n_codes=total, max_abs_error_vs_float=float(max_err[kw]), worst_code=worst[kw],
+                          worst_core=kw, per_core_max_abs_error=tuple(float(v) for v in max_err),
+                          mean_abs_error_vs_float=sum_err / (total * K),
+                          class_agreement_vs_float=1.0 - mismatches / total, class_mismatches=mismatches,
+                          dz_count=dz_count)
+
+
 def trained_like_cores(*, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, seed: int = 0,
                        n_points: int = 600, ridge: float = 1e-6) -> tuple[AnfisParams, ...]:
     """A reproducible stand-in for a trained model (for tests and benchmarks without a model file).

@@ -77,3 +77,23 @@ def test_full_sweep_meets_targets_on_trained_like_default():
     wc = np.array([rep.worst_code])
     y = ref.y_to_float(spec, ref.accelerator(spec, wc).y[0, rep.worst_core])
     assert abs(y - cores[rep.worst_core].evaluate(wc / 255.0)[0]) == pytest.approx(rep.max_abs_error_vs_float)
+
+
+def test_sample_sweep_matches_exhaustive_on_all_codes():
+    from dsgen.fidelity import sample_sweep
+    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=4)
+    spec = build_spec(cores, [0.0] * 2, [1.0] * 2, SpecOptions(input_bits=6))
+    full = sweep(spec, cores)
+    samp = sample_sweep(spec, cores, 4000, seed=1, chunk=1000)
+    assert samp.n_codes == 4000 and samp.max_abs_error_vs_float <= full.max_abs_error_vs_float + 1e-15
+    assert samp.meets()
+    again = sample_sweep(spec, cores, 4000, seed=1, chunk=1000)
+    assert again == samp  # reproducible
+
+
+def test_sample_sweep_on_32_bit_input_space():
+    from dsgen.fidelity import sample_sweep
+    cores = trained_like_cores(n_inputs=4, n_mfs=3, n_cores=3, seed=6)
+    spec = build_spec(cores, [0.0] * 4, [1.0] * 4)
+    rep = sample_sweep(spec, cores, 20000)
+    assert rep.meets(), rep.summary()
