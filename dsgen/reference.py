@@ -135,6 +135,8 @@ def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
 def _divider_finish(spec: DesignSpec, q: np.ndarray, dz, neg, ovf) -> tuple[np.ndarray, np.ndarray]:
     y_fmt = spec.y_fmt
     y = np.where(neg, -q, q)
+    if spec.div_quotient_bits >= y_fmt.width - 1:  # a Q-bit quotient can exceed y_fmt: saturate
+        y = np.clip(y, y_fmt.min_int, y_fmt.max_int)
     if ovf.any():
         y = np.where(ovf, np.where(neg, y_fmt.min_int, y_fmt.max_int), y)
     if dz.any():
