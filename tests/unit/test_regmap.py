@@ -97,3 +97,22 @@ def test_spec_regmap_carries_hash_and_version():
     assert spec.regmap["SPEC_HASH"].reset == spec.spec_hash32
     assert spec.regmap["VERSION"].reset == pack_version(__version__)
     assert spec.regmap["LATENCY"].reset == spec.latency_cycles
+
+
+@pytest.mark.gcc
+def test_c_header_compiles_and_agrees(tmp_path):
+    import shutil
+    import subprocess
+    if shutil.which("gcc") is None:
+        pytest.fail("gcc is required for this test (marker gcc)")
+    spec = build_spec(trained_like_cores(), [0] * 3, [1] * 3)
+    from dsgen.emit.banner import banner
+    (tmp_path / "dsgen_hw.h").write_text(spec.regmap.render_c_header("DSGEN", banner=banner(spec, "/*")))
+    checks = []
+    for name, value, _ in spec.regmap.c_macros("DSGEN"):
+        checks.append(f"_Static_assert({name} == {int(value.rstrip('u'), 0)}u, \"{name}\");")
+    (tmp_path / "t.c").write_text('#include "dsgen_hw.h"\n' + "\n".join(checks) + "\nint main(void){return 0;}\n")
+    out = subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "t.c"],
+                         cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "DSGEN_SPEC_HASH_VALUE" in (tmp_path / "dsgen_hw.h").read_text()
