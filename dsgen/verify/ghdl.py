@@ -100,17 +100,28 @@ def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float | None) -> sub
     return proc
 
 
-def _first_error(text: str) -> str:
+_DIAG = re.compile(r":\d+:\d+:")
+
+
+def _first_error(text: str, limit: int = 3) -> str:
+    """The first few error lines of GHDL's output (file:line:col: message), else its last line."""
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    diags = [ln for ln in lines if _DIAG.search(ln) and "warning" not in ln.lower()
+             and ("error" in ln.lower() or "failure" in ln.lower() or not ln.lower().startswith("/"))]
+    diags = [ln for ln in diags if "(assertion warning)" not in ln and "(report note)" not in ln]
+    if diags:
+        return " | ".join(diags[:limit])
     for ln in lines:
         if "error" in ln.lower() or "failure" in ln.lower():
             return ln
-    return lines[0] if lines else "(no output)"
+    return lines[-1] if lines else "(no output)"
 
 
 def analyse(ghdl: Ghdl, sources: Sequence[Path], work_dir: Path, *, timeout: float | None = 300) -> None:
     """``ghdl -a --std=08`` every source, in order, into *work_dir*."""
     work_dir.mkdir(parents=True, exist_ok=True)
+    for stale in work_dir.glob("work-obj*.cf"):  # a fresh library: no unit from an older run
+        stale.unlink()
     cmd = [ghdl.exe, "-a", STD_FLAG, f"--workdir={work_dir}", *[str(Path(s).resolve()) for s in sources]]
     proc = _run(cmd, work_dir, "analysis", timeout)
     if proc.returncode != 0:
