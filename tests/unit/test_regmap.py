@@ -108,7 +108,11 @@ def test_c_header_compiles_and_agrees(tmp_path):
     spec = build_spec(trained_like_cores(), [0] * 3, [1] * 3)
     from dsgen.emit.banner import banner
     (tmp_path / "dsgen_hw.h").write_text(spec.regmap.render_c_header("DSGEN", banner=banner(spec, "/*")))
-    checks = []
+    checks = [f"_Static_assert(DSGEN_{name}_OFFSET == {off}u, \"{name}\");" for name, off in EXPECTED_OFFSETS.items()]
+    checks += ["_Static_assert(DSGEN_ID_VALUE == 0x4453474Eu, \"id\");",
+               f"_Static_assert(DSGEN_SPEC_HASH_VALUE == {spec.spec_hash32}u, \"hash\");",
+               f"_Static_assert(DSGEN_LATENCY_VALUE == {spec.latency_cycles}u, \"latency\");",
+               "_Static_assert((DSGEN_CONFIG_VALUE & DSGEN_CONFIG_N_CORES_MASK) >> DSGEN_CONFIG_N_CORES_SHIFT == 3u, \"K\");"]
     for name, value, _ in spec.regmap.c_macros("DSGEN"):
         checks.append(f"_Static_assert({name} == {int(value.rstrip('u'), 0)}u, \"{name}\");")
     (tmp_path / "t.c").write_text('#include "dsgen_hw.h"\n' + "\n".join(checks) + "\nint main(void){return 0;}\n")
