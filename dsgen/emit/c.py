@@ -50,6 +50,7 @@ class CFile:
     template: str | None
     path: str
     comment: str = "/*"
+    app: bool = False  # part of the application (needs the model), not of the accelerator
 
 
 FILES: tuple[CFile, ...] = (
@@ -64,30 +65,30 @@ FILES: tuple[CFile, ...] = (
     CFile("src_drv.c.j2", f"src/{LOWER}.c"),
     CFile("src_drv_g.c.j2", f"src/{LOWER}_g.c"),
     CFile("src_drv_sinit.c.j2", f"src/{LOWER}_sinit.c"),
-    CFile("src_params.h.j2", f"src/{LOWER}_params.h"),
-    CFile("src_params.c.j2", f"src/{LOWER}_params.c"),
-    CFile("src_hal.h.j2", f"src/{LOWER}_hal.h"),
-    CFile("src_features.h.j2", f"src/{LOWER}_features.h"),
-    CFile("src_features.c.j2", f"src/{LOWER}_features.c"),
-    CFile("src_planes.h.j2", f"src/{LOWER}_planes.h"),
-    CFile("src_planes.c.j2", f"src/{LOWER}_planes.c"),
-    CFile("src_app.h.j2", f"src/{LOWER}_app.h"),
-    CFile("src_app.c.j2", f"src/{LOWER}_app.c"),
-    CFile("target_main.c.j2", "target/main.c"),
-    CFile("target_hal_mailbox.c.j2", "target/hal_mailbox.c"),
-    CFile("target_startup.S.j2", "target/startup.S"),
-    CFile("target_link.ld.j2", "target/link.ld"),
+    CFile("src_params.h.j2", f"src/{LOWER}_params.h", app=True),
+    CFile("src_params.c.j2", f"src/{LOWER}_params.c", app=True),
+    CFile("src_hal.h.j2", f"src/{LOWER}_hal.h", app=True),
+    CFile("src_features.h.j2", f"src/{LOWER}_features.h", app=True),
+    CFile("src_features.c.j2", f"src/{LOWER}_features.c", app=True),
+    CFile("src_planes.h.j2", f"src/{LOWER}_planes.h", app=True),
+    CFile("src_planes.c.j2", f"src/{LOWER}_planes.c", app=True),
+    CFile("src_app.h.j2", f"src/{LOWER}_app.h", app=True),
+    CFile("src_app.c.j2", f"src/{LOWER}_app.c", app=True),
+    CFile("target_main.c.j2", "target/main.c", app=True),
+    CFile("target_hal_mailbox.c.j2", "target/hal_mailbox.c", app=True),
+    CFile("target_startup.S.j2", "target/startup.S", app=True),
+    CFile("target_link.ld.j2", "target/link.ld", app=True),
     CFile("host_xil_io.h.j2", "host/xil_io.h"),
     CFile("host_accel_model.h.j2", "host/accel_model.h"),
     CFile("host_accel_model.c.j2", "host/accel_model.c"),
     CFile("host_mock_axi.h.j2", "host/mock_axi.h"),
     CFile("host_mock_axi.c.j2", "host/mock_axi.c"),
-    CFile("host_mock_hal.h.j2", "host/mock_hal.h"),
-    CFile("host_mock_hal.c.j2", "host/mock_hal.c"),
-    CFile("host_main.c.j2", "host/main.c"),
+    CFile("host_mock_hal.h.j2", "host/mock_hal.h", app=True),
+    CFile("host_mock_hal.c.j2", "host/mock_hal.c", app=True),
+    CFile("host_main.c.j2", "host/main.c", app=True),
     CFile("host_sweep.c.j2", "host/sweep.c"),
     CFile("host_vectors.c.j2", "host/vectors.c"),
-    CFile("host_bench.c.j2", "host/bench.c"),
+    CFile("host_bench.c.j2", "host/bench.c", app=True),
 )
 
 #: The board application's sources (driver, features, planes, main loop).
@@ -97,14 +98,18 @@ DRIVER_SOURCES: tuple[str, ...] = APP_SOURCES[:3]
 TARGET_SOURCES: tuple[str, ...] = ("target/startup.S", "target/main.c", "target/hal_mailbox.c")
 MOCK_SOURCES: tuple[str, ...] = ("host/mock_axi.c", "host/accel_model.c")
 
-#: Host programs: name -> sources.
-HOST_PROGRAMS: dict[str, tuple[str, ...]] = {
-    f"{LOWER}_host": APP_SOURCES + MOCK_SOURCES + ("host/mock_hal.c", "host/main.c"),
+#: Host programs of the accelerator (always emitted): name -> sources.
+ACCEL_PROGRAMS: dict[str, tuple[str, ...]] = {
     f"{LOWER}_vectors": DRIVER_SOURCES + MOCK_SOURCES + ("host/vectors.c",),
     f"{LOWER}_sweep": ("host/accel_model.c", "host/sweep.c"),
+}
+#: Host programs of the application (emitted with a model).
+APP_PROGRAMS: dict[str, tuple[str, ...]] = {
+    f"{LOWER}_host": APP_SOURCES + MOCK_SOURCES + ("host/mock_hal.c", "host/main.c"),
     f"{LOWER}_bench": DRIVER_SOURCES + (f"src/{LOWER}_params.c", f"src/{LOWER}_features.c") + MOCK_SOURCES
     + ("host/bench.c",),
 }
+HOST_PROGRAMS: dict[str, tuple[str, ...]] = {**ACCEL_PROGRAMS, **APP_PROGRAMS}
 #: The bare-metal image, relative to the folder, after ``make target``.
 TARGET_ELF: str = f"build/target/{LOWER}_app.elf"
 
@@ -116,15 +121,22 @@ def host_program(c_dir: str | os.PathLike[str], name: str) -> Path:
     return Path(c_dir) / "build" / "host" / name
 
 
-def render_c(spec: DesignSpec, model: TrainedModel, options: CAppOptions = CAppOptions()) -> dict[str, str]:
-    """``{relative path: text}`` of every generated file (without the manifest)."""
+def render_c(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()) -> dict[str, str]:
+    """``{relative path: text}`` of every generated file (without the manifest).
+
+    With *model* ``None``: only the accelerator part (driver, BSP stand-ins, mock AXI layer,
+    bit-exact model, sweep and vector programs), for specs of any shape.
+    """
     decls = c_declarations(spec, model, options)
     decls["flags"] = {"warn": WARN_FLAGS, "host": HOST_FLAGS, "arm": ARM_FLAGS, "arm_ld": ARM_LD_FLAGS}
     decls["files"] = {"app": APP_SOURCES, "target": TARGET_SOURCES, "host_common": MOCK_SOURCES}
-    decls["programs"] = [{"name": k, "sources": v} for k, v in HOST_PROGRAMS.items()]
+    programs = HOST_PROGRAMS if model is not None else ACCEL_PROGRAMS
+    decls["programs"] = [{"name": k, "sources": v} for k, v in programs.items()]
     env = environment("c")
     out: dict[str, str] = {}
     for f in FILES:
+        if f.app and model is None:
+            continue
         text_banner = banner(spec, f.comment).rstrip("\n")
         if f.template is None:
             out[f.path] = spec.regmap.render_c_header(PREFIX, guard=f"{PREFIX}_HW_H", banner=text_banner + "\n")
@@ -134,9 +146,11 @@ def render_c(spec: DesignSpec, model: TrainedModel, options: CAppOptions = CAppO
     return out
 
 
-def emit_c(spec: DesignSpec, model: TrainedModel, out_dir: str | os.PathLike[str], *,
+def emit_c(spec: DesignSpec, model: TrainedModel | None, out_dir: str | os.PathLike[str], *,
            options: CAppOptions = CAppOptions(), progress: ProgressFn = silent) -> list[Path]:
     """Write the C application for *spec* and *model* into *out_dir*; return the written paths.
+
+    *model* ``None`` writes only the accelerator part (see :func:`render_c`).
 
     Raises:
         SpecError: the spec does not fit the 64-bit C model.

@@ -217,8 +217,11 @@ def check_model_matches_spec(spec: DesignSpec, model: TrainedModel) -> None:
                          f"{tuple(model.feature_names)}")
 
 
-def c_declarations(spec: DesignSpec, model: TrainedModel, options: CAppOptions = CAppOptions()) -> dict[str, Any]:
-    """Everything the C templates render: names, literals, tables, file lists.
+def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()) -> dict[str, Any]:
+    """Everything the C templates render: names, literals, tables.
+
+    With *model* ``None`` only the accelerator's declarations (driver, bit-exact model, mock):
+    for a spec whose inputs are not the application's three features.
 
     Raises:
         SpecError: a spec the 64-bit C model cannot hold.
@@ -226,34 +229,19 @@ def c_declarations(spec: DesignSpec, model: TrainedModel, options: CAppOptions =
             detector cannot implement.
     """
     check_spec_for_c(spec)
-    check_model_matches_spec(spec, model)
-    premises = premises_of(model)
-    if abs(premises.thw_star_s - model.thw_star_s) > 0.0:
-        raise DsgenError(f"model features.thw_star_s = {model.thw_star_s} differs from its premises' "
-                         f"thw_star_s = {premises.thw_star_s}")
     rm = spec.regmap
     n, K = spec.n_inputs, spec.n_cores
-    planes = []
-    for k, pl in enumerate(model.planes):
-        p0, p1, p2 = (c_double(v, f"planes[{k}].coefficients") for v in pl["coefficients"])
-        planes.append({"p0": p0, "p_thw": p1, "p_tith": p2,
-                       "min_thw_s": c_double(pl["min_thw_s"], f"planes[{k}].min_thw_s")})
-    columns = log_columns(n, K)
-    docs = {"thw_rms": "THW_RMS (s)", "teth": "TETH (s)", "tith": "TITH (s^2)"}
     mf = spec.mf_rom_array()
     board = options.board
-    sample_rate = 1.0 / premises.sample_period_s
     total_bits = n * spec.input_bits
-    return {
-        "prefix": PREFIX, "design": DESIGN, "lower": LOWER,
+    decls: dict[str, Any] = {
+        "prefix": PREFIX, "design": DESIGN, "lower": LOWER, "with_app": model is not None,
         "n_inputs": n, "n_mfs": spec.n_mfs, "n_rules": spec.n_rules, "n_cores": K,
         "n_codes": 1 << spec.input_bits, "input_bits": spec.input_bits, "code_max": spec.code_max,
-        "code_max_literal": c_double(float(spec.code_max)), "half_literal": c_double(0.5),
         "mu_fmt": str(spec.mu_fmt), "c_fmt": str(spec.c_fmt), "n_fmt": str(spec.n_fmt),
         "d_fmt": str(spec.d_fmt), "y_fmt": str(spec.y_fmt),
         "y_max": str(spec.y_fmt.max_int),
         "y_min": f"({spec.y_fmt.min_int + 1} - 1)",
-        "prod_shifts": [f"{s}U" for s in spec.prod_shifts],
         **_divider_decls(spec),
         "mf_rom": [[[", ".join(f"{int(v)}U" for v in mf[k, i, :, q]) for q in range(1 << spec.input_bits)]
                     for i in range(n)] for k in range(K)],
@@ -265,16 +253,6 @@ def c_declarations(spec: DesignSpec, model: TrainedModel, options: CAppOptions =
         "output_offsets": [f"{PREFIX}_OUTPUT_{k}_OFFSET" for k in range(K)],
         "poll_limit": options.poll_limit or POLL_LIMIT_PER_LATENCY_CYCLE * spec.latency_cycles,
         "mock_cycles_per_access": options.mock_cycles_per_access,
-        "learning_segments": options.learning_segments,
-        "features": [{"name": f, "index": i, "doc": docs.get(f, f)} for i, f in enumerate(FEATURE_NAMES)],
-        "premises": _premise_decls(premises),
-        "norm_lo": [c_double(v, "norm_lo") for v in spec.norm_lo],
-        "norm_hi": [c_double(v, "norm_hi") for v in spec.norm_hi],
-        "planes": planes,
-        "sample_rate_hz": f"{sample_rate:g}",
-        "trip_columns": list(CANONICAL_COLUMNS),
-        "log_header": ",".join(c.name for c in columns),
-        "log_c": _log_c(columns),
         "xstatus": XSTATUS,
         "digest": DIGEST.c(), "total_bits": total_bits, "default_block_bits": min(SWEEP_BLOCK_BITS, total_bits),
         "board": {"base_address": f"0x{board.base_address:08X}U",
@@ -283,3 +261,31 @@ def c_declarations(spec: DesignSpec, model: TrainedModel, options: CAppOptions =
                   "ddr_origin": f"0x{board.ddr_origin:08X}", "ddr_length": f"0x{board.ddr_length:08X}",
                   "stack_bytes": f"0x{board.stack_bytes:X}"},
     }
+    if model is None:
+        return decls
+    check_model_matches_spec(spec, model)
+    premises = premises_of(model)
+    if premises.thw_star_s != model.thw_star_s:
+        raise DsgenError(f"model features.thw_star_s = {model.thw_star_s} differs from its premises' "
+                         f"thw_star_s = {premises.thw_star_s}")
+    planes = []
+    for k, pl in enumerate(model.planes):
+        p0, p1, p2 = (c_double(v, f"planes[{k}].coefficients") for v in pl["coefficients"])
+        planes.append({"p0": p0, "p_thw": p1, "p_tith": p2,
+                       "min_thw_s": c_double(pl["min_thw_s"], f"planes[{k}].min_thw_s")})
+    columns = log_columns(n, K)
+    docs = {"thw_rms": "THW_RMS (s)", "teth": "TETH (s)", "tith": "TITH (s^2)"}
+    decls.update({
+        "code_max_literal": c_double(float(spec.code_max)), "half_literal": c_double(0.5),
+        "learning_segments": options.learning_segments,
+        "features": [{"name": f, "index": i, "doc": docs.get(f, f)} for i, f in enumerate(FEATURE_NAMES)],
+        "premises": _premise_decls(premises),
+        "norm_lo": [c_double(v, "norm_lo") for v in spec.norm_lo],
+        "norm_hi": [c_double(v, "norm_hi") for v in spec.norm_hi],
+        "planes": planes,
+        "sample_rate_hz": f"{1.0 / premises.sample_period_s:g}",
+        "trip_columns": list(CANONICAL_COLUMNS),
+        "log_header": ",".join(c.name for c in columns),
+        "log_c": _log_c(columns),
+    })
+    return decls
