@@ -184,8 +184,13 @@ class DesignSpec:
             raise SpecError("norm_lo and norm_hi need one value per input")
         if self.latency_cycles != self.latency.total:
             raise SpecError("latency_cycles must equal latency.total")
-        if self.spec_hash and self.spec_hash != self.compute_hash():
-            raise SpecError("spec_hash does not match the spec's content (edited or corrupted spec)")
+        if not self.mu_fmt.fits(self.mf_rom_array()) or not self.c_fmt.fits(self.c_rom_array()):
+            raise SpecError("a ROM word does not fit its format (mu_fmt / c_fmt)")
+        if self.spec_hash:
+            if self.spec_hash != self.compute_hash():
+                raise SpecError("spec_hash does not match the spec's content (edited or corrupted spec)")
+            if self.regmap["SPEC_HASH"].reset != self.spec_hash32:
+                raise SpecError("the SPEC_HASH register does not hold spec_hash32")
 
     # ---- derived values -------------------------------------------------------------------
     @property
