@@ -280,6 +280,14 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
                           dz_count=dz_count)
 
 
+def fidelity(spec: DesignSpec, cores: Sequence[AnfisParams], *, n_samples: int = 1 << 20, seed: int = 0,
+             progress: ProgressFn = silent) -> FidelityReport:
+    """:func:`sweep` when ``n * Wx <= 24`` (every code), else :func:`sample_sweep` (*n_samples* codes)."""
+    if spec.n_inputs * spec.input_bits <= MAX_SWEEP_BITS:
+        return sweep(spec, cores, progress=progress)
+    return sample_sweep(spec, cores, n_samples, seed=seed, progress=progress)
+
+
 def trained_like_cores(*, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, seed: int = 0,
                        n_points: int = 600, ridge: float = 1e-6) -> tuple[AnfisParams, ...]:
     """A reproducible stand-in for a trained model (for tests and benchmarks without a model file).

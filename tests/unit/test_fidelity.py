@@ -97,3 +97,13 @@ def test_sample_sweep_on_32_bit_input_space():
     spec = build_spec(cores, [0.0] * 4, [1.0] * 4)
     rep = sample_sweep(spec, cores, 20000)
     assert rep.meets(), rep.summary()
+
+
+def test_fidelity_picks_exhaustive_or_sample():
+    from dsgen.fidelity import fidelity
+    cores = trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2, seed=8)
+    spec = build_spec(cores, [0.0] * 2, [1.0] * 2, SpecOptions(input_bits=5))
+    assert fidelity(spec, cores) == sweep(spec, cores)
+    cores4 = trained_like_cores(n_inputs=4, n_mfs=2, n_cores=2, seed=8)
+    spec4 = build_spec(cores4, [0.0] * 4, [1.0] * 4, SpecOptions(input_bits=7))
+    assert fidelity(spec4, cores4, n_samples=3000).n_codes == 3000
