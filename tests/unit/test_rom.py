@@ -4,7 +4,6 @@ import re
 import subprocess
 import shutil
 
-import numpy as np
 import pytest
 
 from dsgen.emit import banner as banner_mod
