@@ -85,10 +85,10 @@ def test_write_and_manifest_byte_stable(spec, tmp_path):
     assert manifest_mod.check_manifest(a) == []
     (a / rom.c_rom_filename(0)).write_text("0" * spec.c_fmt.width + "\n")
     assert manifest_mod.check_manifest(a) == [rom.c_rom_filename(0)]
-    if shutil.which("sha256sum"):
-        ok = subprocess.run(["sha256sum", "-c", "--quiet", manifest_mod.MANIFEST_NAME], cwd=b,
-                            capture_output=True, text=True)
-        assert ok.returncode == 0, ok.stdout + ok.stderr
+    assert shutil.which("sha256sum"), "coreutils sha256sum is needed to check the manifest format"
+    ok = subprocess.run(["sha256sum", "-c", "--quiet", manifest_mod.MANIFEST_NAME], cwd=b,
+                        capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stderr == "", ok.stdout + ok.stderr
 
 
 def test_manifest_refuses_outside_files(spec, tmp_path):
