@@ -181,12 +181,6 @@ def apply_guards(a: jax.Array, b: jax.Array, min_width: float | jax.Array,
     return a, jnp.maximum(b, min_slope)
 
 
-def _sq_error(a: jax.Array, b: jax.Array, e: jax.Array, c: jax.Array, x: jax.Array,
-              t: jax.Array) -> jax.Array:
-    r = jf.evaluate(a, b, e, c, x) - t
-    return jnp.sum(r * r)
-
-
 def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
            hp: _Hyper) -> tuple[_Carry, tuple[jax.Array, jax.Array, jax.Array]]:
     """One hybrid-learning epoch of ONE network (vmapped over the K networks)."""
@@ -195,7 +189,7 @@ def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
     active = (~carry.done) & (epoch < hp.n_epochs)
 
     # forward pass: LSE consequents, errors
-    wn = jf.normalized_firing(a, b, e, x)
+    wn, premise_grad = jf.normalized_firing_and_grad(a, b, e, x)
     c = solve_consequents(wn, t, hp.lse_rcond)
     res = wn @ c - t
     trn = jnp.sqrt(jnp.mean(res * res))
@@ -207,7 +201,7 @@ def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
     goal = trn <= hp.error_goal
 
     # backward pass: normalized gradient step on the premises
-    ga, gb, ge = jax.grad(_sq_error, argnums=(0, 1, 2))(a, b, e, c, x, t)
+    ga, gb, ge = premise_grad(c, t)
     gnorm = jnp.sqrt(jnp.sum(ga * ga) + jnp.sum(gb * gb) + jnp.sum(ge * ge))
     scale = jnp.where(gnorm > 0, carry.step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
     a1, b1 = apply_guards(a - scale * ga, b - scale * gb, hp.min_width, hp.min_slope)

@@ -10,13 +10,18 @@ import pytest
 from dsgen.anfis import jax_forward as jf
 from dsgen.anfis.init import genfis1
 from dsgen.anfis.params import AnfisParams, rule_mf_indices
-from dsgen.anfis.train import _sq_error
 from dsgen.errors import DsgenError
+
+
+def _sq_error(a, b, e, c, x, t):  # noqa: ANN001, ANN202 - the error hybrid learning descends
+    r = jf.evaluate(a, b, e, c, x) - t
+    return jnp.sum(r * r)
 
 
 _evaluate = jax.jit(jf.evaluate)
 _membership = jax.jit(jf.membership)
 _firing = jax.jit(jf.firing_strengths)
+_norm = jax.jit(jf.normalized_firing)
 _grad = jax.jit(jax.grad(_sq_error, argnums=(0, 1, 2)))
 
 
@@ -95,6 +100,32 @@ def test_gradient_finite_at_centres_and_matches_finite_differences() -> None:
                 args_p[k], args_m[k] = plus, minus
                 fd = (float(f(*args_p, c, x, t)) - float(f(*args_m, c, x, t))) / (2 * h)
                 assert g[k][idx] == pytest.approx(fd, rel=1e-6, abs=1e-8)
+
+
+@jax.jit
+def _manual_grad(a, b, e, c, x, t):  # noqa: ANN001, ANN202
+    wn, grad = jf.normalized_firing_and_grad(a, b, e, x)
+    return wn, grad(c, t)
+
+
+@pytest.mark.parametrize("n,m", [(1, 2), (2, 3), (3, 3), (4, 2), (2, 5)])
+def test_hand_written_gradient_matches_autodiff(n: int, m: int) -> None:
+    rng = np.random.default_rng(100 + n * 10 + m)
+    a = rng.uniform(0.15, 0.5, (n, m)) * rng.choice([-1, 1], (n, m))
+    b = rng.uniform(0.7, 3.0, (n, m))
+    e = rng.random((n, m))
+    c = rng.normal(size=m**n)
+    x = rng.random((50, n))
+    x[0] = e[:, 0]  # a sample exactly at MF centres
+    t = rng.random(50)
+    with jf.x64():
+        wn, g_hand = _manual_grad(a, b, e, c, x, t)
+        g_auto = _grad(a, b, e, c, x, t)
+        np.testing.assert_allclose(np.asarray(wn), np.asarray(_norm(a, b, e, x)), rtol=1e-14)
+    for gh, ga in zip(g_hand, g_auto):
+        gh, ga = np.asarray(gh), np.asarray(ga)
+        assert np.all(np.isfinite(gh))
+        np.testing.assert_allclose(gh, ga, rtol=1e-10, atol=1e-12 * np.abs(ga).max())
 
 
 def test_membership_far_from_centre_does_not_overflow() -> None:
