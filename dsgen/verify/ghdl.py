@@ -139,33 +139,55 @@ def elaborate(ghdl: Ghdl, top: str, work_dir: Path, *, timeout: float | None = 3
         raise ToolError(f"GHDL elaboration of {top} failed: {_first_error(proc.stderr + proc.stdout)}")
 
 
+def run_command(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
+                wave: Path | None = None) -> list[str]:
+    """The command line that runs the elaborated *top* (see :func:`elaborate`).
+
+    *generics* override top-level generics at run time (``-gNAME=VALUE``; scalars and
+    strings). *wave* dumps a waveform: ``.vcd`` as VCD, anything else as GHW.
+    """
+    work_dir = Path(work_dir).resolve()
+    run_opts = [f"-g{k}={v}" for k, v in (generics or {}).items()]
+    if wave is not None:
+        wave = Path(wave).resolve()
+        run_opts.append(f"--vcd={wave}" if wave.suffix == ".vcd" else f"--wave={wave}")
+    if ghdl.compiles:
+        return [str(work_dir / top), *run_opts]
+    return [ghdl.exe, "-r", STD_FLAG, f"--workdir={work_dir}", top, *run_opts]
+
+
+def start_run(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
+              wave: Path | None = None, run_dir: Path | None = None,
+              log: Path | None = None) -> subprocess.Popen:
+    """Start the elaborated *top* in the background (stdout and stderr to *log*)."""
+    cmd = run_command(ghdl, top, work_dir, generics=generics, wave=wave)
+    out = open(log, "w", encoding="utf-8") if log is not None else subprocess.DEVNULL  # noqa: SIM115
+    try:
+        return subprocess.Popen(cmd, cwd=Path(run_dir or work_dir), stdout=out, stderr=subprocess.STDOUT, text=True)
+    except OSError as exc:
+        raise ToolError(f"GHDL simulation could not start: {exc}") from None
+    finally:
+        if log is not None:
+            out.close()
+
+
 def simulate(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
              generics: Mapping[str, str | int] | None = None, wave: Path | None = None,
              run_dir: Path | None = None, timeout: float | None = 900,
              progress: ProgressFn | None = None) -> SimResult:
     """Analyse *sources*, elaborate *top* and run it; return its output.
 
-    *generics* override top-level generics at run time (``-gNAME=VALUE``; scalars and
-    strings). *wave* dumps a waveform: ``.vcd`` as VCD, anything else as GHW. The
-    simulation runs in *run_dir* (default *work_dir*), so relative file names resolve there.
-    A non-zero exit (a failed assertion of severity error/failure) is returned, not raised:
+    The simulation runs in *run_dir* (default *work_dir*), so relative file names resolve
+    there. A non-zero exit (a failed assertion of severity failure) is returned, not raised:
     the caller decides what it means.
     """
     progress = progress or silent
     work_dir = Path(work_dir).resolve()
-    t0 = time.monotonic()
     progress(f"ghdl ({ghdl.backend}): analysing {len(sources)} files")
     analyse(ghdl, sources, work_dir)
     progress(f"ghdl ({ghdl.backend}): elaborating {top}")
     elaborate(ghdl, top, work_dir)
-    run_opts = [f"-g{k}={v}" for k, v in (generics or {}).items()]
-    if wave is not None:
-        wave = Path(wave).resolve()
-        run_opts.append(f"--vcd={wave}" if wave.suffix == ".vcd" else f"--wave={wave}")
-    if ghdl.compiles:
-        cmd = [str(work_dir / top), *run_opts]
-    else:
-        cmd = [ghdl.exe, "-r", STD_FLAG, f"--workdir={work_dir}", top, *run_opts]
+    cmd = run_command(ghdl, top, work_dir, generics=generics, wave=wave)
     progress(f"ghdl ({ghdl.backend}): running {top}")
     t1 = time.monotonic()
     proc = _run(cmd, Path(run_dir or work_dir), "simulation", timeout)

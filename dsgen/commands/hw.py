@@ -1,0 +1,74 @@
+"""``dsgen emit-vhdl`` and ``dsgen verify``: the hardware half of dsgen.
+
+Thin layers over :func:`dsgen.emit.vhdl.emit_vhdl` and :func:`dsgen.verify.run.verify_vhdl`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from dsgen.commands.common import echo_progress
+
+_SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the model with the default options."
+
+
+def _spec_for(model, spec_json: Path | None):
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.design import load_spec
+
+    return load_spec(spec_json) if spec_json is not None else spec_from_model(model)
+
+
+@click.command("emit-vhdl")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder to write the VHDL into (created if missing).")
+@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@click.option("--design", default="dsgen", show_default=True, help="Design name: the package is <design>_pkg.")
+def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str) -> None:
+    """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
+    testbenches and a SHA-256 manifest. Compile order: sources.f (then tb_sources.f)."""
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.model_file import load_model
+
+    spec = _spec_for(load_model(model_json), spec_json)
+    paths = emit_vhdl(spec, out, design=design)
+    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, top anfis_axi, "
+               f"latency {spec.latency_cycles} cycles)")
+
+
+@click.command("verify")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--vhdl", "vhdl_dir", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="The folder written by 'dsgen emit-vhdl' for this model.")
+@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@click.option("--vectors", "n_vectors", type=click.IntRange(1, 10_000_000), default=10000, show_default=True,
+              help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random vectors.")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write (or update) the 'vhdl' section of this JSON report.")
+@click.option("--wave", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Waveform of the accelerator testbench: FILE.vcd (VCD) or FILE.ghw (GHW).")
+@click.option("--jobs", type=click.IntRange(1, 64), default=None,
+              help="Simulator processes (default: one per CPU, at most 2).")
+@click.option("--no-fidelity", is_flag=True, help="Skip the fidelity sweep against the float model.")
+def verify_cmd(model_json: Path, vhdl_dir: Path, spec_json: Path | None, n_vectors: int, seed: int,
+               json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool) -> None:
+    """Simulate the VHDL in --vhdl with GHDL and compare every stage (mu, w, N, D, y, dz, class,
+    latency) with the bit-accurate reference; drive the AXI4-Lite top with a bus-functional
+    model. Exit 1 on any mismatch."""
+    from dsgen.model_file import load_model
+    from dsgen.verify.report import write_json_section
+    from dsgen.verify.run import verify_vhdl
+
+    model = load_model(model_json)
+    spec = _spec_for(model, spec_json)
+    report = verify_vhdl(spec, vhdl_dir, n_vectors=n_vectors, seed=seed, wave=wave, progress=echo_progress,
+                         cores=None if no_fidelity else model.anfis, jobs=jobs)
+    click.echo(report.to_text())
+    if json_path is not None:
+        write_json_section(json_path, "vhdl", report.to_dict())
+        click.echo(f"wrote the 'vhdl' section of {json_path}")
+    report.raise_for_failure()

@@ -1,0 +1,135 @@
+"""The result of a VHDL verification run, as text and as the JSON report's ``vhdl`` section."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dsgen.errors import DsgenError, VerificationError
+from dsgen.io_util import atomic_write_json
+
+
+@dataclass(frozen=True)
+class VhdlReport:
+    """Everything :func:`dsgen.verify.run.verify_vhdl` found.
+
+    Attributes:
+        vectors: vectors simulated through the accelerator testbench.
+        mismatches: vectors where any stage (or the latency) differs from the reference.
+        latency_cycles: the measured cycles from start to done (None if they varied).
+        latency_expected: the spec's ``latency_cycles``.
+        max_abs_error_vs_float, class_agreement_vs_float: the fidelity sweep of the spec
+            against the float model (None when no float model was given).
+        fidelity_codes: input codes of that sweep.
+        first_mismatch: the first differing vector and stage (None if all agree).
+        stage_mismatches: count of (vector, core) differences per stage.
+        vector_kinds: vectors of each kind (corner, min_d, mf_centre, random).
+        axi_operations, axi_failures: bus operations of the AXI testbench and how many failed.
+        axi_first_failure: the first failed AXI operation's message ("" if none).
+        modified_files: emitted files whose SHA-256 no longer matches the manifest.
+        simulator: GHDL backend and version.
+        seconds: wall-clock time of the simulations (``sim_seconds``) and in total.
+        spec_hash: the verified spec.
+    """
+
+    vectors: int
+    mismatches: int
+    latency_cycles: int | None
+    latency_expected: int
+    max_abs_error_vs_float: float | None
+    class_agreement_vs_float: float | None
+    fidelity_codes: int | None
+    first_mismatch: dict[str, Any] | None
+    stage_mismatches: dict[str, int]
+    vector_kinds: dict[str, int]
+    axi_operations: int
+    axi_failures: int
+    axi_first_failure: str
+    modified_files: tuple[str, ...]
+    simulator: str
+    sim_seconds: float
+    seconds: float
+    spec_hash: str
+    first_mismatch_text: str = field(default="")
+
+    @property
+    def passed(self) -> bool:
+        """True when every stage of every vector, the latency and the AXI checks agree."""
+        return (self.mismatches == 0 and self.axi_failures == 0 and not self.modified_files
+                and self.latency_cycles == self.latency_expected)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON report's ``vhdl`` section (timings excluded: the section is reproducible)."""
+        return {
+            "passed": self.passed,
+            "vectors": self.vectors,
+            "mismatches": self.mismatches,
+            "latency_cycles": self.latency_cycles,
+            "latency_expected": self.latency_expected,
+            "max_abs_error_vs_float": self.max_abs_error_vs_float,
+            "class_agreement_vs_float": self.class_agreement_vs_float,
+            "fidelity_codes": self.fidelity_codes,
+            "first_mismatch": self.first_mismatch,
+            "stage_mismatches": dict(self.stage_mismatches),
+            "vector_kinds": dict(self.vector_kinds),
+            "axi": {"operations": self.axi_operations, "failures": self.axi_failures,
+                    "first_failure": self.axi_first_failure},
+            "modified_files": list(self.modified_files),
+            "simulator": self.simulator,
+            "spec_hash": self.spec_hash,
+        }
+
+    def to_text(self) -> str:
+        """A short human-readable summary."""
+        verdict = "PASS" if self.passed else "FAIL"
+        lines = [f"VHDL verification: {verdict}  (spec {self.spec_hash[:16]}, {self.simulator})",
+                 f"  vectors      {self.vectors} ({', '.join(f'{k} {v}' for k, v in self.vector_kinds.items())})",
+                 f"  mismatches   {self.mismatches}"
+                 + (f"  per stage {dict((k, v) for k, v in self.stage_mismatches.items() if v)}"
+                    if self.mismatches else ""),
+                 f"  latency      {self.latency_cycles} cycles measured, {self.latency_expected} in the spec",
+                 f"  AXI4-Lite    {self.axi_operations} bus operations, {self.axi_failures} failed"]
+        if self.max_abs_error_vs_float is not None:
+            lines.append(f"  vs float     max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g}, "
+                         f"class agreement {100 * self.class_agreement_vs_float:.3f} % "
+                         f"over {self.fidelity_codes} codes")
+        if self.first_mismatch_text:
+            lines.append(f"  first mismatch: {self.first_mismatch_text}")
+        if self.axi_first_failure:
+            lines.append(f"  first AXI failure: {self.axi_first_failure}")
+        if self.modified_files:
+            lines.append(f"  modified since emission (manifest): {', '.join(self.modified_files)}")
+        lines.append(f"  time         {self.sim_seconds:.1f} s simulation, {self.seconds:.1f} s total")
+        return "\n".join(lines)
+
+    def raise_for_failure(self) -> None:
+        """Raise :class:`VerificationError` (exit code 1) unless :attr:`passed`."""
+        if self.passed:
+            return
+        if self.first_mismatch_text:
+            why = f"{self.mismatches} of {self.vectors} vectors differ; first: {self.first_mismatch_text}"
+        elif self.latency_cycles != self.latency_expected:
+            why = f"latency {self.latency_cycles} cycles, the spec says {self.latency_expected}"
+        elif self.axi_failures:
+            why = f"{self.axi_failures} AXI4-Lite operations failed; first: {self.axi_first_failure}"
+        else:
+            why = f"files changed since emission: {', '.join(self.modified_files)}"
+        raise VerificationError(f"VHDL verification failed: {why}")
+
+
+def write_json_section(path: str | Path, section: str, data: dict[str, Any]) -> Path:
+    """Write *data* as section *section* of the JSON report *path*, keeping its other sections."""
+    p = Path(path)
+    doc: dict[str, Any] = {}
+    if p.exists():
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise DsgenError(f"cannot update the JSON report: {exc}", source=str(p)) from None
+        if not isinstance(doc, dict):
+            raise DsgenError("the JSON report is not an object", source=str(p))
+    doc[section] = data
+    atomic_write_json(p, doc)
+    return p

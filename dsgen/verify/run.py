@@ -1,0 +1,276 @@
+"""``dsgen verify``: the emitted VHDL against the bit-accurate reference, in GHDL.
+
+:func:`verify_vhdl` checks that the folder was emitted for this spec (manifest), generates
+vectors (:mod:`dsgen.verify.vectors`) with the reference's expected values, compiles the
+sources and testbenches once, runs the self-checking accelerator testbench (split over
+``jobs`` simulator processes, one per core of the machine), compares every stage
+(:mod:`dsgen.verify.compare`), runs the AXI4-Lite bus-functional-model testbench, adds the
+fidelity sweep of the spec against the float model when one is given, and returns a
+:class:`~dsgen.verify.report.VhdlReport`.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from dsgen.anfis.params import AnfisParams
+from dsgen.emit import manifest as manifest_mod
+from dsgen.emit.vhdl import SOURCES_LIST, TB_SOURCES_LIST, arch_templates, sources_in
+from dsgen.errors import DsgenError, ToolError
+from dsgen.progress import ProgressFn, silent
+from dsgen.spec.design import DesignSpec
+from dsgen.verify import compare as cmp
+from dsgen.verify import ghdl as gh
+from dsgen.verify.report import VhdlReport
+from dsgen.verify.vectors import VectorSet, axi_script, make_vectors, vectors_text
+
+#: Vectors below which one simulator process is used.
+MIN_VECTORS_PER_JOB: int = 1000
+#: Code vectors run through the AXI testbench (one inference each).
+AXI_VECTORS: int = 3
+#: Seconds allowed per simulated vector (generous), plus a fixed margin.
+SECONDS_PER_VECTOR: float = 0.1
+TB_ACCEL: str = "tb_accelerator"
+TB_AXI: str = "tb_anfis_axi"
+
+_SPEC_LINE = re.compile(r"^#\s*spec_hash\s+([0-9a-f]{64})", re.MULTILINE)
+
+
+def emitted_spec_hash(vhdl_dir: str | Path) -> str:
+    """The spec hash recorded in the folder's manifest banner (DsgenError if there is none)."""
+    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
+    if not path.is_file():
+        raise DsgenError(f"{path}: not found; is {vhdl_dir} a folder written by 'dsgen emit-vhdl'?")
+    m = _SPEC_LINE.search(path.read_text(encoding="utf-8"))
+    if not m:
+        raise DsgenError("no spec_hash line in the manifest", source=str(path))
+    return m.group(1)
+
+
+def default_jobs(n_vectors: int) -> int:
+    """Simulator processes for *n_vectors*: one per CPU (at most 2), one for small runs."""
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(cpus, 2, n_vectors // MIN_VECTORS_PER_JOB))
+
+
+def _chunks(n: int, jobs: int) -> list[tuple[int, int]]:
+    bounds = np.linspace(0, n, jobs + 1).round().astype(int)
+    return [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+def _rom_dir_generic(vhdl_dir: Path) -> str:
+    return str((vhdl_dir / "rom").resolve()) + "/"
+
+
+def _log_excerpt(path: Path, limit: int = 5) -> str:
+    try:
+        lines = [ln for ln in path.read_text(encoding="utf-8", errors="replace").splitlines()
+                 if ln.strip() and "metavalue detected" not in ln]
+    except OSError:
+        return "(no log)"
+    errors = [ln for ln in lines if "error" in ln.lower() or "failure" in ln.lower()]
+    return " | ".join((errors or lines)[:limit]) or "(empty log)"
+
+
+def run_accelerator_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet, *,
+                       jobs: int = 1, wave: Path | None = None,
+                       progress: ProgressFn = silent) -> tuple[cmp.SimResults, np.ndarray, np.ndarray, float]:
+    """Run ``tb_accelerator`` on *vectors* (already compiled in *work*), split over *jobs* processes.
+
+    Returns the parsed results, the expected y and class read back from the vectors files,
+    and the wall-clock seconds. Raises ToolError if a simulation did not finish.
+    """
+    text = vectors_text(spec, vectors).splitlines(keepends=True)
+    parts = _chunks(len(text), 1 if wave is not None else jobs)
+    procs = []
+    t0 = time.monotonic()
+    for c, (a, b) in enumerate(parts):
+        vec = work / f"vectors_{c}.txt"
+        vec.write_text("".join(text[a:b]), encoding="utf-8")
+        res = work / f"results_{c}.txt"
+        if res.exists():
+            res.unlink()
+        log = work / f"sim_{c}.log"
+        p = gh.start_run(ghdl, TB_ACCEL, work, generics={"vectors_g": vec, "results_g": res,
+                                                          "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+                         wave=wave, run_dir=work, log=log)
+        procs.append((p, vec, res, log, b - a))
+    progress(f"ghdl ({ghdl.backend}): simulating {len(text)} vectors in {len(procs)} process(es)")
+    timeout = 120 + SECONDS_PER_VECTOR * len(text)
+    last = 0.0
+    try:
+        while any(p.poll() is None for p, *_ in procs):
+            time.sleep(0.25)
+            now = time.monotonic() - t0
+            if now > timeout:
+                raise ToolError(f"GHDL simulation timed out after {timeout:.0f} s")
+            if now - last >= 5:
+                last = now
+                done = sum(_count_lines(res) for _, _, res, _, _ in procs)
+                progress(f"  {done}/{len(text)} vectors simulated ({now:.0f} s)")
+    finally:
+        for p, *_ in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    seconds = time.monotonic() - t0
+    sims, fys, fcs = [], [], []
+    for p, vec, res, log, count in procs:
+        if not res.is_file():
+            raise ToolError(f"GHDL simulation of {TB_ACCEL} wrote no results (exit {p.returncode}): "
+                            f"{_log_excerpt(log)}")
+        text_res = res.read_text(encoding="utf-8")
+        if not text_res.rstrip().splitlines() or not text_res.rstrip().splitlines()[-1].startswith("end "):
+            raise ToolError(f"GHDL simulation of {TB_ACCEL} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+        sim = cmp.parse_results(spec, text_res, source=str(res))
+        if len(sim) != count or sim.tb_vectors != count:
+            raise ToolError(f"{res}: {len(sim)} results for {count} vectors")
+        if p.returncode != 0 and sim.tb_mismatches == 0:
+            raise ToolError(f"GHDL exited with {p.returncode} without a mismatch: {_log_excerpt(log)}")
+        fy, fc = cmp.parse_vectors_expected(spec, vec.read_text(encoding="utf-8"))
+        sims.append(sim)
+        fys.append(fy)
+        fcs.append(fc)
+    merged = cmp.SimResults(
+        cycles=np.concatenate([s.cycles for s in sims]), cls=np.concatenate([s.cls for s in sims]),
+        mu=np.concatenate([s.mu for s in sims]), w=np.concatenate([s.w for s in sims]),
+        n=np.concatenate([s.n for s in sims]), d=np.concatenate([s.d for s in sims]),
+        y=np.concatenate([s.y for s in sims]), dz=np.concatenate([s.dz for s in sims]),
+        tb_vectors=sum(s.tb_vectors for s in sims), tb_mismatches=sum(s.tb_mismatches for s in sims))
+    return merged, np.concatenate(fys), np.concatenate(fcs), seconds
+
+
+def _count_lines(path: Path) -> int:
+    try:
+        with open(path, "rb") as fh:
+            return sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 16), b""))
+    except OSError:
+        return 0
+
+
+def run_axi_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, codes: np.ndarray) -> tuple[int, int, str, float]:
+    """Run ``tb_anfis_axi`` (compiled in *work*) on *codes*: (operations, failures, first failure, seconds)."""
+    script = work / "axi_script.txt"
+    script.write_text(axi_script(spec, codes), encoding="utf-8")
+    res = work / "axi_results.txt"
+    if res.exists():
+        res.unlink()
+    log = work / "axi.log"
+    t0 = time.monotonic()
+    p = gh.start_run(ghdl, TB_AXI, work, generics={"script_g": script, "results_g": res,
+                                                   "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+                     run_dir=work, log=log)
+    try:
+        p.wait(timeout=600)
+    except Exception:
+        p.kill()
+        raise ToolError("the AXI testbench timed out") from None
+    seconds = time.monotonic() - t0
+    lines = res.read_text(encoding="utf-8").splitlines() if res.is_file() else []
+    if not lines or not lines[-1].startswith("end "):
+        raise ToolError(f"GHDL simulation of {TB_AXI} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+    _, ops, bad = lines[-1].split()
+    first = ""
+    if int(bad):
+        msgs = [ln for ln in log.read_text(encoding="utf-8", errors="replace").splitlines()
+                if "tb_anfis_axi: operation" in ln]
+        first = msgs[0].split("(report error): ", 1)[-1] if msgs else _log_excerpt(log)
+    elif p.returncode != 0:
+        raise ToolError(f"GHDL exited with {p.returncode} without a failed operation: {_log_excerpt(log)}")
+    return int(ops), int(bad), first, seconds
+
+
+def compile_testbenches(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path) -> None:
+    """Analyse the emitted sources and testbenches into *work*; elaborate both testbenches."""
+    sources = sources_in(vhdl_dir, SOURCES_LIST) + sources_in(vhdl_dir, TB_SOURCES_LIST)
+    missing = [str(s) for s in sources if not s.is_file()]
+    if missing:
+        raise DsgenError(f"{vhdl_dir}: missing emitted files {missing}; re-run 'dsgen emit-vhdl'")
+    gh.analyse(ghdl, sources, work)
+    for top in arch_templates(spec.arch).testbenches:
+        gh.elaborate(ghdl, top, work)
+
+
+def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 10000, seed: int = 0,
+                wave: str | Path | None = None, progress: ProgressFn | None = None,
+                cores: Sequence[AnfisParams] | None = None, jobs: int | None = None,
+                work_dir: str | Path | None = None, axi_vectors: int = AXI_VECTORS) -> VhdlReport:
+    """Verify the VHDL in *vhdl_dir* (written by :func:`dsgen.emit.vhdl.emit_vhdl` for *spec*).
+
+    Args:
+        spec: the design spec the folder was emitted for (checked against its manifest).
+        vhdl_dir: the emitted folder.
+        n_vectors: vectors through the accelerator testbench (special ones first, then random).
+        seed: seed of the random vectors.
+        wave: write a waveform of the accelerator testbench (``.vcd``: VCD, else GHW);
+            forces one simulator process.
+        progress: progress reporter (default: silent).
+        cores: the float model (one AnfisParams per core) for the fidelity numbers; None
+            leaves them out.
+        jobs: simulator processes (default :func:`default_jobs`).
+        work_dir: keep the simulator's files there (default: a temporary folder, removed).
+        axi_vectors: inferences run through the AXI4-Lite testbench.
+
+    Returns:
+        The report; call :meth:`VhdlReport.raise_for_failure` to turn a failure into a
+        :class:`~dsgen.errors.VerificationError`.
+
+    Raises:
+        DsgenError: the folder is not an emitted folder for *spec*.
+        ToolError: GHDL is missing, or a compilation or simulation failed.
+    """
+    progress = progress or silent
+    t_start = time.monotonic()
+    vdir = Path(vhdl_dir)
+    got = emitted_spec_hash(vdir)
+    if got != spec.spec_hash:
+        raise DsgenError(f"{vdir} was emitted for spec {got[:16]}..., the model gives spec {spec.spec_hash[:16]}...; "
+                         "re-run 'dsgen emit-vhdl' with the same model and options")
+    modified = tuple(manifest_mod.check_manifest(vdir))
+    if modified:
+        progress(f"warning: files changed since emission: {', '.join(modified)}")
+    ghdl = gh.find_ghdl()
+    progress(f"vectors: generating {n_vectors} (seed {seed}) and their reference values")
+    vectors = make_vectors(spec, n_vectors, seed=seed)
+    jobs = jobs or default_jobs(len(vectors))
+    with tempfile.TemporaryDirectory(prefix="dsgen-verify-") as tmp:
+        work = Path(work_dir) if work_dir is not None else Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        work = work.resolve()
+        progress(f"ghdl ({ghdl.backend}): compiling {vdir}")
+        compile_testbenches(ghdl, spec, vdir, work)
+        sim, fy, fc, sim_s = run_accelerator_tb(ghdl, spec, vdir, work, vectors, jobs=jobs,
+                                                wave=Path(wave) if wave is not None else None, progress=progress)
+        progress("comparing every stage with the reference")
+        comp = cmp.compare(spec, vectors.codes, vectors.expected, sim, file_y=fy, file_cls=fc)
+        if sim.tb_mismatches and comp.mismatches == 0:
+            raise ToolError("the testbench reported mismatches that the comparison does not find")
+        progress(f"ghdl ({ghdl.backend}): AXI4-Lite testbench, {axi_vectors} inferences")
+        ops, bad, first_axi, axi_s = run_axi_tb(ghdl, spec, vdir, work, vectors.codes[:max(1, axi_vectors)])
+    fid_err = fid_agree = fid_codes = None
+    if cores is not None:
+        from dsgen import fidelity  # the sweep needs only numpy; imported when used
+
+        progress("fidelity sweep against the float model")
+        if spec.n_inputs * spec.input_bits <= fidelity.MAX_SWEEP_BITS:
+            fr = fidelity.sweep(spec, list(cores), progress=progress)
+        else:
+            fr = fidelity.sample_sweep(spec, list(cores), progress=progress)
+        fid_err, fid_agree, fid_codes = fr.max_abs_error_vs_float, fr.class_agreement_vs_float, fr.n_codes
+    return VhdlReport(
+        vectors=comp.vectors, mismatches=comp.mismatches, latency_cycles=comp.latency_cycles,
+        latency_expected=spec.latency_cycles, max_abs_error_vs_float=fid_err,
+        class_agreement_vs_float=fid_agree, fidelity_codes=fid_codes,
+        first_mismatch=comp.first.to_dict() if comp.first else None,
+        stage_mismatches=comp.stage_mismatches, vector_kinds=vectors.counts(),
+        axi_operations=ops, axi_failures=bad, axi_first_failure=first_axi, modified_files=modified,
+        simulator=f"{ghdl.backend}: {ghdl.version}", sim_seconds=sim_s + axi_s,
+        seconds=time.monotonic() - t_start, spec_hash=spec.spec_hash,
+        first_mismatch_text=comp.first.describe() if comp.first else "")
