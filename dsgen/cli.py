@@ -21,8 +21,12 @@ COMMANDS: dict[str, str] = {
     "cluster": "dsgen.commands.analysis:cluster_cmd",
     "train": "dsgen.commands.model:train_cmd",
     "classify": "dsgen.commands.model:classify_cmd",
+    "spec": "dsgen.commands.spec:spec_cmd",
+    "fidelity": "dsgen.commands.spec:fidelity_cmd",
     "emit-vhdl": "dsgen.commands.hw:emit_vhdl_cmd",
     "verify": "dsgen.commands.hw:verify_cmd",
+    "emit-c": "dsgen.commands.sw:emit_c_cmd",
+    "personalize": "dsgen.commands.sw:personalize_cmd",
 }
 
 

@@ -1,0 +1,71 @@
+"""``dsgen spec`` and ``dsgen fidelity``: the quantized design spec and its fidelity to the float model."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from dsgen.commands.common import echo_progress
+
+
+@click.command("spec")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Spec JSON to write.")
+@click.option("--arch", type=click.Choice(["paper"]), default="paper", show_default=True, help="Hardware architecture.")
+@click.option("--input-bits", type=click.IntRange(2, 12), default=None, help="Width of the input codes (default 8).")
+@click.option("--mu-bits", type=click.IntRange(2, 24), default=None, help="Width of the MF ROM words (default: derived).")
+@click.option("--mu-normalize", type=click.Choice(["fit", "max", "none"]), default=None,
+              help="Scaling of the MF ROM words (default fit; none = the paper's literal tables).")
+@click.option("--prod-bits", type=click.IntRange(2, 48), default=None, help="Width of the rule-product stages.")
+@click.option("--c-bits", type=click.IntRange(2, 32), default=None, help="Width of the signed consequents (default 18).")
+@click.option("--y-bits", type=click.IntRange(8, 64), default=None, help="Width of the signed output y (default 32).")
+def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_normalize, prod_bits, c_bits,
+             y_bits) -> None:
+    """Quantize MODEL_JSON into an immutable, hashed design spec (formats, tables, register map).
+
+    Widths left out are derived by range analysis so nothing can overflow; an override that
+    can overflow is refused. Pass the spec to `emit-vhdl --spec` and `verify --spec`.
+    """
+    from dataclasses import replace
+
+    from dsgen.model_file import load_model
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.design import save_spec
+    from dsgen.spec.options import SpecOptions
+
+    given = dict(arch=arch, input_bits=input_bits, mu_bits=mu_bits, mu_normalize=mu_normalize,
+                 prod_bits=prod_bits, c_bits=c_bits, y_bits=y_bits)
+    options = replace(SpecOptions(), **{k: v for k, v in given.items() if v is not None})
+    spec = spec_from_model(load_model(model_json), options)
+    save_spec(spec, out)
+    click.echo(spec.summary())
+    click.echo(f"wrote {out} (spec {spec.spec_hash[:12]})")
+
+
+@click.command("fidelity")
+@click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A saved design spec (default: built from the model with the default options).")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write the fidelity figures as JSON.")
+def fidelity_cmd(model_json: Path, spec_json: Path | None, json_path: Path | None) -> None:
+    """Fixed point against floating point over every input code (2^24 for the default model)."""
+    from dsgen.errors import VerificationError
+    from dsgen.fidelity import TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, fidelity
+    from dsgen.io_util import atomic_write_json
+    from dsgen.model_file import load_model
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.design import load_spec
+
+    model = load_model(model_json)
+    spec = load_spec(spec_json) if spec_json is not None else spec_from_model(model)
+    report = fidelity(spec, model.anfis, progress=echo_progress)
+    click.echo(report.summary())
+    ok = report.meets()
+    click.echo(f"targets (max error <= {TARGET_MAX_ABS_ERROR:g}, class agreement >= "
+               f"{100 * TARGET_CLASS_AGREEMENT:g} %): {'met' if ok else 'NOT met'}")
+    if json_path is not None:
+        atomic_write_json(json_path, {"spec_hash": spec.spec_hash, **report.to_dict(), "targets_met": ok})
+    if not ok:
+        raise VerificationError("the fixed-point design misses the fidelity targets (see above)")

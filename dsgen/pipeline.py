@@ -1,0 +1,221 @@
+"""The training chain of the paper: trips -> segments -> features -> clusters -> ANFIS -> planes.
+
+:func:`train` runs it end to end and returns a :class:`TrainResult` whose ``document`` is the
+``model.json`` content; :func:`write_report` renders the paper's Table 2 and the plots.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dsgen import __version__
+from dsgen.anfis.classifier import ClassifierFit, classify, confusion_matrix, split_indices, train_classifier
+from dsgen.anfis.planes import Plane, fit_planes
+from dsgen.anfis.train import TrainOptions
+from dsgen.cluster import Clustering, cluster_segments, stability_ari
+from dsgen.data.csv_io import InputFormat, parse_trips_csv, read_trips_csv, trips_to_csv_bytes
+from dsgen.data.schema import Trips
+from dsgen.data.synth import DEFAULT_SEED, synthesize
+from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
+from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file
+from dsgen.model_file import SCHEMA, SCHEMA_VERSION, TrainedModel, model_from_dict
+from dsgen.progress import ProgressFn, silent
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that decides a trained model besides the data.
+
+    Attributes:
+        seed: seeds k-means and the stratified train/test split.
+        n_mfs: membership functions per input.
+        test_fraction: share of segments held out for testing (and best-epoch selection).
+        min_thw_s: lower saturation of the personalization planes (minimum safe THW).
+        options: hybrid-learning options.
+        premises: the steady car-following premises and feature constants.
+    """
+
+    seed: int = 0
+    n_mfs: int = 3
+    test_fraction: float = 0.25
+    min_thw_s: float = 1.0
+    options: TrainOptions = field(default_factory=TrainOptions)
+    premises: Premises = field(default_factory=Premises)
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedTrips:
+    """Trips with the provenance the model file records."""
+
+    trips: Trips
+    source: str
+    sha256: str
+
+
+def default_trips(seed: int = DEFAULT_SEED) -> LoadedTrips:
+    """The embedded default: the synthetic data set, exactly as ``dsgen data synth`` writes it.
+
+    The trips go through the canonical CSV text and back, so training on the default and
+    training on the file ``dsgen data synth`` writes give the same model.
+    """
+    trips = synthesize(seed=seed)
+    data = trips_to_csv_bytes(trips)
+    return LoadedTrips(parse_trips_csv(data.decode("utf-8"), source=trips.source), trips.source, sha256_bytes(data))
+
+
+def load_trips(path: str | os.PathLike[str] | None, fmt: InputFormat | None = None) -> LoadedTrips:
+    """Trips from *path*, or the embedded default when *path* is ``None``."""
+    if path is None:
+        return default_trips()
+    return LoadedTrips(read_trips_csv(path, fmt), Path(path).name, sha256_file(path))
+
+
+@dataclass(frozen=True, eq=False)
+class TrainResult:
+    """Everything the training chain produced."""
+
+    document: dict[str, Any]
+    model: TrainedModel
+    table: FeatureTable
+    clustering: Clustering
+    fit: ClassifierFit
+    planes: tuple[Plane, ...]
+    train_idx: np.ndarray
+    test_idx: np.ndarray
+    test_pred: np.ndarray
+    confusion: np.ndarray
+
+
+def _accuracy(true: np.ndarray, pred: np.ndarray) -> float:
+    return float(np.mean(true == pred)) if len(true) else float("nan")
+
+
+def train(loaded: LoadedTrips, config: TrainConfig = TrainConfig(), progress: ProgressFn = silent) -> TrainResult:
+    """Run the whole chain on *loaded* trips and build the model document.
+
+    Raises:
+        NoSegmentsError: no steady car-following segment qualifies.
+        DsgenError: training diverged, or the planes are degenerate.
+    """
+    progress(f"data: {loaded.trips.n_samples} samples, {loaded.trips.n_trips} trips ({loaded.source})")
+    table = extract_features(loaded.trips, config.premises)
+    summ = summary(table)
+    progress(f"features: {summ['n_segments']} segments from {summ['n_stretches']} stretches "
+             f"in {summ['n_trips_with_segments']} trips")
+    clustering = cluster_segments(table, seed=config.seed)
+    ari = stability_ari(table)
+    labels = clustering.labels
+    k = int(labels.max())
+    train_idx, test_idx = split_indices(labels, config.seed, config.test_fraction)
+    x = table.norm
+    progress(f"training {k} ANFIS ({x.shape[1]} inputs x {config.n_mfs} MFs) on {len(train_idx)} segments, "
+             f"checking on {len(test_idx)}")
+    fit = train_classifier(x[train_idx], labels[train_idx], x[test_idx], labels[test_idx], n_classes=k,
+                           n_mfs=config.n_mfs, options=config.options, progress=progress)
+    test_pred, _ = classify(fit.params, x[test_idx])
+    train_pred, _ = classify(fit.params, x[train_idx])
+    cm = confusion_matrix(labels[test_idx], test_pred, k)
+    per_cluster = [float(cm[i, i] / cm[i].sum()) if cm[i].sum() else float("nan") for i in range(k)]
+    tith = FEATURE_NAMES.index("tith")
+    thw = FEATURE_NAMES.index("thw_rms")
+    planes = fit_planes(table.raw[:, thw], table.norm[:, tith], labels, n_classes=k, min_thw_s=config.min_thw_s)
+    doc: dict[str, Any] = {
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "dsgen_version": __version__,
+        "provenance": {
+            "seed": config.seed,
+            "input_source": loaded.source,
+            "input_sha256": loaded.sha256,
+            "n_samples": loaded.trips.n_samples,
+            "n_trips": loaded.trips.n_trips,
+        },
+        "features": {
+            "names": list(FEATURE_NAMES),
+            "thw_star_s": config.premises.thw_star_s,
+            "premises": config.premises.to_dict(),
+            "norm_lo": table.norm_lo.tolist(),
+            "norm_hi": table.norm_hi.tolist(),
+            "summary": summ,
+        },
+        "clustering": {**clustering.to_dict(), "stability_ari": ari,
+                       "numbering": "1 = lowest THW_RMS (most aggressive), 2 = highest THW_RMS "
+                                    "(least aggressive), 3 = medium"},
+        "anfis": {
+            "n_inputs": int(x.shape[1]),
+            "n_mfs": config.n_mfs,
+            "clusters": [p.to_dict() for p in fit.params],
+            "options": config.options.to_dict(),
+        },
+        "planes": [p.to_dict() for p in planes],
+        "split": {"train_idx": train_idx.tolist(), "test_idx": test_idx.tolist(),
+                  "test_fraction": config.test_fraction, "seed": config.seed},
+        "metrics": {
+            "test_accuracy": _accuracy(labels[test_idx], test_pred),
+            "train_accuracy": _accuracy(labels[train_idx], train_pred),
+            "per_cluster_accuracy": per_cluster,
+            "confusion_matrix": cm.astype(int).tolist(),
+        },
+        "training": fit.history_dict(),
+    }
+    model = model_from_dict(doc, source="<trained>")
+    return TrainResult(doc, model, table, clustering, fit, planes, train_idx, test_idx, test_pred, cm)
+
+
+def confusion_table(cm: np.ndarray) -> str:
+    """The confusion matrix as the paper's Table 2 (rows actual, columns identified)."""
+    k = cm.shape[0]
+    head = "Actual/Identified".ljust(18) + "".join(f"Cluster {j + 1}".rjust(11) for j in range(k))
+    rows = [head]
+    for i in range(k):
+        rows.append(f"Cluster {i + 1}".ljust(18) + "".join(f"{int(v):11d}" for v in cm[i]))
+    return "\n".join(rows)
+
+
+def result_summary(result: TrainResult) -> str:
+    """Human-readable summary: accuracy, per-cluster accuracy, Table 2."""
+    m = result.document["metrics"]
+    per = ", ".join(f"cluster {i + 1} {100 * a:.2f} %" for i, a in enumerate(m["per_cluster_accuracy"]))
+    return (f"test accuracy {100 * m['test_accuracy']:.2f} % ({len(result.test_idx)} segments; "
+            f"the paper: 95.45 %)\nper cluster: {per}\n{confusion_table(result.confusion)}")
+
+
+def write_report(result: TrainResult, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write the training report: ``report.md`` (Table 2, accuracy, clusters) and the PNG plots."""
+    from dsgen.plots import clusters as cplots
+    from dsgen.plots import training as tplots
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    x = result.table.norm
+    labels = result.clustering.labels
+    tr = result.train_idx
+
+    def emit(name: str, fn, *args, **kwargs) -> None:
+        path = out / name
+        fn(*args, path, **kwargs)
+        written.append(path)
+
+    emit("clusters_3d.png", cplots.plot_clusters_3d, result.table, result.clustering)
+    emit("cluster_histograms.png", cplots.plot_cluster_histograms, result.table, result.clustering)
+    emit("mfs.png", tplots.plot_membership_functions, result.fit.initial, result.fit.params, FEATURE_NAMES)
+    emit("training_curves.png", tplots.plot_training_curves, result.fit)
+    emit("anfis_response.png", tplots.plot_anfis_response, result.fit.params, x[tr], labels[tr], FEATURE_NAMES)
+    emit("planes.png", tplots.plot_planes, result.planes, result.table.raw[:, 0], x[:, 2], labels)
+    c = result.document["clustering"]
+    lines = ["# dsgen training report", "", "## ANFIS classifier (test split)", "", "```",
+             result_summary(result), "```", "", "## Clusters", "",
+             "| cluster | segments | THW_RMS mean (s) | THW_RMS sd (s) |", "|---|---|---|---|"]
+    for i, st in enumerate(c["stats"]):
+        lines.append(f"| {i + 1} | {st['count']} | {st['thw_rms_mean']:.3f} | {st['thw_rms_sd']:.3f} |")
+    lines += ["", f"k-means stability (adjusted Rand index across seeds): {c['stability_ari']:.3f}", "",
+              "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in written]
+    report = out / "report.md"
+    atomic_write_text(report, "\n".join(lines) + "\n")
+    return [report, *written]
