@@ -5,6 +5,7 @@
 
     Makefile             make host (gcc, strict C99) / make target (arm-none-eabi, bare metal)
     MANIFEST.sha256      every file with its SHA-256
+    dsgen_c.json         what the folder was emitted from: spec hash, model SHA-256, options
     src/                 the board code: driver (dsgen_hw.h, dsgen_l.h, dsgen.h/.c, dsgen_g.c,
                          dsgen_sinit.c), parameters, vehicle-bus HAL header, streaming
                          features, planes, the application's main loop
@@ -21,13 +22,14 @@ options give byte-identical files.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from dsgen.emit.banner import banner
+from dsgen.emit.banner import banner, banner_lines
 from dsgen.emit.c_decls import LOWER, PREFIX, CAppOptions, c_declarations
 from dsgen.emit.manifest import write_manifest
-from dsgen.io_util import atomic_write_text
+from dsgen.errors import DsgenError
+from dsgen.io_util import atomic_write_json, atomic_write_text
 from dsgen.model_file import TrainedModel
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
@@ -112,6 +114,8 @@ APP_PROGRAMS: dict[str, tuple[str, ...]] = {
 HOST_PROGRAMS: dict[str, tuple[str, ...]] = {**ACCEL_PROGRAMS, **APP_PROGRAMS}
 #: The bare-metal image, relative to the folder, after ``make target``.
 TARGET_ELF: str = f"build/target/{LOWER}_app.elf"
+#: What the folder was emitted from (spec hash, model, options), canonical JSON.
+EMIT_INFO: str = "dsgen_c.json"
 
 
 def host_program(c_dir: str | os.PathLike[str], name: str) -> Path:
@@ -163,6 +167,24 @@ def emit_c(spec: DesignSpec, model: TrainedModel | None, out_dir: str | os.PathL
         p = root / rel
         atomic_write_text(p, text)
         paths.append(p)
+    info = root / EMIT_INFO
+    atomic_write_json(info, {"banner": banner_lines(spec), "spec_hash": spec.spec_hash, "model_sha256": model.file_sha256 if model else None,
+                             "with_app": model is not None, "options": asdict(options)})
+    paths.append(info)
     paths.append(write_manifest(spec, root, paths, kind="c"))
     progress(f"emit-c: wrote {len(paths)} files to {root}")
     return paths
+
+
+def read_emit_info(c_dir: str | os.PathLike[str]) -> dict:
+    """What the folder *c_dir* was emitted from (``spec_hash``, ``model_sha256``, ``with_app``,
+    ``options``); :class:`DsgenError` if it is not a folder written by :func:`emit_c`."""
+    import json
+
+    path = Path(c_dir) / EMIT_INFO
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DsgenError(f"{c_dir}: not a folder written by `dsgen emit-c` (no {EMIT_INFO})") from None
+    except (OSError, ValueError) as exc:
+        raise DsgenError(f"unreadable ({exc})", source=str(path)) from None

@@ -33,12 +33,12 @@ import numpy as np
 from dsgen import reference
 from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
 from dsgen.data.schema import Trips
-from dsgen.emit.c import TARGET_ELF, host_program
+from dsgen.emit.c import TARGET_ELF, host_program, read_emit_info
 from dsgen.emit.c_decls import DIGEST, LOWER, XSTATUS
 from dsgen.errors import DsgenError, ToolError, VerificationError
 from dsgen.io_util import atomic_write_bytes
 from dsgen.model_file import TrainedModel
-from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, compare_logs, personalize, premises_of
+from dsgen.personalize import compare_logs, personalize, premises_of
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
 
@@ -305,10 +305,14 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
 
 
 # ---------------------------------------------------------------------------- trip replay
-def canonical_trips(trips: Trips) -> tuple[bytes, Trips]:
-    """The canonical CSV bytes of *trips* and the trips parsed back from them (what C reads)."""
+def canonical_trips(trips: Trips, *, canonical: bool = False) -> tuple[bytes, Trips]:
+    """The canonical CSV bytes of *trips* and the trips parsed back from them (what C reads).
+
+    *canonical*: the caller guarantees *trips* were parsed from a canonical CSV (as
+    :func:`dsgen.pipeline.default_trips` does), so the parse would give them back; it is skipped.
+    """
     data = trips_to_csv_bytes(trips)
-    return data, parse_trips_csv(data.decode("utf-8"), source=trips.source)
+    return data, trips if canonical else parse_trips_csv(data.decode("utf-8"), source=trips.source)
 
 
 def run_host_app(c_dir: str | os.PathLike[str], trips_csv: str | os.PathLike[str],
@@ -332,7 +336,7 @@ def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
     except DsgenError:
         ref_segs, ref_raw = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 3))
     same = segs.shape == ref_segs.shape and bool(np.array_equal(segs, ref_segs))
-    err = float("inf")
+    err = None  # not comparable when the segments differ
     if same:
         denom = np.maximum(np.abs(ref_raw), np.finfo(float).tiny)
         err = float(np.max(np.where(raw == ref_raw, 0.0, np.abs(raw - ref_raw) / denom))) if len(raw) else 0.0
@@ -340,18 +344,21 @@ def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
 
 
 def trip_replay(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel, trips: Trips, *,
-                learning_segments: int = DEFAULT_LEARNING_SEGMENTS, work: str | os.PathLike[str] | None = None,
+                work: str | os.PathLike[str] | None = None, canonical: bool = False,
                 progress: ProgressFn = silent) -> dict[str, Any]:
-    """The C application on *trips* against :func:`dsgen.personalize.personalize`.
-
-    *learning_segments* must be the value the C was emitted with. Returns ``{trip_segments,
+    """The C application on *trips* against :func:`dsgen.personalize.personalize` (with the
+    ``learning_segments`` the folder was emitted with). Returns ``{trip_segments,
     trip_mismatches, identical, first_mismatch, pipeline}``; ``trip_mismatches`` counts log rows
     that differ plus 1 if the streaming features disagree with the pipeline's (segments, or a
-    relative error above :data:`FEATURE_REL_TOL`).
+    relative error above :data:`FEATURE_REL_TOL`). *canonical*: see :func:`canonical_trips`.
     """
+    info = check_emitted_from(c_dir, spec, model)
+    if not info["with_app"]:
+        raise DsgenError(f"{c_dir}: emitted without a model (accelerator only): no application to replay")
+    learning_segments = int(info["options"]["learning_segments"])
     work_dir = Path(work) if work is not None else Path(c_dir) / "build" / "replay"
     work_dir.mkdir(parents=True, exist_ok=True)
-    data, parsed = canonical_trips(trips)
+    data, parsed = canonical_trips(trips, canonical=canonical)
     csv_path = work_dir / "trips.csv"
     log_path = work_dir / "c_log.csv"
     atomic_write_bytes(csv_path, data)
@@ -366,10 +373,22 @@ def trip_replay(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedM
     pipe = pipeline_feature_check(parsed, model)
     pipe_ok = pipe["same_segments"] and pipe["max_rel_err"] <= FEATURE_REL_TOL
     progress(f"trip replay: {cmp['segments']} segments, {cmp['mismatches']} log mismatches; pipeline features "
-             f"{'agree' if pipe_ok else 'DISAGREE'} (max rel err {pipe['max_rel_err']:.3g})")
+             f"{'agree' if pipe_ok else 'DISAGREE'} (max rel err {pipe['max_rel_err']})")
     return {"trip_segments": cmp["segments"], "trip_mismatches": cmp["mismatches"] + (0 if pipe_ok else 1),
             "identical": cmp["identical"], "first_mismatch": cmp["first_mismatch"], "pipeline": pipe,
             "thw_sent": expected.n_sent, "drives": expected.n_drives}
+
+
+def check_emitted_from(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None) -> dict[str, Any]:
+    """The folder's emit info; :class:`VerificationError` if it was emitted from another spec or model."""
+    info = read_emit_info(c_dir)
+    if info.get("spec_hash") != spec.spec_hash:
+        raise VerificationError(f"{c_dir} was emitted from spec {str(info.get('spec_hash'))[:12]}..., not from this "
+                                f"spec {spec.spec_hash[:12]}... (emit it again with `dsgen emit-c`)")
+    if model is not None and info.get("model_sha256") and model.file_sha256 and \
+            info["model_sha256"] != model.file_sha256:
+        raise VerificationError(f"{c_dir} was emitted from another model file ({info['model_sha256'][:12]}...)")
+    return info
 
 
 # ---------------------------------------------------------------------------- faults
@@ -400,8 +419,7 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
 
 # ---------------------------------------------------------------------------- the report section
 def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str], *, vectors: Any,
-             trips: Trips | None = None, learning_segments: int = DEFAULT_LEARNING_SEGMENTS,
-             exhaustive_sweep: bool = True, build_board: bool = True,
+             trips: Trips | None = None, exhaustive_sweep: bool = True, build_board: bool = True,
              progress: ProgressFn | None = None) -> dict[str, Any]:
     """Build the emitted C in *c_dir* and verify it (module doc); the report's ``c`` section.
 
@@ -410,7 +428,6 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
         c_dir: the folder written by :func:`dsgen.emit.c.emit_c`.
         vectors: a :class:`dsgen.verify.vectors.VectorSet` (the GHDL vectors) or a count.
         trips: trips to replay (default: the embedded synthetic default data).
-        learning_segments: the value the C was emitted with.
         exhaustive_sweep: run the sweep over all codes (when ``n * Wx <= 24``).
         build_board: also cross-build the bare-metal ELF (``make target``).
 
@@ -421,11 +438,13 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
 
     Raises:
         ToolError: gcc, make or arm-none-eabi-gcc missing, or a build failed.
+        VerificationError: *c_dir* was emitted from another spec or model, or a program failed.
     """
     from dsgen.verify import gcc
     from dsgen.verify.vectors import make_vectors
 
     say = progress or silent
+    check_emitted_from(c_dir, spec, model)
     host = gcc.build_host(c_dir, progress=say)
     report: dict[str, Any] = {"host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings}}
     if build_board:
@@ -445,11 +464,12 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
         report["exhaustive"] = None
         report["exhaustive_skipped"] = ("disabled" if not exhaustive_sweep else
                                         f"2**{spec.n_inputs * spec.input_bits} codes exceed 2**{MAX_SWEEP_BITS}")
+    canonical = trips is None
     if trips is None:
         from dsgen.pipeline import default_trips
 
-        trips = default_trips().trips
-    rep = trip_replay(c_dir, spec, model, trips, learning_segments=learning_segments, progress=say)
+        trips = default_trips().trips  # parsed from its canonical CSV
+    rep = trip_replay(c_dir, spec, model, trips, canonical=canonical, progress=say)
     report.update(trip_segments=rep["trip_segments"], trip_mismatches=rep["trip_mismatches"],
                   trip_identical=rep["identical"], trip_first_mismatch=rep["first_mismatch"],
                   trip_pipeline=rep["pipeline"])

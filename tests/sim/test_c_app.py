@@ -48,21 +48,12 @@ def steady_trips(runs_per_trip: list[list[tuple[int, float, int]]], seed: int = 
 
 
 def test_trip_replay_of_the_default_data(setup: Setup, tmp_path: Path) -> None:
-    rep = c_run.trip_replay(setup.c_dir, setup.spec, setup.model, setup.trips, work=tmp_path)
+    rep = c_run.trip_replay(setup.c_dir, setup.spec, setup.model, setup.trips, work=tmp_path, canonical=True)
     assert rep["trip_segments"] > 100 and rep["trip_mismatches"] == 0, rep["first_mismatch"]
     assert rep["identical"]  # the C log is byte-identical to the Python one
     assert rep["pipeline"]["same_segments"] and rep["pipeline"]["max_rel_err"] <= 1e-9
     assert rep["pipeline"]["segments"] == rep["trip_segments"]
     assert rep["thw_sent"] > 0 and rep["drives"] == setup.trips.n_trips
-    # the Python command writes the same log
-    from dsgen.commands.sw import personalize_cmd
-
-    log = tmp_path / "cli_log.csv"
-    res = CliRunner().invoke(personalize_cmd, [str(tmp_path / "trips.csv"), "--model", str(setup.model_path),
-                                               "--log", str(log)])
-    assert res.exit_code == 0, res.output
-    assert log.read_text() == (tmp_path / "c_log.csv").read_text()
-    assert res.output.splitlines()[0] == "trip_id,driver_id,segments,last_class,thw_s"
 
 
 def test_radar_dropout_mid_segment(setup: Setup, tmp_path: Path) -> None:
@@ -76,6 +67,19 @@ def test_radar_dropout_mid_segment(setup: Setup, tmp_path: Path) -> None:
            for r in rows]
     assert got == [("trip0", 0.0, 450), ("trip0", 45.3, 300), ("trip0", 75.3, 350), ("trip1", 20.1, 300),
                    ("trip1", 50.1, 400)]
+    # the Python command writes the same log from the same CSV
+    from dsgen.commands.sw import personalize_cmd
+
+    log = tmp_path / "cli_log.csv"
+    res = CliRunner().invoke(personalize_cmd, [str(tmp_path / "trips.csv"), "--model", str(setup.model_path),
+                                               "--log", str(log)])
+    assert res.exit_code == 0, res.output
+    assert log.read_text() == (tmp_path / "c_log.csv").read_text()
+    assert res.output.splitlines()[:3] == ["trip_id,driver_id,segments,last_class,thw_s",
+                                           f"trip0,drv0,3,{rows[2][header.index('class')]},"
+                                           f"{float(rows[2][header.index('thw_s')]):.3f}",
+                                           f"trip1,drv1,2,{rows[4][header.index('class')]},"
+                                           f"{float(rows[4][header.index('thw_s')]):.3f}"]
 
 
 def _write(trips: Trips, path: Path) -> Path:
@@ -140,3 +144,15 @@ def test_verify_c_report_section(setup: Setup) -> None:
     assert rep["faults"] == {"spec_hash": True, "stuck_busy": True, "d_zero": True}
     assert rep["ok"] is True
     assert "0 mismatches" in c_run.summary(rep)
+
+
+def test_a_folder_of_another_spec_is_refused(setup: Setup) -> None:
+    from dsgen.errors import VerificationError
+    from dsgen.spec.build import build_spec
+    from dsgen.spec.options import SpecOptions
+
+    other = build_spec(setup.model.anfis, setup.model.norm_lo, setup.model.norm_hi, SpecOptions(c_bits=16))
+    with pytest.raises(VerificationError, match="emitted from spec"):
+        c_run.check_emitted_from(setup.c_dir, other, setup.model)
+    with pytest.raises(VerificationError, match="emitted from spec"):
+        c_run.verify_c(other, setup.model, setup.c_dir, vectors=10)
