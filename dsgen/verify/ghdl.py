@@ -106,8 +106,7 @@ _DIAG = re.compile(r":\d+:\d+:")
 def _first_error(text: str, limit: int = 3) -> str:
     """The first few error lines of GHDL's output (file:line:col: message), else its last line."""
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    diags = [ln for ln in lines if _DIAG.search(ln) and "warning" not in ln.lower()
-             and ("error" in ln.lower() or "failure" in ln.lower() or not ln.lower().startswith("/"))]
+    diags = [ln for ln in lines if _DIAG.search(ln) and "warning" not in ln.lower()]
     diags = [ln for ln in diags if "(assertion warning)" not in ln and "(report note)" not in ln]
     if diags:
         return " | ".join(diags[:limit])
@@ -216,9 +215,21 @@ class SynthResult:
 def synthesize(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
                generics: Mapping[str, str | int] | None = None, run_dir: Path | None = None,
                timeout: float | None = 600) -> SynthResult:
-    """Analyse *sources* and run ``ghdl --synth --std=08`` on *top*; raise ToolError if it fails."""
+    """Analyse *sources* and run ``ghdl --synth --std=08`` on *top*; raise ToolError if it fails.
+
+    GHDL 2.0 refuses to infer a latch (``latch infered for net ...``) unless ``--latches``
+    is given, so a design with a latch fails here; :attr:`SynthResult.latches` also scans the
+    messages of a successful run.
+    """
     work_dir = Path(work_dir).resolve()
     analyse(ghdl, sources, work_dir)
+    return synth_unit(ghdl, top, work_dir, generics=generics, run_dir=run_dir, timeout=timeout)
+
+
+def synth_unit(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
+               run_dir: Path | None = None, timeout: float | None = 600) -> SynthResult:
+    """``ghdl --synth --std=08`` on *top*, already analysed into *work_dir* (see :func:`synthesize`)."""
+    work_dir = Path(work_dir).resolve()
     cmd = [ghdl.exe, "--synth", STD_FLAG, f"--workdir={work_dir}",
            *[f"-g{k}={v}" for k, v in (generics or {}).items()], top]
     proc = _run(cmd, Path(run_dir or work_dir), "synthesis", timeout)
