@@ -24,14 +24,21 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import os
-import platform
-import time
-from dataclasses import dataclass
-from pathlib import Path
 
-import numpy as np
+# anfis-toolbox solves its 108 x 108 LSE systems with NumPy/OpenBLAS; on this 2-core machine
+# multi-threaded OpenBLAS makes each solve ~30x slower through thread contention, so the
+# toolbox runs with its best setting, one BLAS thread (must be set before NumPy loads).
+# dsgen's hot loop runs in XLA and does not use OpenBLAS.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 #: Cluster centres / relative sizes / spread of the synthetic feature blobs (3 clusters in
 #: [0,1]^3; sizes like the paper's 176 segments: 24 / 108 / 44).
@@ -67,13 +74,15 @@ def machine() -> dict[str, str]:
     return {"cpu": cpu, "cores": str(os.cpu_count()), "python": platform.python_version(),
             "numpy": np.__version__, "jax": jax.__version__,
             "anfis-toolbox": anfis_toolbox.__version__,
+            "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", ""),
             "load average (1 min) at start": f"{os.getloadavg()[0]:.2f}"}
 
 
 @dataclass
 class Run:
-    first_s: float           # first call (dsgen: includes JIT compilation)
-    steady_s: float          # a second, identical call
+    first_s: float           # first call, wall clock (dsgen: includes JIT compilation)
+    steady_s: float          # a second, identical call, wall clock
+    steady_cpu_s: float      # process CPU time of that call (robust to other load)
     train_rmse: np.ndarray   # (3,) training RMSE of the last epoch (after its LSE)
     check_rmse: np.ndarray   # (3,) checking RMSE of the last epoch
 
@@ -87,10 +96,11 @@ def run_dsgen(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
     opts = TrainOptions(epochs=epochs)
     times = []
     for _ in range(2):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fit = train_batch(x, t, xc, tc, init, opts)
-        times.append(time.perf_counter() - t0)
-    return Run(times[0], times[1], fit.train_rmse[:, -1], fit.check_rmse[:, -1])
+        times.append((time.perf_counter() - t0, time.process_time() - c0))
+    return Run(times[0][0], times[1][0], times[1][1], fit.train_rmse[:, -1],
+               fit.check_rmse[:, -1])
 
 
 def run_toolbox(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
@@ -101,25 +111,21 @@ def run_toolbox(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
     from dsgen.anfis.init import genfis1
 
     init = genfis1(x, 3)
-    times, trn, chk = [], [], []
-    for rep in range(2):
-        t0 = time.perf_counter()
-        rows = []
-        for k in range(t.shape[0]):
-            cfg = {i: {"membership_functions": [BellMF(a=float(init.a[i, j]), b=float(init.b[i, j]),
-                                                       c=float(init.e[i, j]))
-                                                 for j in range(init.n_mfs)]}
-                   for i in range(init.n_inputs)}
-            reg = ANFISRegressor(inputs_config=cfg, optimizer="hybrid", epochs=epochs,
-                                 learning_rate=0.01)
-            reg.fit(x, t[k], validation_data=(xc, tc[k]))
-            rows.append((np.sqrt(reg.training_history_["train"][-1]),
-                         np.sqrt(reg.training_history_["val"][-1])))
-        times.append(time.perf_counter() - t0)
-        if rep == 0:
-            trn = [r[0] for r in rows]
-            chk = [r[1] for r in rows]
-    return Run(times[0], times[1], np.array(trn), np.array(chk))
+    trn, chk = [], []
+    t0, c0 = time.perf_counter(), time.process_time()
+    for k in range(t.shape[0]):
+        cfg = {i: {"membership_functions": [BellMF(a=float(init.a[i, j]), b=float(init.b[i, j]),
+                                                   c=float(init.e[i, j]))
+                                             for j in range(init.n_mfs)]}
+               for i in range(init.n_inputs)}
+        reg = ANFISRegressor(inputs_config=cfg, optimizer="hybrid", epochs=epochs,
+                             learning_rate=0.01)
+        reg.fit(x, t[k], validation_data=(xc, tc[k]))
+        trn.append(np.sqrt(reg.training_history_["train"][-1]))
+        chk.append(np.sqrt(reg.training_history_["val"][-1]))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    # no compilation step: one run serves as both "first" and "steady"
+    return Run(wall, wall, cpu, np.array(trn), np.array(chk))
 
 
 def case(n_train: int, epochs: int, seed: int) -> tuple[Run, Run]:
@@ -140,22 +146,27 @@ def report(rows: list[tuple[str, int, int, Run, Run]], info: dict[str, str]) -> 
     lines = ["# ANFIS training benchmark: dsgen (JAX) vs anfis-toolbox 0.2.2 (NumPy)", "",
              "Generated by `benchmarks/bench_anfis.py`. Three one-vs-rest networks (3 inputs x 3",
              "gbell MFs, genfis1 grid, 27 rules), full-batch hybrid learning, checking data every",
-             "epoch, same data and epochs for both. Times are wall-clock seconds for all three",
-             "networks; *first* includes dsgen's JIT compilation, *steady* is a second identical",
-             "call. RMSE per network (1 / 2 / 3) at the last epoch.", "", "## Machine", ""]
+             "epoch, same data and epochs for both. Times are seconds for all three networks;",
+             "*first* (wall clock) includes dsgen's JIT compilation, *steady* is a second",
+             "identical call (wall clock and process CPU time; the machine is shared, CPU time",
+             "is the more stable number). anfis-toolbox compiles nothing, so it runs once.",
+             "RMSE per network (1 / 2 / 3) at the last epoch: training RMSE after that epoch's",
+             "LSE (both tools), checking RMSE as each tool reports it.", "", "## Machine", ""]
     lines += [f"- {k}: {v}" for k, v in info.items()]
     lines += ["", "## Results", "",
-              "| case | epochs | tool | first (s) | steady (s) | steady per epoch (ms) | "
-              "train RMSE | check RMSE |", "|---|---|---|---|---|---|---|---|"]
+              "| case | epochs | tool | first (s) | steady (s) | steady CPU (s) | "
+              "CPU per epoch (ms) | train RMSE | check RMSE |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for name, n, ep, ours, theirs in rows:
         for tool, r in (("dsgen", ours), ("anfis-toolbox", theirs)):
             lines.append(f"| {name} (N={n}) | {ep} | {tool} | {r.first_s:.3f} | {r.steady_s:.3f} | "
-                         f"{1000 * r.steady_s / ep:.2f} | {fmt(r.train_rmse)} | "
-                         f"{fmt(r.check_rmse)} |")
-    lines += ["", "## Speed-up (anfis-toolbox time / dsgen time)", ""]
+                         f"{r.steady_cpu_s:.3f} | {1000 * r.steady_cpu_s / ep:.2f} | "
+                         f"{fmt(r.train_rmse)} | {fmt(r.check_rmse)} |")
+    lines += ["", "## Speed-up (anfis-toolbox / dsgen)", ""]
     for name, n, ep, ours, theirs in rows:
-        lines.append(f"- {name} (N={n}): steady {theirs.steady_s / ours.steady_s:.1f}x, "
-                     f"first call (dsgen compiling) {theirs.first_s / ours.first_s:.1f}x")
+        lines.append(f"- {name} (N={n}): steady {theirs.steady_s / ours.steady_s:.1f}x wall, "
+                     f"{theirs.steady_cpu_s / ours.steady_cpu_s:.1f}x CPU; including dsgen's "
+                     f"compilation {theirs.first_s / ours.first_s:.1f}x wall")
     return "\n".join(lines) + "\n"
 
 

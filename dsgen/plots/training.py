@@ -17,6 +17,8 @@ from dsgen.plots import pyplot, save
 CURVE_POINTS = 201
 #: Grid points per axis of a plane surface.
 PLANE_GRID = 25
+#: Smallest axis span drawn for a plane (a degenerate cluster has a constant TITH).
+PLANE_MIN_SPAN = 0.1
 
 
 class _History(Protocol):
@@ -67,6 +69,7 @@ def plot_membership_functions(initial: AnfisParams | Sequence[AnfisParams],
                 ax.set_ylabel("membership")
     axes[0, 0].legend(fontsize=7, loc="best")
     fig.suptitle("Membership functions: initial (dashed) and trained (solid)", fontsize=10)
+    fig.tight_layout()
     save(fig, path)
 
 
@@ -96,6 +99,7 @@ def plot_training_history(train_rmse: np.ndarray, check_rmse: np.ndarray, step_s
         axes[1, k].plot(epochs, ss[k], color="tab:green")
         axes[1, k].set_ylabel("step size")
         axes[1, k].set_xlabel("epoch")
+    fig.tight_layout()
     save(fig, path)
 
 
@@ -144,8 +148,9 @@ def plot_planes(planes: Sequence[Plane], thw_rms_s: np.ndarray, tith_norm: np.nd
     for k, pl in enumerate(planes):
         ax = fig.add_subplot(1, len(planes), k + 1, projection="3d")
         sel = lab == k + 1
-        gt = np.linspace(pl.points[:, 0].min(), pl.points[:, 0].max(), PLANE_GRID)
-        gi = np.linspace(pl.points[:, 1].min(), pl.points[:, 1].max(), PLANE_GRID)
+        lo_t, lo_i = pl.points[:, 0].min(), pl.points[:, 1].min()
+        gt = np.linspace(lo_t, max(pl.points[:, 0].max(), lo_t + PLANE_MIN_SPAN), PLANE_GRID)
+        gi = np.linspace(lo_i, max(pl.points[:, 1].max(), lo_i + PLANE_MIN_SPAN), PLANE_GRID)
         tt, ii = np.meshgrid(gt, gi)
         ax.plot_surface(tt, ii, pl.evaluate(tt, ii), cmap="viridis", alpha=0.7, linewidth=0)
         if np.any(sel):
@@ -154,6 +159,7 @@ def plot_planes(planes: Sequence[Plane], thw_rms_s: np.ndarray, tith_norm: np.nd
         ax.set_xlabel("mean THW_RMS (s)", fontsize=8)
         ax.set_ylabel("TITH (normalized)", fontsize=8)
         ax.set_zlabel("personalized THW (s)", fontsize=8)
-        ax.set_title(f"Cluster {k + 1} (floor {pl.min_thw_s:g} s)", fontsize=9)
+        note = ", least-squares fallback" if pl.degenerate else ""
+        ax.set_title(f"Cluster {k + 1} (floor {pl.min_thw_s:g} s{note})", fontsize=9)
         ax.view_init(elev=22, azim=-120)
     save(fig, path)
