@@ -1,0 +1,64 @@
+"""``dsgen emit-vhdl`` and ``dsgen verify`` from the command line: exit codes, JSON section."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from dsgen.cli import cli
+from dsgen.fidelity import trained_like_cores
+from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
+
+pytestmark = pytest.mark.ghdl
+
+
+def _model(path: Path) -> Path:
+    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=5)
+    save_model({
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
+        "features": {"names": ["thw_rms", "tith"], "norm_lo": [0.0, 0.0], "norm_hi": [3.0, 1.0],
+                     "thw_star_s": 1.5, "premises": {}},
+        "anfis": {"n_inputs": 2, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
+        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
+    }, path)
+    return path
+
+
+def test_emit_and_verify_commands(ghdl, tmp_path: Path):
+    model = _model(tmp_path / "model.json")
+    runner = CliRunner()  # its output includes stderr
+    r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "vhdl")])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "vhdl" / "anfis_axi.vhd").is_file()
+    report = tmp_path / "report.json"
+    report.write_text(json.dumps({"c": {"kept": True}}))
+    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "60",
+                            "--json", str(report)])
+    assert r.exit_code == 0, r.output
+    assert "VHDL verification: PASS" in r.output
+    doc = json.loads(report.read_text())
+    assert doc["c"] == {"kept": True}
+    v = doc["vhdl"]
+    assert v["passed"] and v["vectors"] == 60 and v["mismatches"] == 0 and v["first_mismatch"] is None
+    assert v["latency_cycles"] == v["latency_expected"]
+    assert v["max_abs_error_vs_float"] is not None and 0.0 <= v["class_agreement_vs_float"] <= 1.0
+    # a corrupted ROM word: exit code 1, one error line naming the stage
+    rom = tmp_path / "vhdl" / "rom" / "mf_c0_i0_m0.mem"
+    lines = rom.read_text().splitlines()
+    lines[0] = lines[0][:-1] + ("0" if lines[0].endswith("1") else "1")
+    rom.write_text("\n".join(lines) + "\n")
+    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "20",
+                            "--no-fidelity"])
+    assert r.exit_code == 1
+    assert "error: VHDL verification failed" in r.output and "stage mu" in r.output
+
+
+def test_verify_refuses_a_folder_of_another_model(ghdl, tmp_path: Path):
+    model = _model(tmp_path / "model.json")
+    runner = CliRunner()
+    (tmp_path / "vhdl").mkdir()
+    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl")])
+    assert r.exit_code == 2 and "emit-vhdl" in r.output
