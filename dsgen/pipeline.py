@@ -18,7 +18,7 @@ from dsgen.anfis.classifier import ClassifierFit, classify, confusion_matrix, sp
 from dsgen.anfis.planes import Plane, fit_planes
 from dsgen.anfis.train import TrainOptions
 from dsgen.cluster import Clustering, cluster_segments, stability_ari
-from dsgen.data.csv_io import InputFormat, parse_trips_csv, read_trips_csv, trips_to_csv_bytes
+from dsgen.data.csv_io import InputFormat, read_trips_csv, snap_to_csv_grid, trips_to_csv_bytes
 from dsgen.data.schema import Trips
 from dsgen.data.synth import DEFAULT_SEED, synthesize
 from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
@@ -60,12 +60,12 @@ class LoadedTrips:
 def default_trips(seed: int = DEFAULT_SEED) -> LoadedTrips:
     """The embedded default: the synthetic data set, exactly as ``dsgen data synth`` writes it.
 
-    The trips go through the canonical CSV text and back, so training on the default and
-    training on the file ``dsgen data synth`` writes give the same model.
+    The values are snapped to the canonical CSV's decimals (:func:`snap_to_csv_grid`), so
+    training on the default and training on the file ``dsgen data synth`` writes give the same
+    model; ``sha256`` is that file's SHA-256.
     """
-    trips = synthesize(seed=seed)
-    data = trips_to_csv_bytes(trips)
-    return LoadedTrips(parse_trips_csv(data.decode("utf-8"), source=trips.source), trips.source, sha256_bytes(data))
+    trips = snap_to_csv_grid(synthesize(seed=seed))
+    return LoadedTrips(trips, trips.source, sha256_bytes(trips_to_csv_bytes(trips)))
 
 
 def load_trips(path: str | os.PathLike[str] | None, fmt: InputFormat | None = None) -> LoadedTrips:

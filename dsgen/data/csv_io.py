@@ -17,7 +17,7 @@ from __future__ import annotations
 import csv
 import io
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterable, Mapping
 
@@ -287,12 +287,32 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     )
 
 
+#: Decimals of each float column in the canonical CSV.
+CSV_DECIMALS: dict[str, int] = {"time_s": 2, "speed_mps": 3, "range_m": 3, "range_rate_mps": 3}
+
+
 def _fmt_column(values: np.ndarray, decimals: int) -> list[str]:
     """Fixed-decimal strings, empty for NaN; ``-0.000`` is written as ``0.000``."""
     out = np.char.mod(f"%.{decimals}f", np.where(np.isnan(values), 0.0, values) + 0.0)
     zero = "0." + "0" * decimals
     out = np.where(out == "-" + zero, zero, out)
     return np.where(np.isnan(values), "", out).tolist()
+
+
+def snap_to_csv_grid(trips: Trips) -> Trips:
+    """*trips* with every value exactly as the canonical CSV stores and reads it back.
+
+    ``round(v * 10**d) / 10**d`` is the double nearest to a ``d``-decimal number, which is what
+    parsing its ``%.{d}f`` text gives, so ``parse(trips_to_csv_bytes(t))`` and
+    ``snap_to_csv_grid(t)`` hold identical arrays (tested), without the text round trip.
+    """
+    def snap(v: np.ndarray, d: int) -> np.ndarray:
+        return np.round(v * 10.0**d) / 10.0**d + 0.0
+
+    snapped = {c: snap(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()}
+    for c in _RADAR:
+        snapped[c] = np.where(trips.target_valid, snapped[c], np.nan)
+    return replace(trips, **snapped)
 
 
 def trips_to_csv_bytes(trips: Trips) -> bytes:
@@ -303,10 +323,7 @@ def trips_to_csv_bytes(trips: Trips) -> bytes:
     cols = [
         trip_col.tolist(),
         drv_col.tolist(),
-        _fmt_column(trips.time_s, 2),
-        _fmt_column(trips.speed_mps, 3),
-        _fmt_column(trips.range_m, 3),
-        _fmt_column(trips.range_rate_mps, 3),
+        *(_fmt_column(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()),
         np.where(trips.target_valid, "1", "0").tolist(),
     ]
     lines = [",".join(CANONICAL_COLUMNS)]

@@ -114,3 +114,23 @@ def test_write_read_round_trip_is_byte_stable(tmp_path):
     again = read_trips_csv(path)
     assert trips_to_csv_bytes(again) == data
     assert b"\r" not in data and data.endswith(b"\n")
+
+
+def test_snap_to_csv_grid_equals_the_csv_round_trip():
+    from dsgen.data.csv_io import snap_to_csv_grid
+    from dsgen.data.schema import Trips
+
+    rng = np.random.default_rng(7)
+    n = 5000
+    valid = rng.random(n) > 0.2
+    t = Trips(
+        trip_names=("a", "b"), driver_of_trip=("x", "y"), trip_starts=np.array([0, 2000, n]),
+        time_s=np.concatenate([np.arange(2000), np.arange(n - 2000)]) * 0.1 + rng.normal(0, 1e-6, n),
+        speed_mps=rng.uniform(0, 40, n), range_m=np.where(valid, rng.uniform(0, 150, n), np.nan),
+        range_rate_mps=np.where(valid, rng.normal(0, 3, n), np.nan), target_valid=valid,
+    )
+    snapped = snap_to_csv_grid(t)
+    parsed = parse_trips_csv(trips_to_csv_bytes(t).decode())
+    for col in ("time_s", "speed_mps", "range_m", "range_rate_mps"):
+        np.testing.assert_array_equal(getattr(snapped, col), getattr(parsed, col))
+    assert trips_to_csv_bytes(snapped) == trips_to_csv_bytes(t)
