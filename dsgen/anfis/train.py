@@ -8,7 +8,9 @@ One epoch of one ANFIS, exactly in MATLAB's order:
 2. the parameters of the epoch with the lowest checking RMSE are kept (MATLAB's ``chkFis``;
    ties keep the earliest epoch); if the training RMSE is ``<= error_goal`` training stops;
 3. **backward pass**: gradient ``g`` of the training squared error ``sum((y - t)**2)`` with
-   respect to every premise parameter ``(a, b, e)`` (consequents held), and a normalized
+   respect to every premise parameter ``(a, b, e)`` (consequents held; written out by hand in
+   :func:`dsgen.anfis.jax_forward.normalized_firing_and_grad`, tested against ``jax.grad``,
+   so the forward quantities are computed once per epoch), and a normalized
    step ``delta = -step * g / ||g||`` (the change vector has length ``step``; no change when
    ``g == 0``); then the guards ``|a| >= min_width`` (sign kept) and ``b >= min_slope``;
 4. the step size is adapted by MATLAB's rule (:mod:`dsgen.anfis.step_size`, the same pure
@@ -103,10 +105,6 @@ class TrainOptions:
 # Least squares
 # ---------------------------------------------------------------------------------------------
 
-#: Iterative-refinement steps after the normal-equation solve (see :func:`solve_consequents`).
-LSE_REFINE_STEPS = 2
-
-
 def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
     """Least-squares consequents ``c`` minimizing ``||wn @ c - t||`` (``wn`` ``(N, R)``).
 
@@ -116,16 +114,21 @@ def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
     ``wn``):
 
     * full column rank numerically (``N >= R`` and ``s_min >= rcond * s_max``): the exact
-      least-squares solution ``V diag(1/lam) V^T wn^T t``, followed by
-      :data:`LSE_REFINE_STEPS` steps of iterative refinement on the residual, which recover the
-      accuracy lost by squaring the condition number (test: consequents recovered to 1e-9);
+      least-squares solution ``V diag(1/lam) V^T wn^T t``. Squaring the condition number
+      costs accuracy ``~ cond(wn)**2 * eps``: about 1e-12 for the condition numbers of
+      typical grids (tens to hundreds; test: consequents recovered to 1e-9), at most ~2e-8
+      relative at the threshold ``cond = 1 / rcond = 1e4`` (the default);
     * otherwise (rules that almost never fire, fewer samples than rules) a tiny Tikhonov ridge
       ``rho = (rcond * s_max)**2`` is added: ``c = V diag(1/(lam + rho)) V^T wn^T t``, the
       minimizer of ``||wn c - t||**2 + rho ||c||**2``. Well-determined directions
       (``s >> rcond * s_max``) are practically unchanged; ill-determined ones are damped
       instead of blowing up, which keeps consequents bounded (they become the hardware's
-      consequent ROM). MATLAB's Kalman-filter LSE, started from ``S = 1e6 I``, regularizes
-      in a similar implicit way.
+      consequent ROM). For comparison, MATLAB's ``anfis`` computes the consequents with a
+      Kalman filter started from ``S = 1e6 I`` (``anfisKalman(fis, 1, 1e6)``), which is
+      exactly a ridge ``||c||**2 / 1e6`` applied always; on the ~130-140-sample training sets
+      of the paper's size (``s_max**2`` about 20-50) that equals ``rcond`` 1.4e-4 to 2.3e-4
+      in these terms, so the default 1e-4 regularizes about as MATLAB does when it is needed
+      and not at all otherwise.
     """
     n_rows, n_cols = wn.shape
     lam, v = jnp.linalg.eigh(wn.T @ wn)
@@ -134,15 +137,7 @@ def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
     deficient = (lam[0] < rho) | (n_rows < n_cols)
     inv = jnp.where(deficient, 1.0 / (jnp.maximum(lam, 0.0) + rho),
                     1.0 / jnp.where(lam > 0, lam, 1.0))
-
-    def apply(rhs: jax.Array) -> jax.Array:
-        return v @ (inv * (v.T @ rhs))
-
-    c = apply(wn.T @ t)
-    refined = c
-    for _ in range(LSE_REFINE_STEPS):
-        refined = refined + apply(wn.T @ (t - wn @ refined))
-    return jnp.where(deficient, c, refined)
+    return v @ (inv * (v.T @ (wn.T @ t)))
 
 
 # ---------------------------------------------------------------------------------------------
