@@ -100,6 +100,23 @@ def halving_steps(k: int) -> tuple[int, ...]:
     return tuple(out)
 
 
+def prefix_representatives(n_inputs: int, n_mfs: int) -> tuple[int, ...]:
+    """``rep[s * R + r]``: the first rule sharing rule r's MF indices of inputs 0..s.
+
+    Rules are ordered with the last input fastest, so the rules with the same first ``s + 1``
+    MF indices are the ``m**(n - 1 - s)`` consecutive ones from ``r - r % m**(n - 1 - s)``;
+    their partial product ``p_(s+1)`` is one register (``rule_product``'s prefix sharing).
+    Stages ``s = 0 .. max(n - 1, 1)``; for ``n = 1`` every rule is its own representative.
+    """
+    R = n_mfs**n_inputs
+    stages = max(n_inputs - 1, 1)
+    out: list[int] = []
+    for s in range(stages + 1):
+        group = n_mfs ** max(n_inputs - 1 - s, 0)
+        out.extend(r - r % group for r in range(R))
+    return tuple(out)
+
+
 def int_vector_literal(values: Iterable[int]) -> str:
     """A VHDL ``integer_vector`` aggregate (named for one element, a dummy ``(0 => 0)`` when empty)."""
     vals = [int(v) for v in values]
@@ -250,6 +267,9 @@ def _package_groups(spec: DesignSpec, sched: Schedule, design: str) -> list[Cons
                      "right shift of p_k (index 0 unused)"),
             Constant("rule_mf_c", f"integer_vector(0 to {R * n - 1})", _wrap_vector(rule_mf, per_line=3 * n),
                      "MF index of input i in rule r at r * n + i (last input fastest)"),
+            Constant("rule_prefix_c", f"integer_vector(0 to {(stages + 1) * R - 1})",
+                     _wrap_vector(prefix_representatives(n, m), per_line=max(m, 9)),
+                     "at s * R + r: the rule whose register holds rule r's p_(s+1) (shared prefixes)"),
         )),
         ConstantGroup("sum of products", (
             Constant("sop_steps_c", nat, str(len(half)), "halving accumulations, ceil(log2 R)"),

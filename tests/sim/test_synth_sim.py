@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from dsgen.errors import ToolError
-from dsgen.emit.vhdl import emit_vhdl, halving_steps, int_vector_literal, render_generic_entity, sources_in
+from dsgen.emit.vhdl import (emit_vhdl, halving_steps, int_vector_literal, prefix_representatives,
+                             sources_in)
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.verify.ghdl import analyse, synth_unit, synthesize
@@ -27,7 +28,7 @@ begin
   i_dut : entity work.rule_product
     generic map (n_inputs_g => 3, n_mfs_g => 3, n_rules_g => 27, n_stages_g => 2, mu_width_g => 17,
                  w_width_g => 24, max_width_g => 24, stage_width_g => (17, 24, 24), stage_shift_g => (0, 10, 17),
-                 rule_mf_g => RULE_MF)
+                 rule_mf_g => RULE_MF, prefix_g => PREFIX)
     port map (clk => clk, rst => rst, ce_mult => ce_mult, mu => mu, w => w);
 end architecture;
 library ieee; use ieee.std_logic_1164.all;
@@ -63,6 +64,7 @@ def test_every_entity_synthesizes_without_latches(ghdl, tmp_path: Path):
     emit_vhdl(spec, out)
     rom = str((out / "rom").resolve()) + "/"
     (tmp_path / "wrappers.vhd").write_text(WRAPPERS.replace("RULE_MF", _rule_mf())
+                                           .replace("PREFIX", int_vector_literal(prefix_representatives(3, 3)))
                                            .replace("HALF", int_vector_literal(halving_steps(27))))
     sources = sources_in(out) + [tmp_path / "wrappers.vhd"]
     tops = {

@@ -12,7 +12,8 @@ import pytest
 
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit.vhdl import (ARCH_TEMPLATES, GENERIC_ENTITIES, build_design, emit_vhdl, halving_steps,
-                             int_vector_literal, paper_schedule, render_design, sources_in)
+                             int_vector_literal, paper_schedule, prefix_representatives, render_design,
+                             sources_in)
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
@@ -168,3 +169,22 @@ def test_templates_follow_the_house_rules():
         # no arithmetic inside template expressions: Python prepares every number
         for expr in re.findall(r"{{(.*?)}}", text):
             assert not re.search(r"[-+*/%]", expr), (path.name, expr)
+
+
+@pytest.mark.parametrize("n,m", [(1, 3), (2, 2), (3, 3), (4, 5)])
+def test_prefix_representatives_share_equal_prefixes(n, m):
+    from dsgen.anfis.params import rule_mf_indices
+
+    rep = prefix_representatives(n, m)
+    idx = rule_mf_indices(n, m)
+    R = m**n
+    stages = max(n - 1, 1)
+    assert len(rep) == (stages + 1) * R
+    for s in range(stages + 1):
+        depth = min(s + 1, n)
+        for r in range(R):
+            q = rep[s * R + r]
+            assert q <= r and tuple(idx[q, :depth]) == tuple(idx[r, :depth])
+            assert rep[s * R + q] == q
+        # one representative per distinct prefix: m**(s+1) products at stage s
+        assert len({rep[s * R + r] for r in range(R)}) == m**depth
