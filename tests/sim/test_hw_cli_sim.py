@@ -36,8 +36,9 @@ def test_emit_and_verify_commands(ghdl, tmp_path: Path):
     report = tmp_path / "report.json"
     report.write_text(json.dumps({"c": {"kept": True}}))
     r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "60",
-                            "--json", str(report)])
+                            "--json", str(report), "--wave", str(tmp_path / "tb.vcd")])
     assert r.exit_code == 0, r.output
+    assert "$scope module tb_accelerator" in (tmp_path / "tb.vcd").read_text()
     assert "VHDL verification: PASS" in r.output
     doc = json.loads(report.read_text())
     assert doc["c"] == {"kept": True}
