@@ -18,7 +18,6 @@ module expect to be called inside it.
 
 from __future__ import annotations
 
-import contextlib
 from typing import Callable, ContextManager
 
 import jax

@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from functools import partial
 from typing import Any, NamedTuple
 
 import jax
@@ -225,15 +224,27 @@ def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
     return out, hist
 
 
-@partial(jax.jit, static_argnames=("length",))
-def _run_chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
-               hp: _Hyper, length: int) -> tuple[_Carry, tuple[jax.Array, ...]]:
+def _chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
+           hp: _Hyper, length: int) -> tuple[_Carry, tuple[jax.Array, ...]]:
+    """``length`` epochs of all K networks: ``lax.scan`` over the vmapped :func:`_epoch`."""
     epoch_k = jax.vmap(_epoch, in_axes=(0, None, 0, None, 0, None))
 
     def body(cr: _Carry, _: None) -> tuple[_Carry, tuple[jax.Array, ...]]:
         return epoch_k(cr, x, t, xc, tc, hp)
 
     return jax.lax.scan(body, carry, None, length=length)
+
+
+#: Training work ``K * (N_train + N_check) * epochs`` up to which the program is compiled
+#: with XLA's backend optimization level 0. Compiling is then ~1 s faster (measured on the
+#: 2-core benchmark machine) and running ~2x slower, a net gain while the run itself takes
+#: well under a second (the paper-size problem: ~5e4); larger problems get the optimizing
+#: compile. The choice depends only on shapes and epochs, so results stay deterministic.
+FAST_COMPILE_MAX_WORK = 1_000_000
+
+_run_chunk = jax.jit(_chunk, static_argnames=("length",))
+_run_chunk_fast_compile = jax.jit(_chunk, static_argnames=("length",),
+                                  compiler_options={"xla_backend_optimization_level": 0})
 
 
 # ---------------------------------------------------------------------------------------------
@@ -471,10 +482,12 @@ def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndar
                 error_goal=np.float64(options.error_goal),
                 min_width=np.float64(options.min_width), min_slope=np.float64(options.min_slope),
                 lse_rcond=np.float64(options.lse_rcond))
+    work = n_nets * (x.shape[0] + xc.shape[0]) * n_epochs
+    run_chunk = _run_chunk_fast_compile if work <= FAST_COMPILE_MAX_WORK else _run_chunk
     with jf.x64():
         hists: list[tuple[np.ndarray, ...]] = []
         for i in range(n_chunks):
-            carry, h = _run_chunk(carry, x, t, xc, tc, hp, length=chunk)
+            carry, h = run_chunk(carry, x, t, xc, tc, hp, length=chunk)
             h = tuple(np.asarray(v).T for v in h)  # each (K, chunk)
             hists.append(h)
             if progress is not None:
