@@ -1,0 +1,177 @@
+"""The resource report of ``dsgen synth``: per unit counts, the paper's Table 3 beside them.
+
+Every figure here is a **Yosys estimate** (``synth_xilinx`` for the 7-series family after
+GHDL's VHDL front end), not a Vivado post-implementation number: Yosys neither places nor
+routes, optimizes differently (no retiming, other LUT packing, no cross-boundary constant
+folding of ROM contents into logic) and counts one RAMB18E1 per ROM where Vivado may pack
+two ROMs into the two ports of one block.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from dsgen.hwsynth.depth import DepthReport
+
+LABEL: str = "Yosys estimates (synth_xilinx -family xc7 after ghdl --synth), not Vivado post-implementation numbers"
+
+
+@dataclass(frozen=True)
+class PaperResources:
+    """The paper's Table 3: Vivado post-implementation resources of the three-core accelerator."""
+
+    device: str = "XC7Z045-2FFG900"
+    n_cores: int = 3
+    lut: int = 13500
+    ff: int = 15759
+    bram36: int = 15
+    dsp48e1: int = 294
+    available: Mapping[str, int] = field(default_factory=lambda: {"lut": 218600, "ff": 437200, "bram36": 545,
+                                                                  "dsp48e1": 900})
+    min_period_ns: float = 7.122
+    latency_cycles: int = 53
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        return {"source": "paper Table 3 (Vivado post-implementation)", "device": self.device,
+                "n_cores": self.n_cores, "lut": self.lut, "ff": self.ff, "bram36": self.bram36,
+                "dsp48e1": self.dsp48e1, "available": dict(self.available),
+                "min_period_ns": self.min_period_ns, "latency_cycles": self.latency_cycles}
+
+
+#: The paper's figures (one source of truth).
+PAPER_TABLE3 = PaperResources()
+
+#: Columns of the table: (key in ``counts``, heading).
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("lut", "LUT"), ("ff", "FF"), ("dsp48e1", "DSP48E1"), ("ramb18e1", "RAMB18E1"), ("ramb36e1", "RAMB36E1"),
+    ("bram36", "BRAM tiles"), ("carry4", "CARRY4"),
+)
+
+
+@dataclass(frozen=True)
+class UnitResources:
+    """The synthesis of one unit (a core or the top)."""
+
+    name: str
+    entity: str
+    generics: Mapping[str, str | int]
+    counts: Mapping[str, int | float]
+    cells: Mapping[str, int]
+    depth: DepthReport | None
+    fixes: Mapping[str, Any]
+    seconds: Mapping[str, float] = field(default_factory=dict)
+
+    def to_dict(self, *, timings: bool = False) -> dict[str, Any]:
+        """A JSON-ready dict (``timings``: add the tools' wall-clock seconds)."""
+        out: dict[str, Any] = {
+            "name": self.name, "entity": self.entity, "generics": dict(self.generics),
+            "counts": dict(self.counts), "cells": dict(sorted(self.cells.items())),
+            "logic_depth": self.depth.to_dict() if self.depth is not None else None,
+            "fixes": dict(self.fixes),
+        }
+        if timings:
+            out["seconds"] = {k: round(v, 2) for k, v in self.seconds.items()}
+        return out
+
+
+def _fmt(v: int | float | None) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float) and not v.is_integer():
+        return f"{v:,.1f}"
+    return f"{int(v):,}"
+
+
+@dataclass(frozen=True)
+class ResourceReport:
+    """Resource estimates of an emitted design (see the module doc)."""
+
+    vhdl_dir: str
+    arch: str | None
+    top: str
+    units: tuple[UnitResources, ...]
+    tools: Mapping[str, str]
+    notes: tuple[str, ...] = ()
+    paper: PaperResources = PAPER_TABLE3
+
+    @property
+    def cores(self) -> tuple[UnitResources, ...]:
+        """The per-core units."""
+        return tuple(u for u in self.units if u.name.startswith("core "))
+
+    @property
+    def top_unit(self) -> UnitResources | None:
+        """The whole-top unit, if it was synthesized."""
+        for u in self.units:
+            if u.name.startswith("top "):
+                return u
+        return None
+
+    def cores_total(self) -> dict[str, int | float]:
+        """Column sums over the cores (what the paper's three-core table compares with)."""
+        keys = {k for u in self.cores for k in u.counts}
+        return {k: sum(u.counts.get(k, 0) for u in self.cores) for k in sorted(keys)}
+
+    def to_dict(self, *, timings: bool = False) -> dict[str, Any]:
+        """A JSON-ready dict; without ``timings`` the same design gives the same bytes."""
+        return {
+            "label": LABEL,
+            "vhdl_dir": self.vhdl_dir,
+            "arch": self.arch,
+            "top": self.top,
+            "tools": dict(self.tools),
+            "units": [u.to_dict(timings=timings) for u in self.units],
+            "cores_total": self.cores_total() if self.cores else None,
+            "paper_table3": self.paper.to_dict(),
+            "notes": list(self.notes),
+        }
+
+    def text_table(self, *, timings: bool = False) -> str:
+        """The human-readable table, the paper's Table 3 in the last row."""
+        heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels"]
+        rows: list[list[str]] = []
+        for u in self.units:
+            rows.append([u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
+                        + [str(u.depth.levels) if u.depth is not None else "-"])
+        if len(self.cores) > 1:
+            tot = self.cores_total()
+            rows.append([f"sum of {len(self.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-"])
+        p = self.paper
+        paper_vals = {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}
+        rows.append([f"paper Table 3 ({p.n_cores} cores, Vivado)"]
+                    + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS] + ["-"])
+        widths = [max(len(r[i]) for r in rows + [heads]) for i in range(len(heads))]
+
+        def line(r: list[str]) -> str:
+            return "  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(r)).rstrip()
+
+        out = [LABEL + ".",
+               f"design {self.vhdl_dir} (arch {self.arch or '?'}, top {self.top}); "
+               + ", ".join(f"{k} {v}" for k, v in sorted(self.tools.items())),
+               "", line(heads), line(["-" * w for w in widths])]
+        out += [line(r) for r in rows]
+        out.append("")
+        out.append(f"paper: {p.device}, post-implementation (Vivado); BRAM tiles = RAMB36E1 + RAMB18E1 / 2 "
+                   f"(the paper's 'RAM blocks'); paper min. clock period {p.min_period_ns} ns, "
+                   f"latency {p.latency_cycles} cycles.")
+        out.append("LUT = LUT1..LUT6 + LUT6_2 + INV cells; FF = all FD* cells (registers packed into DSP48E1 / "
+                   "RAMB are not counted); logic levels = most primitives (LUT, MUXF7/8, CARRY4, unregistered "
+                   "DSP48E1) on one path between registers, not a timing figure.")
+        for u in self.units:
+            extra = []
+            if u.depth is not None:
+                extra.append(f"deepest path {u.depth.describe()}: {u.depth.start} -> {u.depth.end}")
+            f = u.fixes
+            if f:
+                extra.append(f"{f.get('signed_multiplies_folded', 0)} signed multiplies folded "
+                             f"{f.get('multiply_shapes', {})}, {f.get('block_roms', 0)} ROMs to block RAM "
+                             f"{f.get('block_rom_shapes', {})}, {f.get('lut_roms', 0)} left in LUTs "
+                             f"{f.get('lut_rom_shapes', {})}")
+            if timings and u.seconds:
+                extra.append("time " + ", ".join(f"{k} {v:.1f} s" for k, v in u.seconds.items()))
+            out.append(f"{u.name}: " + "; ".join(extra))
+        for n in self.notes:
+            out.append(f"note: {n}")
+        return "\n".join(out) + "\n"

@@ -1,0 +1,181 @@
+"""Running GHDL (VHDL -> Verilog) and Yosys (``synth_xilinx``) and reading their results.
+
+One *unit* (a core, or the whole top) goes through:
+
+1. ``ghdl --synth --std=08 --out=verilog [-g<generic>=<value>] <entity>`` on the analysed
+   sources (run in the emitted folder, so the ROM init files are found where the VHDL's
+   ``rom_dir_g`` default points);
+2. :func:`dsgen.hwsynth.verilog_fix.fix_ghdl_verilog` (signed products, block ROMs);
+3. ``yosys``: ``read_verilog``; ``synth_xilinx -family xc7 -flatten -noiopad -noclkbuf -top``
+   (flattened, as Vivado optimizes across the hierarchy; no I/O or clock buffers, because the
+   accelerator sits behind the PS's AXI interconnect, not on package pins); ``stat -json``
+   (written with ``tee -o``) and ``write_json`` of the mapped netlist (for the logic depth).
+
+:func:`count_resources` turns Yosys' cell counts into the report's columns.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from dsgen.errors import ToolError
+
+#: Yosys binary used when ``DSGEN_YOSYS`` is not set.
+YOSYS_DEFAULT: str = "yosys"
+#: The device family passed to ``synth_xilinx``.
+FAMILY: str = "xc7"
+#: ``synth_xilinx`` options (see the module doc).
+SYNTH_OPTIONS: tuple[str, ...] = ("-flatten", "-noiopad", "-noclkbuf")
+
+#: Cell types summed into the LUT column: LUT1..LUT6, LUT6_2 (one site) and INV (a LUT1 in
+#: a Vivado netlist).
+LUT_TYPES: tuple[str, ...] = ("LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "LUT6_2", "INV")
+#: Cell types of distributed RAM / shift registers ("LUT as memory"), listed separately.
+LUTRAM_PREFIXES: tuple[str, ...] = ("RAM16", "RAM32", "RAM64", "RAM128", "RAM256", "SRL")
+#: Latches (a design should have none).
+LATCH_PREFIXES: tuple[str, ...] = ("LDCE", "LDPE")
+
+
+@dataclass(frozen=True)
+class Yosys:
+    """A Yosys installation."""
+
+    exe: str
+    version: str
+
+
+def find_yosys() -> Yosys:
+    """The Yosys to use (``DSGEN_YOSYS`` or ``yosys`` on PATH); :class:`ToolError` if none works."""
+    name = os.environ.get("DSGEN_YOSYS") or YOSYS_DEFAULT
+    path = shutil.which(name)
+    if not path:
+        raise ToolError(f"Yosys not found ({name}; install the Debian package yosys)")
+    try:
+        out = subprocess.run([path, "-V"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise ToolError(f"Yosys ({path}) does not start: {exc}") from exc
+    if out.returncode != 0 or "Yosys" not in out.stdout:
+        raise ToolError(f"Yosys ({path}): 'yosys -V' failed: {(out.stderr or out.stdout).strip()[:200]}")
+    return Yosys(exe=path, version=out.stdout.strip().splitlines()[0])
+
+
+def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float | None,
+         stdout_path: Path | None = None) -> subprocess.CompletedProcess:
+    try:
+        if stdout_path is not None:
+            with open(stdout_path, "w", encoding="utf-8") as fh:
+                proc = subprocess.run(list(cmd), cwd=cwd, stdout=fh, stderr=subprocess.PIPE, text=True,
+                                      timeout=timeout)
+        else:
+            proc = subprocess.run(list(cmd), cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        raise ToolError(f"{what} timed out after {timeout:.0f} s: {' '.join(cmd)}") from exc
+    except OSError as exc:
+        raise ToolError(f"{what} could not start: {exc}") from exc
+    return proc
+
+
+def ghdl_verilog(ghdl_exe: str, entity: str, lib_dir: Path, run_dir: Path, out_path: Path, *,
+                 generics: Mapping[str, str | int] | None = None, timeout: float | None = 1800) -> str:
+    """``ghdl --synth --std=08 --out=verilog`` of *entity* (analysed into *lib_dir*) into
+    *out_path*; returns GHDL's messages. Raises :class:`ToolError` when GHDL fails."""
+    cmd = [ghdl_exe, "--synth", "--std=08", f"--workdir={lib_dir}", "--out=verilog",
+           *[f"-g{k}={v}" for k, v in (generics or {}).items()], entity]
+    proc = _run(cmd, run_dir, f"ghdl --synth {entity}", timeout, stdout_path=out_path)
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.splitlines() if "error" in ln.lower()] or proc.stderr.splitlines()[-3:]
+        raise ToolError(f"ghdl --synth {entity} failed: {' | '.join(ln.strip() for ln in lines[:3])}")
+    return proc.stderr
+
+
+def synth_script(verilog: Path, top: str, stat_json: Path, netlist_json: Path | None) -> str:
+    """The Yosys script of one unit."""
+    lines = [
+        f"read_verilog {verilog}",
+        f"synth_xilinx -family {FAMILY} {' '.join(SYNTH_OPTIONS)} -top {top}",
+        f"tee -q -o {stat_json} stat -json",
+    ]
+    if netlist_json is not None:
+        lines.append(f"write_json {netlist_json}")
+    return "\n".join(lines) + "\n"
+
+
+def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: float | None = 3600) -> float:
+    """Run *script* (saved as ``<name>.ys``, log ``<name>.log``) in *work_dir*; the seconds taken."""
+    ys = work_dir / f"{name}.ys"
+    ys.write_text(script, encoding="utf-8")
+    log = work_dir / f"{name}.log"
+    t0 = time.monotonic()
+    proc = _run([yosys.exe, "-q", "-l", str(log), "-s", str(ys)], work_dir, f"yosys ({name})", timeout)
+    seconds = time.monotonic() - t0
+    if proc.returncode != 0:
+        errs = [ln for ln in (proc.stderr + proc.stdout).splitlines() if "ERROR" in ln]
+        raise ToolError(f"yosys failed on {name}: {(errs or [(proc.stderr or proc.stdout).strip()[-300:]])[0]}"
+                        f" (log: {log})")
+    return seconds
+
+
+def read_stat(stat_json: Path, top: str) -> dict[str, int]:
+    """Cell counts by type of module *top* from a ``stat -json`` file."""
+    try:
+        data = json.loads(Path(stat_json).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ToolError(f"{stat_json}: no readable 'stat -json' output ({exc})") from exc
+    return parse_stat(data, top, source=str(stat_json))
+
+
+def parse_stat(data: Mapping[str, Any], top: str, *, source: str = "stat -json") -> dict[str, int]:
+    """Cell counts by type of module *top* in a parsed ``stat -json`` document."""
+    modules = data.get("modules", {})
+    for key in (f"\\{top}", top):
+        if key in modules:
+            cells = modules[key].get("num_cells_by_type", {})
+            return {str(k): int(v) for k, v in sorted(cells.items())}
+    if "design" in data:
+        return {str(k): int(v) for k, v in sorted(data["design"].get("num_cells_by_type", {}).items())}
+    raise ToolError(f"{source}: no module {top!r} (modules: {', '.join(modules) or 'none'})")
+
+
+def count_resources(cells: Mapping[str, int]) -> dict[str, int | float]:
+    """The report's columns from Yosys cell counts (see :data:`LUT_TYPES`).
+
+    ``ff`` sums every ``FD*`` cell (FDRE, FDSE, FDCE, FDPE; registers Yosys packed into a
+    DSP48E1 or block RAM are inside those and not counted, as in Vivado); ``bram36`` is
+    block RAM tiles (a RAMB18E1 is half a tile), the unit of the paper's "RAM blocks".
+    """
+    lut = sum(int(cells.get(t, 0)) for t in LUT_TYPES)
+    ff = sum(int(v) for k, v in cells.items() if k.startswith("FD"))
+    r18 = int(cells.get("RAMB18E1", 0))
+    r36 = int(cells.get("RAMB36E1", 0))
+    return {
+        "lut": lut,
+        "ff": ff,
+        "dsp48e1": int(cells.get("DSP48E1", 0)),
+        "ramb18e1": r18,
+        "ramb36e1": r36,
+        "bram36": r36 + r18 / 2,
+        "carry4": int(cells.get("CARRY4", 0)),
+        "muxf7": int(cells.get("MUXF7", 0)),
+        "muxf8": int(cells.get("MUXF8", 0)),
+        "lutram": sum(int(v) for k, v in cells.items() if k.startswith(LUTRAM_PREFIXES)),
+        "latch": sum(int(v) for k, v in cells.items() if k.startswith(LATCH_PREFIXES)),
+    }
+
+
+def read_netlist_module(netlist_json: Path, top: str) -> dict[str, Any]:
+    """Module *top* of a Yosys ``write_json`` netlist."""
+    try:
+        data = json.loads(Path(netlist_json).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ToolError(f"{netlist_json}: no readable Yosys JSON netlist ({exc})") from exc
+    mods = data.get("modules", {})
+    if top not in mods:
+        raise ToolError(f"{netlist_json}: no module {top!r}")
+    return mods[top]
