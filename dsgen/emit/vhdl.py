@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 from dsgen.emit import banner as banner_mod
 from dsgen.emit import manifest as manifest_mod
@@ -47,42 +47,10 @@ SOURCES_LIST = "sources.f"
 TB_SOURCES_LIST = "tb_sources.f"
 
 
-@dataclass(frozen=True)
-class ArchTemplates:
-    """The templates of one architecture, in compile order.
-
-    ``package`` is rendered to ``<design>_pkg.vhd``; each ``entities`` item to
-    ``<name>.vhd``; each ``testbenches`` item to ``tb/<name>.vhd``. ``top`` is the
-    synthesis top entity.
-    """
-
-    package: str
-    entities: tuple[str, ...]
-    testbenches: tuple[str, ...]
-    top: str
-
-
-ARCH_TEMPLATES: dict[str, ArchTemplates] = {
-    "paper": ArchTemplates(
-        package="package",
-        entities=("mf_rom", "rule_product", "sum_of_products", "divider", "anfis_ctrl", "argmax",
-                  "anfis_core", "accelerator", "anfis_axi"),
-        testbenches=("tb_accelerator", "tb_anfis_axi"),
-        top="anfis_axi",
-    ),
-}
 
 #: Entities that depend only on their generics (no package); rendered once per design.
 GENERIC_ENTITIES: tuple[str, ...] = ("mf_rom", "rule_product", "sum_of_products", "divider",
                                      "anfis_ctrl", "argmax")
-
-
-def arch_templates(arch: str) -> ArchTemplates:
-    """The templates of architecture *arch*."""
-    try:
-        return ARCH_TEMPLATES[arch]
-    except KeyError:
-        raise SpecError(f"no VHDL templates for architecture {arch!r} (known: {sorted(ARCH_TEMPLATES)})") from None
 
 
 # ---- small helpers -------------------------------------------------------------------------------
@@ -205,6 +173,44 @@ def paper_schedule(spec: DesignSpec) -> Schedule:
     if sched.latency_core != lat.core:
         raise SpecError(f"schedule gives {sched.latency_core} core cycles, the spec {lat.core}")
     return sched
+
+
+@dataclass(frozen=True)
+class ArchTemplates:
+    """The templates of one architecture, in compile order, and its controller schedule.
+
+    ``package`` is rendered to ``<design>_pkg.vhd``; each ``entities`` item to
+    ``<name>.vhd``; each ``testbenches`` item to ``tb/<name>.vhd``. ``top`` is the
+    synthesis top entity. ``schedule`` gives the cycle numbers of the control signals from
+    the spec's stage latencies. Templates shared by several architectures are simply
+    listed by each (``mf_rom``, ``argmax``, the package, the AXI top, the testbenches).
+    """
+
+    package: str
+    entities: tuple[str, ...]
+    testbenches: tuple[str, ...]
+    top: str
+    schedule: Callable[[DesignSpec], Schedule]
+
+
+ARCH_TEMPLATES: dict[str, ArchTemplates] = {
+    "paper": ArchTemplates(
+        package="package",
+        entities=("mf_rom", "rule_product", "sum_of_products", "divider", "anfis_ctrl", "argmax",
+                  "anfis_core", "accelerator", "anfis_axi"),
+        testbenches=("tb_accelerator", "tb_anfis_axi"),
+        top="anfis_axi",
+        schedule=paper_schedule,
+    ),
+}
+
+
+def arch_templates(arch: str) -> ArchTemplates:
+    """The templates of architecture *arch*."""
+    try:
+        return ARCH_TEMPLATES[arch]
+    except KeyError:
+        raise SpecError(f"no VHDL templates for architecture {arch!r} (known: {sorted(ARCH_TEMPLATES)})") from None
 
 
 def _vhdl_id(name: str) -> str:
@@ -378,13 +384,11 @@ def _register_binding(spec: DesignSpec, r: Register) -> dict[str, Any]:
 
 def build_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> VhdlDesign:
     """The IR of *spec* for the templates of ``spec.arch``."""
-    arch_templates(spec.arch)
-    if spec.arch != "paper":  # pragma: no cover - a new arch adds its schedule here
-        raise SpecError(f"the VHDL emitter has no schedule for architecture {spec.arch!r}")
+    tpl = arch_templates(spec.arch)
     if not spec.spec_hash:
         raise SpecError("the design spec has no spec_hash (build it with build_spec)")
     name = _vhdl_id(design)
-    sched = paper_schedule(spec)
+    sched = tpl.schedule(spec)
     K, n, m = spec.n_cores, spec.n_inputs, spec.n_mfs
     mu_files = [{"core": k, "inp": i, "mf": j, "name": mu_rom_name(k, i, j)}
                 for k in range(K) for i in range(n) for j in range(m)]
