@@ -24,4 +24,19 @@ step "5. classification of every segment with the trained model"
 "$DSGEN" classify "$OUT/model.json" "$OUT/features.csv" > "$OUT/classes.csv"
 echo "wrote $OUT/classes.csv"
 
+step "6. quantized design spec: formats, tables, register map (one hash for everything)"
+"$DSGEN" spec "$OUT/model.json" --out "$OUT/spec.json"
+
+step "7. parametric VHDL: three ANFIS cores behind an AXI4-Lite slave"
+"$DSGEN" emit-vhdl "$OUT/model.json" --spec "$OUT/spec.json" --out "$OUT/vhdl"
+
+step "8. bare-metal C application for the Zynq PS (host build with a mock AXI layer, ARM cross build)"
+"$DSGEN" emit-c "$OUT/model.json" --spec "$OUT/spec.json" --out "$OUT/c"
+
+step "9. verification: GHDL and gcc against the bit-accurate Python reference"
+"$DSGEN" verify "$OUT/model.json" --spec "$OUT/spec.json" --vhdl "$OUT/vhdl" --c "$OUT/c" --json "$OUT/verify.json"
+
+step "10. personalized THW on the default trips (the PS application's log, computed in Python)"
+"$DSGEN" personalize --model "$OUT/model.json" --log "$OUT/personalize_log.csv"
+
 printf '\ndone: results in %s (report: %s/report/report.md)\n' "$OUT" "$OUT"

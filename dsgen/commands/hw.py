@@ -41,34 +41,67 @@ def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: s
 
 @click.command("verify")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--vhdl", "vhdl_dir", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="The folder written by 'dsgen emit-vhdl' for this model.")
+@click.option("--vhdl", "vhdl_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="The folder written by 'dsgen emit-vhdl' for this model: simulate it with GHDL.")
+@click.option("--c", "c_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="The folder written by 'dsgen emit-c' for this model: build it with gcc and run it.")
 @click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
 @click.option("--vectors", "n_vectors", type=click.IntRange(1, 10_000_000), default=10000, show_default=True,
-              help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random).")
+              help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random), "
+                   "the same for GHDL and the C.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random vectors.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write (or update) the 'vhdl' section of this JSON report.")
+              help="Write (or update) the 'vhdl' and 'c' sections of this JSON report.")
 @click.option("--wave", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Waveform of the accelerator testbench: FILE.vcd (VCD) or FILE.ghw (GHW).")
 @click.option("--jobs", type=click.IntRange(1, 64), default=None,
               help="Simulator processes (default: one per CPU, at most 2).")
 @click.option("--no-fidelity", is_flag=True, help="Skip the fidelity sweep against the float model.")
-def verify_cmd(model_json: Path, vhdl_dir: Path, spec_json: Path | None, n_vectors: int, seed: int,
-               json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool) -> None:
-    """Simulate the VHDL in --vhdl with GHDL and compare every stage (mu, w, N, D, y, dz, class,
-    latency) with the bit-accurate reference; drive the AXI4-Lite top with a bus-functional
-    model. Exit 1 on any mismatch."""
+def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec_json: Path | None, n_vectors: int,
+               seed: int, json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool) -> None:
+    """Verify the generated hardware (--vhdl) and software (--c) against the bit-accurate reference.
+
+    --vhdl: simulate with GHDL and compare every stage (mu, w, N, D, y, dz, class, latency);
+    drive the AXI4-Lite top with a bus-functional model. --c: build the C on the host and for
+    the ARM target, run the driver path over the mock AXI layer on the same vectors, sweep every
+    input code through the C model, replay the default trips and check the fault cases.
+    Exit 1 on any mismatch.
+    """
+    from dsgen.errors import DsgenError, VerificationError
     from dsgen.model_file import load_model
     from dsgen.verify.report import write_json_section
-    from dsgen.verify.run import verify_vhdl
+    from dsgen.verify.vectors import make_vectors
 
+    if vhdl_dir is None and c_dir is None:
+        raise DsgenError("nothing to verify: give --vhdl DIR (from emit-vhdl) and/or --c DIR (from emit-c)")
     model = load_model(model_json)
     spec = _spec_for(model, spec_json)
-    report = verify_vhdl(spec, vhdl_dir, n_vectors=n_vectors, seed=seed, wave=wave, progress=echo_progress,
-                         cores=None if no_fidelity else model.anfis, jobs=jobs)
-    click.echo(report.to_text())
+    failed: list[str] = []
+    if vhdl_dir is not None:
+        from dsgen.verify.run import verify_vhdl
+
+        report = verify_vhdl(spec, vhdl_dir, n_vectors=n_vectors, seed=seed, wave=wave, progress=echo_progress,
+                             cores=None if no_fidelity else model.anfis, jobs=jobs)
+        click.echo(report.to_text())
+        if json_path is not None:
+            write_json_section(json_path, "vhdl", report.to_dict())
+        try:
+            report.raise_for_failure()
+        except VerificationError as exc:
+            failed.append(f"VHDL ({exc})")
+    if c_dir is not None:
+        from dsgen.verify.c_run import summary, verify_c
+
+        c_report = verify_c(spec, model, c_dir, vectors=make_vectors(spec, n_vectors, seed=seed),
+                            progress=echo_progress)
+        click.echo(summary(c_report))
+        if json_path is not None:
+            write_json_section(json_path, "c", c_report)
+        if not c_report["ok"]:
+            failed.append("C (see the C lines above)")
     if json_path is not None:
-        write_json_section(json_path, "vhdl", report.to_dict())
-        click.echo(f"wrote the 'vhdl' section of {json_path}")
-    report.raise_for_failure()
+        click.echo(f"wrote {json_path}")
+    if failed:
+        raise VerificationError("verification FAILED: " + "; ".join(failed))
+    click.echo("verification passed: " + " and ".join(
+        n for n, d in (("VHDL (GHDL)", vhdl_dir), ("C (gcc)", c_dir)) if d is not None) + " bit-exact")
