@@ -36,10 +36,10 @@ from typing import Iterable
 #: 512 x 36 .. 16k x 1; smaller tables are cheaper in LUTs, as Vivado also decides).
 DEFAULT_BLOCK_ROM_MIN_DEPTH: int = 64
 
-_SMUL = re.compile(r"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>\w+) \* (?P<b>\w+); // smul[^\n]*$", re.M)
-_SEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{\{(?P<n>\d+)\{(?P<src>\w+)\[(?P<msb>\d+)\]\}\}, (?P=src)\}; // sext\s*$",
+_SMUL = re.compile(r"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>\w+) \* (?P<b>\w+);\s*//\s*smul[^\n]*$", re.M)
+_SEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{\{(?P<n>\d+)\{(?P<src>\w+)\[(?P<msb>\d+)\]\}\}, (?P=src)\};\s*//\s*sext\s*$",
                    re.M)
-_UEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{(?P<n>\d+)'b0, (?P<src>\w+)\};\s*// uext\s*$", re.M)
+_UEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{(?P<n>\d+)'b0, (?P<src>\w+)\};\s*//\s*uext\s*$", re.M)
 _DECL = re.compile(r"^\s*(?:wire|reg|input|output)\s*(?:signed\s*)?(?:\[(?P<msb>\d+):(?P<lsb>\d+)\])?\s*(?P<name>\w+)\s*[;,)]",
                    re.M)
 _PORT = re.compile(r"^\s*\(?\s*(?:input|output)\s+(?:\[(?P<msb>\d+):(?P<lsb>\d+)\]\s*)?(?P<name>\w+)\s*[,)]", re.M)
