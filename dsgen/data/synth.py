@@ -63,23 +63,30 @@ class SynthConfig:
     """Every constant of the synthetic data model (calibrated defaults).
 
     Drivers: ``style_weights`` over (aggressive, medium, cautious); the personal desired
-    headway is log-normal per style with medians ``style_thw_s`` and log-sd ``style_thw_logsd``.
-    Trips: duration uniform in ``trip_s``; a trip is urban-only with probability ``p_urban``,
-    otherwise it has a highway part covering ``highway_frac`` of it. Episodes are drawn from
-    the per-road probabilities of (follow, stop, jam, free_none, free_far, slow) and last a
-    log-normal time (``*_dur_s`` median, ``dur_logsd``), clipped to ``dur_clip_s``.
+    headway is log-normal per style with medians ``style_thw_s`` and log-sd ``style_thw_logsd``;
+    per episode it is scaled by a log-normal factor (``episode_thw_logsd``) and, for
+    ``loose_episode_p`` of the episodes, by ``loose_factor`` (loose following); within an episode
+    it oscillates (``osc_*``: a noise-driven damped oscillator on the log headway).
+    Trips: duration stratified-uniform in ``trip_s``; a share ``p_urban`` of the trips is
+    urban-only, the others have a highway part covering ``highway_frac`` of them. Episodes are
+    drawn from the per-road probabilities of (follow, stop, jam, free_none, free_far, slow) and
+    last a log-normal time (``follow_dur_s`` / ``other_dur_s`` medians), clipped to ``dur_clip_s``.
+
+    The driver-style, episode and radar-dropout values (the ones with four digits) were fitted by
+    a random search so that the default data set meets :data:`CALIBRATION_TARGETS`; the measured
+    values, and the spread over other seeds, are in ``benchmarks/features.md``.
     """
 
     # drivers
-    style_weights: tuple[float, float, float] = (0.32, 0.34, 0.34)
-    style_thw_s: tuple[float, float, float] = (0.95, 1.50, 2.25)
-    style_thw_logsd: tuple[float, float, float] = (0.20, 0.07, 0.20)
-    episode_thw_logsd: tuple[float, float, float] = (0.08, 0.08, 0.08)  # per-episode factor, by style
-    osc_thw_logsd: tuple[float, float, float] = (0.18, 0.18, 0.18)  # headway oscillation (log sd), by style
-    osc_period_s: tuple[float, float] = (30.0, 60.0)                # per driver
+    style_weights: tuple[float, float, float] = (0.2005, 0.5346, 0.2649)
+    style_thw_s: tuple[float, float, float] = (0.8747, 1.62, 2.52)
+    style_thw_logsd: tuple[float, float, float] = (0.239, 0.1298, 0.05577)
+    episode_thw_logsd: tuple[float, float, float] = (0.2, 0.02, 0.1166)  # per-episode factor, by style
+    osc_thw_logsd: tuple[float, float, float] = (0.1625, 0.1573, 0.04768)  # headway oscillation (log sd), by style
+    osc_period_s: tuple[float, float] = (45.0, 67.27)                # per driver
     osc_damping: float = 0.3
-    loose_episode_p: tuple[float, float, float] = (0.0, 0.0, 0.25)   # loose following episodes, by style
-    loose_factor: tuple[float, float] = (1.2, 1.9)                   # x headway in a loose episode
+    loose_episode_p: tuple[float, float, float] = (0.0, 0.0, 0.1285)   # loose following episodes, by style
+    loose_factor: tuple[float, float] = (1.2, 1.579)                   # x headway in a loose episode
     standstill_gap_m: tuple[float, float] = (1.5, 3.0)
     gap_gain: tuple[float, float] = (0.06, 0.14)         # k1, 1/s^2
     speed_gain: tuple[float, float] = (0.35, 0.70)       # k2, 1/s
@@ -91,15 +98,15 @@ class SynthConfig:
     min_gap_m: float = 0.5
     # trips
     trip_s: tuple[float, float] = (180.0, 1500.0)
-    p_urban: float = 0.40
+    p_urban: float = 0.5
     highway_frac: tuple[float, float] = (0.45, 0.85)
     street_speed_mps: tuple[float, float] = (11.0, 16.7)
     highway_speed_mps: tuple[float, float] = (24.0, 33.0)
     # episodes: probabilities of (follow, stop, jam, free_none, free_far, slow)
     p_street: tuple[float, ...] = (0.40, 0.25, 0.08, 0.15, 0.07, 0.05)
     p_highway: tuple[float, ...] = (0.55, 0.00, 0.06, 0.12, 0.12, 0.15)
-    follow_dur_s: tuple[float, float] = (12.0, 55.0)      # median on (street, highway)
-    follow_dur_logsd: tuple[float, float] = (0.4, 0.6)
+    follow_dur_s: tuple[float, float] = (10.0, 50.29)      # median on (street, highway)
+    follow_dur_logsd: tuple[float, float] = (0.35, 0.5898)
     other_dur_s: tuple[float, ...] = (0.0, 20.0, 60.0, 35.0, 30.0, 25.0)  # by type (follow unused)
     dur_logsd: float = 0.6
     dur_clip_s: tuple[float, float] = (6.0, 400.0)
@@ -111,7 +118,7 @@ class SynthConfig:
     jam_speed_mps: tuple[float, float] = (0.5, 4.5)
     slow_speed_factor: tuple[float, float] = (0.35, 0.7)
     far_lead_extra_mps: tuple[float, float] = (1.5, 5.0)
-    p_cut_in: float = 0.35
+    p_cut_in: float = 0.1959
     cut_in_gap_factor: tuple[float, float] = (0.4, 0.8)
     new_lead_headway_s: tuple[float, float] = (1.2, 5.0)
     p_keep_lead: float = 0.7           # follow after stop/jam/slow keeps the same lead
@@ -121,7 +128,7 @@ class SynthConfig:
     range_noise_m: float = 0.05
     range_noise_rel: float = 0.002
     range_rate_noise_mps: float = 0.08
-    dropout_rate_hz: float = 1.0 / 120.0
+    dropout_rate_hz: float = 0.007679
     dropout_mean_samples: float = 4.0
     speed_noise_mps: float = 0.02
     output_decimals: int = 3            # resolution of speed, range and range rate (1 mm, 1 mm/s)
@@ -222,9 +229,12 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     """Simulate the trips of one chunk; returns per-trip sample counts and column arrays."""
     dt = SAMPLE_PERIOD_S
     n = len(drv)
-    dur_s = _u(rng, cfg.trip_s, n)
+    # Stratified draws keep the mix of short/long and urban/mixed trips close to its design
+    # for every seed (48 trips are few): one duration per 1/n quantile, exact urban share.
+    q = (rng.permutation(n) + rng.random(n)) / n
+    dur_s = cfg.trip_s[0] + (cfg.trip_s[1] - cfg.trip_s[0]) * q
     n_steps = np.floor(dur_s / dt).astype(np.int64)
-    urban = rng.random(n) < cfg.p_urban
+    urban = rng.permutation(n) < int(round(cfg.p_urban * n))
     frac = _u(rng, cfg.highway_frac, n)
     hw_lo = dur_s * (1.0 - frac) * rng.uniform(0.2, 0.8, n)
     hw_hi = hw_lo + dur_s * frac
