@@ -110,11 +110,19 @@ def calibration_section(default: Trips, n_seeds: int) -> list[str]:
               "| seed | trips w/ stretches | stretches | segments | dur mean | dur sd | c1 n, THW mean+-sd "
               "| c2 n, THW mean+-sd | c3 n, THW mean+-sd | ARI |",
               "|---|---|---|---|---|---|---|---|---|---|"]
+    paper_like = 0
     for seed in range(1, n_seeds + 1):
         r = measure(synthesize(seed=seed))
         cl = " | ".join(f"{r[f'c{k}_count']}, {r[f'c{k}_mean']:.2f}+-{r[f'c{k}_sd']:.2f}" for k in (1, 2, 3))
         lines.append(f"| {seed} | {r['n_trips_with_stretches']} | {r['n_stretches']} | {r['n_segments']} | "
                      f"{r['mean_duration_s']:.1f} | {r['std_duration_s']:.2f} | {cl} | {r['ari']:.3f} |")
+        paper_like += all(abs(r[f"c{k}_mean"] - mean) <= 0.15 * mean
+                          for k, (mean, _) in t["thw_rms_by_cluster"].items())
+    lines += ["", f"Per-cluster THW_RMS means within 15 % of the paper's for {paper_like} of these {n_seeds} "
+              "seeds. The counts stay near the paper's for every seed (the trip mix is stratified), but with "
+              "40 drivers the k-means partition is seed-sensitive: often cluster 2 becomes the cautious tail "
+              "(THW_RMS near 3 s) and cluster 3 absorbs the rest. Only the default seed is calibrated to the "
+              "paper's cluster statistics."]
     return lines + [""]
 
 

@@ -1,7 +1,8 @@
 """k-means driving-style clusters with the paper's numbering (Section 4.1).
 
-scikit-learn's ``KMeans`` (``n_init`` restarts, fixed ``random_state``) runs on the
-normalized features. Clusters are then renumbered as in the paper by their THW_RMS centre:
+scikit-learn's ``KMeans`` (``n_init`` = 20 restarts by default, fixed ``random_state``) runs
+on the normalized features; 20 rather than 10 restarts because on the default data set one
+k-means seed in ten otherwise stops in a slightly worse local optimum. Clusters are then renumbered as in the paper by their THW_RMS centre:
 
 * 1 = lowest THW_RMS centre (most aggressive: highest TETH and TITH),
 * 2 = highest THW_RMS centre (least aggressive),
@@ -92,7 +93,7 @@ def _kmeans(x: np.ndarray, n_clusters: int, seed: int, n_init: int):
     return KMeans(n_clusters=n_clusters, n_init=n_init, random_state=seed).fit(x)
 
 
-def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_init: int = 10) -> Clustering:
+def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_init: int = 20) -> Clustering:
     """k-means on ``table.norm`` and the paper's renumbering (see the module docstring).
 
     Raises:
@@ -123,7 +124,7 @@ def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_
 
 
 def stability_ari(table: FeatureTable, seeds: Iterable[int] = range(10), n_clusters: int = 3,
-                  n_init: int = 10, reference_seed: int = 0) -> float:
+                  n_init: int = 20, reference_seed: int = 0) -> float:
     """The *minimum* adjusted Rand index of k-means runs with *seeds* vs the run with *reference_seed*.
 
     1.0 means every seed found the same partition (the paper's "stable and highly

@@ -11,15 +11,18 @@ against an exogenous lead vehicle, and adds the nuisances of real radar data:
 * street and highway portions (urban-only trips and mixed trips with a highway part), trip
   lengths from a few minutes to ~25 minutes;
 * every driver has a personal time-headway preference drawn from a population with three
-  latent styles (aggressive, medium, cautious); the momentary desired headway fluctuates
-  around it (per episode and as an Ornstein-Uhlenbeck process), so steady following shows
-  a natural THW spread.
+  latent styles (aggressive, medium, cautious); the momentary desired headway varies
+  around it (a factor per episode, occasional loose following, and a slow noise-driven
+  oscillation within an episode: the drift-and-correct pattern of human following), so
+  steady following shows a natural THW spread and TETH/TITH spread.
 
 All trips of a chunk are simulated together as vectors; the only Python loops run over time
 steps (and over the few dozen episodes of a trip when drawing the scenario). Every number of
 the model lives in :class:`SynthConfig`; the defaults are calibrated so that the feature
 pipeline of :mod:`dsgen.features` finds counts and cluster statistics close to the paper's
-(see ``tests/unit/test_synth.py`` for the targets). Randomness comes from one
+(:data:`CALIBRATION_TARGETS`, checked by ``tests/unit/test_synth.py``; measured values in
+``benchmarks/features.md``). Speed, range and range rate are quantized to 1 mm (/s), which
+the canonical CSV keeps exactly. Randomness comes from one
 ``numpy.random.Generator(PCG64(seed))``: the same arguments give an identical :class:`Trips`.
 """
 
@@ -100,6 +103,8 @@ class SynthConfig:
     trip_s: tuple[float, float] = (180.0, 1500.0)
     p_urban: float = 0.5
     highway_frac: tuple[float, float] = (0.45, 0.85)
+    highway_start: tuple[float, float] = (0.2, 0.8)       # share of the street time before the highway
+    initial_speed_factor: float = 0.6                     # x desired speed at the trip start
     street_speed_mps: tuple[float, float] = (11.0, 16.7)
     highway_speed_mps: tuple[float, float] = (24.0, 33.0)
     # episodes: probabilities of (follow, stop, jam, free_none, free_far, slow)
@@ -120,6 +125,8 @@ class SynthConfig:
     far_lead_extra_mps: tuple[float, float] = (1.5, 5.0)
     p_cut_in: float = 0.1959
     cut_in_gap_factor: tuple[float, float] = (0.4, 0.8)
+    cut_in_speed_factor: tuple[float, float] = (0.95, 1.08)   # x the previous lead's speed
+    new_lead_gap_offset_m: float = 5.0                        # gap = headway * v + offset
     new_lead_headway_s: tuple[float, float] = (1.2, 5.0)
     p_keep_lead: float = 0.7           # follow after stop/jam/slow keeps the same lead
     far_lead_gap_m: tuple[float, float] = (60.0, 150.0)
@@ -193,7 +200,7 @@ def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urb
         ev_c = np.zeros(n)
         reset = np.zeros(n, dtype=np.int64)
         reset_v = lead_v.copy()
-        reset_f = _u(rng, (0.95, 1.08), n)
+        reset_f = _u(rng, cfg.cut_in_speed_factor, n)
         keep = lead & (rng.random(n) < cfg.p_keep_lead) & np.isin(prev, (STOP, JAM, SLOW))
         cut = lead & ~keep & (rng.random(n) < cfg.p_cut_in)
         new_h = _u(rng, cfg.new_lead_headway_s, n)
@@ -205,7 +212,7 @@ def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urb
         is_new = follow_like & ~continues & ~cut
         ev_a = np.where(is_cut, cut_f, np.where(is_new, 0.0, ev_a))
         ev_b = np.where(is_new, new_h, ev_b)
-        ev_c = np.where(is_new, 5.0, ev_c)
+        ev_c = np.where(is_new, cfg.new_lead_gap_offset_m, ev_c)
         reset = np.where(is_cut, 2, np.where(is_new, 1, reset))
         none = typ == FREE_NONE
         ev_a = np.where(none, 0.0, ev_a)
@@ -236,7 +243,7 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     n_steps = np.floor(dur_s / dt).astype(np.int64)
     urban = rng.permutation(n) < int(round(cfg.p_urban * n))
     frac = _u(rng, cfg.highway_frac, n)
-    hw_lo = dur_s * (1.0 - frac) * rng.uniform(0.2, 0.8, n)
+    hw_lo = dur_s * (1.0 - frac) * _u(rng, cfg.highway_start, n)
     hw_hi = hw_lo + dur_s * frac
     style = drv_params["style"][drv]
     ep = _episodes(rng, cfg, dur_s, urban, hw_lo, hw_hi, np.asarray(cfg.episode_thw_logsd)[style],
@@ -326,7 +333,7 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     f_all = kf * v0_all
     h_all = vl_all - cfg.min_gap_m * inv_dt
     vdt_all = vl_all * dt
-    v = v0_all[0] * 0.6
+    v = v0_all[0] * cfg.initial_speed_factor
     s = np.full(n, _NO_LEAD_GAP_M)
     a = np.zeros(n)
     cmd = np.empty(n)
