@@ -315,14 +315,21 @@ def snap_to_csv_grid(trips: Trips) -> Trips:
     return replace(trips, **snapped)
 
 
+def _quote_id(value: str) -> str:
+    """An identifier as one CSV field (quoted only when it holds a comma, quote or line break)."""
+    if any(ch in value for ch in ',"\r\n'):
+        return '"' + value.replace('"', '""') + '"'
+    return value
+
+
 def trips_to_csv_bytes(trips: Trips) -> bytes:
     """The canonical CSV of *trips* (LF line ends, fixed decimals): equal Trips give equal bytes."""
     idx = trips.trip_index
     trip_col = np.array(trips.trip_names, dtype=object)[idx] if trips.n_trips else np.array([], dtype=object)
     drv_col = np.array(trips.driver_of_trip, dtype=object)[idx] if trips.n_trips else np.array([], dtype=object)
     cols = [
-        trip_col.tolist(),
-        drv_col.tolist(),
+        [_quote_id(v) for v in trip_col.tolist()],
+        [_quote_id(v) for v in drv_col.tolist()],
         *(_fmt_column(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()),
         np.where(trips.target_valid, "1", "0").tolist(),
     ]

@@ -134,3 +134,11 @@ def test_snap_to_csv_grid_equals_the_csv_round_trip():
     for col in ("time_s", "speed_mps", "range_m", "range_rate_mps"):
         np.testing.assert_array_equal(getattr(snapped, col), getattr(parsed, col))
     assert trips_to_csv_bytes(snapped) == trips_to_csv_bytes(t)
+
+
+def test_identifiers_with_commas_and_quotes_round_trip():
+    text = csv('"trip, one",d1,0.0,20,30,0,1', '"trip, one",d1,0.1,20,30,0,1', 'b,"the ""x"" driver",0,1,,,0')
+    t = parse(text)
+    assert t.trip_names == ("trip, one", "b") and t.driver_of_trip == ("d1", 'the "x" driver')
+    again = parse(trips_to_csv_bytes(t).decode())
+    assert again.trip_names == t.trip_names and again.driver_of_trip == t.driver_of_trip
