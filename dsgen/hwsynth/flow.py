@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -91,14 +92,15 @@ def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Map
 
 def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progress: ProgressFn | None = None,
                          cores: Sequence[int] | None = None, include_top: bool = True,
-                         work_dir: str | Path | None = None, depth: bool = True,
-                         timeout: float | None = 3600) -> ResourceReport:
+                         work_dir: str | Path | None = None, depth: bool = True, jobs: int = 1,
+                         timeout: float | None = 7200) -> ResourceReport:
     """Resource estimates of the design emitted into *vhdl_dir* (a ``dsgen emit-vhdl`` folder).
 
     Synthesizes every core (or the core numbers in *cores*; ``[]`` for none) and, with
     ``include_top``, the whole top (*top*, default the architecture's top entity). The VHDL
     is analysed once; each unit is one GHDL + Yosys run (minutes for a full core: see
-    ``benchmarks/hardware.md``). ``work_dir`` keeps the intermediate files. Raises
+    ``benchmarks/hardware.md``); ``jobs`` units run at the same time (the top first, as it is
+    the longest). ``work_dir`` keeps the intermediate files. Raises
     :class:`~dsgen.errors.ToolError` when GHDL or Yosys is missing or fails and
     :class:`~dsgen.errors.DataError` when the folder is not an emitted design.
     """
@@ -125,22 +127,35 @@ def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progre
         lib = wdir / "ghdl-lib"
         say(f"synth: analysing {len(design.sources)} VHDL sources of {design.vhdl_dir}")
         ghdl_mod.analyse(ghdl, list(design.sources), lib)
-        jobs: list[tuple[str, str, dict[str, str | int]]] = [
+        todo: list[tuple[str, str, dict[str, str | int]]] = [
             (f"core {k}", design.core_entity, {CORE_GENERIC: k}) for k in want]  # type: ignore[misc]
         if include_top:
-            jobs.append((f"top {design.top}", design.top, {}))
-        for i, (name, entity, generics) in enumerate(jobs, start=1):
-            say(f"synth: [{i}/{len(jobs)}] {name} ({entity}) with GHDL + Yosys ...")
-            u = _synthesize_analysed(ghdl, yosys, lib, entity, name, generics=generics,
-                                     run_dir=design.vhdl_dir.resolve(), work_dir=wdir, signed_multiplies=True,
-                                     block_roms=True, block_rom_min_depth=verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
+            todo.append((f"top {design.top}", design.top, {}))
+        rdir = design.vhdl_dir.resolve()
+
+        def one(i: int, name: str, entity: str, generics: dict[str, str | int]) -> UnitResources:
+            say(f"synth: [{i}/{len(todo)}] {name} ({entity}) with GHDL + Yosys ...")
+            u = _synthesize_analysed(ghdl, yosys, lib, entity, name, generics=generics, run_dir=rdir, work_dir=wdir,
+                                     signed_multiplies=True, block_roms=True,
+                                     block_rom_min_depth=verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
                                      depth=depth, timeout=timeout)
             say(f"synth: {name}: {u.counts['lut']} LUT, {u.counts['ff']} FF, {u.counts['dsp48e1']} DSP48E1, "
                 f"{u.counts['ramb18e1']} RAMB18E1 ({sum(u.seconds.values()):.0f} s)")
+            return u
+
+        jobs_n = max(1, int(jobs))
+        if jobs_n > 1:
+            order = sorted(range(len(todo)), key=lambda i: not todo[i][0].startswith("top "))
+            with ThreadPoolExecutor(max_workers=jobs_n) as pool:
+                futures = {i: pool.submit(one, i + 1, *todo[i]) for i in order}
+                results = [futures[i].result() for i in range(len(todo))]
+        else:
+            results = [one(i + 1, *job) for i, job in enumerate(todo)]
+        for u in results:
             if u.counts.get("latch"):
-                notes.append(f"{name}: {u.counts['latch']} latch cells inferred")
+                notes.append(f"{u.name}: {u.counts['latch']} latch cells inferred")
             if u.depth is not None and u.depth.unknown_cells:
-                notes.append(f"{name}: cell types without a depth model (counted 1 level): "
+                notes.append(f"{u.name}: cell types without a depth model (counted 1 level): "
                              + ", ".join(u.depth.unknown_cells))
             units.append(u)
     tools = {"ghdl": ghdl.version, "yosys": yosys.version}
