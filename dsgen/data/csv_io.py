@@ -291,12 +291,19 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
 CSV_DECIMALS: dict[str, int] = {"time_s": 2, "speed_mps": 3, "range_m": 3, "range_rate_mps": 3}
 
 
-def _fmt_column(values: np.ndarray, decimals: int) -> list[str]:
-    """Fixed-decimal strings, empty for NaN; ``-0.000`` is written as ``0.000``."""
-    out = np.char.mod(f"%.{decimals}f", np.where(np.isnan(values), 0.0, values) + 0.0)
-    zero = "0." + "0" * decimals
-    out = np.where(out == "-" + zero, zero, out)
-    return np.where(np.isnan(values), "", out).tolist()
+def _fmt_column(values: np.ndarray, decimals: int) -> np.ndarray:
+    """Fixed-decimal strings (as ``%.{decimals}f`` of the snapped value), empty for NaN.
+
+    Vectorized through integers: ``round(v * 10**d)`` split into integer and fraction digits,
+    so ``-0.000`` never appears.
+    """
+    nan = np.isnan(values)
+    k = np.rint(np.where(nan, 0.0, values) * 10.0**decimals).astype(np.int64)
+    a = np.abs(k)
+    text = np.strings.add(np.strings.add((a // 10**decimals).astype(str), "."),
+                          np.strings.zfill((a % 10**decimals).astype(str), decimals))
+    text = np.where(k < 0, np.strings.add("-", text), text)
+    return np.where(nan, "", text)
 
 
 def snap_to_csv_grid(trips: Trips) -> Trips:
@@ -325,17 +332,16 @@ def _quote_id(value: str) -> str:
 def trips_to_csv_bytes(trips: Trips) -> bytes:
     """The canonical CSV of *trips* (LF line ends, fixed decimals): equal Trips give equal bytes."""
     idx = trips.trip_index
-    trip_col = np.array(trips.trip_names, dtype=object)[idx] if trips.n_trips else np.array([], dtype=object)
-    drv_col = np.array(trips.driver_of_trip, dtype=object)[idx] if trips.n_trips else np.array([], dtype=object)
     cols = [
-        [_quote_id(v) for v in trip_col.tolist()],
-        [_quote_id(v) for v in drv_col.tolist()],
+        np.array([_quote_id(v) for v in trips.trip_names] or [""])[idx],
+        np.array([_quote_id(v) for v in trips.driver_of_trip] or [""])[idx],
         *(_fmt_column(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()),
-        np.where(trips.target_valid, "1", "0").tolist(),
+        np.where(trips.target_valid, "1", "0"),
     ]
-    lines = [",".join(CANONICAL_COLUMNS)]
-    lines.extend(",".join(r) for r in zip(*cols))
-    return ("\n".join(lines) + "\n").encode("utf-8")
+    rows = cols[0]
+    for col in cols[1:]:
+        rows = np.strings.add(np.strings.add(rows, ","), col)
+    return "".join(line + "\n" for line in [",".join(CANONICAL_COLUMNS), *rows.tolist()]).encode("utf-8")
 
 
 def write_trips_csv(trips: Trips, path: str | os.PathLike[str]) -> None:

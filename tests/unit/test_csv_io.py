@@ -142,3 +142,14 @@ def test_identifiers_with_commas_and_quotes_round_trip():
     assert t.trip_names == ("trip, one", "b") and t.driver_of_trip == ("d1", 'the "x" driver')
     again = parse(trips_to_csv_bytes(t).decode())
     assert again.trip_names == t.trip_names and again.driver_of_trip == t.driver_of_trip
+
+
+def test_fixed_decimal_formatter_equals_printf_on_the_grid():
+    from dsgen.data.csv_io import _fmt_column
+
+    rng = np.random.default_rng(3)
+    for d in (2, 3):
+        v = np.round(np.concatenate([rng.normal(0, 50, 20000), [0.0, -0.0, -0.001, 0.0004, -0.0004, 1e4]]) * 10**d) / 10**d
+        expected = [("%.*f" % (d, x + 0.0)).replace("-0." + "0" * d, "0." + "0" * d) for x in v]
+        assert _fmt_column(v, d).tolist() == expected
+    assert _fmt_column(np.array([np.nan, 1.5]), 3).tolist() == ["", "1.500"]
