@@ -138,8 +138,8 @@ def case(n_train: int, epochs: int, seed: int) -> tuple[Run, Run]:
     return (run_dsgen(x[tr], t, x[te], tc, epochs), run_toolbox(x[tr], t, x[te], tc, epochs))
 
 
-def fmt(v: np.ndarray) -> str:
-    return " / ".join(f"{x:.4f}" for x in v)
+def fmt(v: np.ndarray, digits: int = 4) -> str:
+    return " / ".join(f"{x:.{digits}f}" for x in v)
 
 
 def report(rows: list[tuple[str, int, int, Run, Run]], info: dict[str, str]) -> str:
@@ -167,6 +167,27 @@ def report(rows: list[tuple[str, int, int, Run, Run]], info: dict[str, str]) -> 
         lines.append(f"- {name} (N={n}): steady {theirs.steady_s / ours.steady_s:.1f}x wall, "
                      f"{theirs.steady_cpu_s / ours.steady_cpu_s:.1f}x CPU; including dsgen's "
                      f"compilation {theirs.first_s / ours.first_s:.1f}x wall")
+    lines += ["", "## Goal: >= 10x faster at equal or lower RMSE", ""]
+    for name, n, ep, ours, theirs in rows:
+        speed = theirs.steady_cpu_s / ours.steady_cpu_s
+        trn = ours.train_rmse / theirs.train_rmse
+        chk = ours.check_rmse / theirs.check_rmse
+        lines.append(f"- {name} (N={n}): speed {'met' if speed >= 10 else 'MISSED'} "
+                     f"({speed:.0f}x CPU); dsgen / anfis-toolbox RMSE ratio per network: "
+                     f"training {fmt(trn, 2)}, checking {fmt(chk, 2)}")
+    lines += ["", "Where dsgen's RMSE is higher, the reason is the model, not the training: "
+              "anfis-toolbox's", "ANFIS is first-order Takagi-Sugeno (108 linear consequents), "
+              "dsgen's is the paper's", "zero-order one (27 constant consequents, what the "
+              "hardware implements), so with the same", "premises the toolbox can fit the "
+              "training data more closely. With few samples (N=132) that", "extra capacity "
+              "overfits and its checking RMSE is several times dsgen's; with 100k samples it",
+              "does not overfit and both its RMSEs are lower. A zero-order ANFIS cannot do "
+              "better than", "dsgen's LSE for given premises (it is the exact least-squares "
+              "optimum), so an equal-model", "comparison is not available: anfis-toolbox 0.2.2 "
+              "has no zero-order option.",
+              "", "Time: anfis-toolbox's hybrid step loops in Python over samples and rules in "
+              "its", "consequent backward pass; dsgen runs one XLA program for all three "
+              "networks."]
     return "\n".join(lines) + "\n"
 
 

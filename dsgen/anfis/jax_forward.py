@@ -84,7 +84,7 @@ def normalized_firing_and_grad(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.
     Returns ``(wn, grad)`` with ``wn`` ``(N, m**n)`` as :func:`normalized_firing` and
     ``grad(c, t) -> (dE/da, dE/db, dE/de)`` for ``E = sum((wn @ c - t)**2)`` with the
     consequents ``c`` held fixed: the backward pass of hybrid learning, written out by hand
-    so the forward quantities are computed once per epoch (about 2x faster than autodiff at
+    so the forward quantities are computed once per epoch (~1.7x faster than autodiff at
     100k samples; the tests check it against ``jax.grad``). With ``y = N / D``:
     ``dE/dw_r = 2 (y - t) (c_r - y) / D``; ``dE/dmu_ij`` contracts that with the other
     inputs' memberships; ``dmu/da = 2 b mu (1 - mu) / a``, ``dmu/de = 2 b mu (1 - mu) /
