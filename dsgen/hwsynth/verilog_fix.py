@@ -36,7 +36,9 @@ from typing import Iterable
 #: 512 x 36 .. 16k x 1; smaller tables are cheaper in LUTs, as Vivado also decides).
 DEFAULT_BLOCK_ROM_MIN_DEPTH: int = 64
 
-_SMUL = re.compile(r"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>\w+) \* (?P<b>\w+);\s*//\s*smul[^\n]*$", re.M)
+_OPERAND = r"\w+|\d+'b[01]+"
+_CONST = re.compile(r"(?P<n>\d+)'b(?P<bits>[01]+)$")
+_SMUL = re.compile(rf"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>{_OPERAND}) \* (?P<b>{_OPERAND});\s*//\s*smul[^\n]*$", re.M)
 _SEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{\{(?P<n>\d+)\{(?P<src>\w+)\[(?P<msb>\d+)\]\}\}, (?P=src)\};\s*//\s*sext\s*$",
                    re.M)
 _UEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{(?P<n>\d+)'b0, (?P<src>\w+)\};\s*//\s*uext\s*$", re.M)
@@ -135,7 +137,25 @@ def _fold_module(name: str, body: str) -> tuple[str, list[MultiplyFix]]:
     uext = {m.group("y"): m.group("src") for m in _UEXT.finditer(body)}
     fixes: list[MultiplyFix] = []
 
+    def const_signed(net: str) -> tuple[str, int] | None:
+        """A negative binary constant as its shortest two's-complement form."""
+        m = _CONST.match(net)
+        if not m or len(m.group("bits")) != int(m.group("n")) or m.group("bits")[0] != "1":
+            return None
+        bits = m.group("bits")
+        w = len(bits)
+        while w > 1 and bits[-w] == bits[-w + 1]:
+            w -= 1
+        return f"$signed({w}'b{bits[-w:]})", w
+
     def operand(net: str) -> tuple[str, int]:
+        c = const_signed(net)
+        if c is not None:
+            return c
+        m = _CONST.match(net)
+        if m:
+            bits = m.group("bits").lstrip("0") or "0"
+            return f"$signed({len(bits) + 1}'b0{bits})", len(bits) + 1
         if net in sext:
             src = sext[net]
             return f"$signed({src})", widths[src]
@@ -146,7 +166,7 @@ def _fold_module(name: str, body: str) -> tuple[str, list[MultiplyFix]]:
 
     def rewrite(m: re.Match) -> str:
         a, b = m.group("a"), m.group("b")
-        if a not in sext and b not in sext:
+        if not any(x in sext or const_signed(x) is not None for x in (a, b)):
             return m.group(0)  # unsigned (zero-extended) or full-width product: Yosys narrows it
         ea, wa = operand(a)
         eb, wb = operand(b)

@@ -12,6 +12,7 @@ a Yosys SAT miter. When GHDL or Yosys is missing the tests skip with a loud reas
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import random
@@ -176,29 +177,47 @@ def test_ghdl_signed_multiply_trap_without_the_fix(tools, tmp_path: Path):
     assert u.counts["dsp48e1"] == 3
 
 
-def test_signed_multiply_fold_is_equivalent(tools, tmp_path: Path):
+CMUL = HEADER + """
+entity cmul is
+  generic (coef_g : integer);
+  port (x : in std_logic_vector(6 downto 0); y : out std_logic_vector(13 downto 0));
+end entity cmul;
+architecture rtl of cmul is
+begin
+  y <= std_logic_vector(signed(x) * to_signed(coef_g, 7));
+end architecture rtl;
+"""
+
+
+def _miter(yosys_exe: str, cwd: Path, gold: str, gate: str, top: str) -> subprocess.CompletedProcess:
+    (cwd / "gold.v").write_text(gold.replace(f"module {top}", "module gold"), encoding="utf-8")
+    (cwd / "gate.v").write_text(gate.replace(f"module {top}", "module gate"), encoding="utf-8")
+    script = ("read_verilog gold.v gate.v; proc; opt_clean; miter -equiv -flatten -make_assert gold gate miter; "
+              "sat -verify -prove-asserts -show-ports miter")
+    return subprocess.run([yosys_exe, "-q", "-p", script], cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("block,generics,expect", [
+    ("smul", {"a_width_g": 7, "b_width_g": 5, "registered_g": "false"}, "$signed(a) * $signed(b)"),
+    ("cmul", {"coef_g": -45}, "$signed(7'b1010011)"),
+    ("cmul", {"coef_g": 37}, "$signed(7'b0100101)"),
+])
+def test_signed_multiply_fold_is_equivalent(tools, tmp_path: Path, block: str, generics: dict, expect: str):
     """A Yosys SAT miter proves GHDL's netlist and the folded one equal for every input."""
     ghdl, yosys = tools
-    src = _write(tmp_path, "smul", SMUL)
+    src = _write(tmp_path, block, SMUL if block == "smul" else CMUL)
     lib = tmp_path / "lib"
     analyse(ghdl, [src], lib)
     raw = tmp_path / "raw.v"
-    ghdl_verilog(ghdl.exe, "smul", lib, tmp_path, raw,
-                 generics={"a_width_g": 7, "b_width_g": 5, "registered_g": "false"})
+    ghdl_verilog(ghdl.exe, block, lib, tmp_path, raw, generics=generics)
     text = raw.read_text(encoding="utf-8")
     fixed, fixes = fold_signed_multiplies(text)
-    assert len(fixes) == 1 and "$signed(a) * $signed(b)" in fixed
-    (tmp_path / "gold.v").write_text(text.replace("module smul", "module gold"), encoding="utf-8")
-    (tmp_path / "gate.v").write_text(fixed.replace("module smul", "module gate"), encoding="utf-8")
-    script = ("read_verilog gold.v gate.v; proc; opt_clean; miter -equiv -flatten -make_assert gold gate miter; "
-              "sat -verify -prove-asserts -show-ports miter")
-    proc = subprocess.run([yosys.exe, "-q", "-p", script], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert len(fixes) == 1 and expect in fixed
+    proc = _miter(yosys.exe, tmp_path, text, fixed, block)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     # and the miter does catch a wrong rewrite (an unsigned product of the narrow operands)
-    wrong = fixed.replace("$signed(a) * $signed(b)", "a * b")
-    (tmp_path / "gate.v").write_text(wrong.replace("module smul", "module gate"), encoding="utf-8")
-    proc = subprocess.run([yosys.exe, "-q", "-p", script], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert proc.returncode != 0
+    wrong = fixed.replace("$signed(", "(")
+    assert _miter(yosys.exe, tmp_path, text, wrong, block).returncode != 0
 
 
 def _rom_file(tmp_path: Path, depth: int, width: int) -> Path:
@@ -257,3 +276,88 @@ def test_adder_counts_its_carry4(tools, tmp_path: Path, width: int):
     assert u.depth is not None
     assert u.depth.composition.get("CARRY4") == math.ceil(width / 4)
     assert u.depth.levels == u.depth.composition.get("CARRY4") + 1
+
+
+# ---- the whole flow on a small folder laid out like an emitted one ----------------------------
+FAKE_PKG = """library ieee;
+use ieee.std_logic_1164.all;
+package fake_pkg is
+  constant n_cores_c : positive := 2;
+  type coef_t is array (0 to n_cores_c - 1) of integer;
+  constant coef_c : coef_t := (-77, 93);
+end package fake_pkg;
+"""
+
+FAKE_CORE = HEADER + """use work.fake_pkg.all;
+entity fake_core is
+  generic (core_g : natural);
+  port (clk : in std_logic; x : in std_logic_vector(15 downto 0); y : out std_logic_vector(31 downto 0));
+end entity fake_core;
+architecture rtl of fake_core is
+  signal x_r : signed(15 downto 0);
+begin
+  p_reg : process (clk)
+  begin
+    if rising_edge(clk) then
+      x_r <= signed(x);
+      y   <= std_logic_vector(x_r * to_signed(coef_c(core_g), 16));
+    end if;
+  end process p_reg;
+end architecture rtl;
+"""
+
+FAKE_TOP = HEADER + """use work.fake_pkg.all;
+entity fake_top is
+  port (clk : in std_logic; x : in std_logic_vector(15 downto 0); y0, y1 : out std_logic_vector(31 downto 0));
+end entity fake_top;
+architecture rtl of fake_top is
+begin
+  i_c0 : entity work.fake_core generic map (core_g => 0) port map (clk => clk, x => x, y => y0);
+  i_c1 : entity work.fake_core generic map (core_g => 1) port map (clk => clk, x => x, y => y1);
+end architecture rtl;
+"""
+
+
+@pytest.fixture()
+def fake_design(tmp_path: Path) -> Path:
+    d = tmp_path / "fake"
+    d.mkdir()
+    for name, text in (("fake_pkg", FAKE_PKG), ("fake_core", FAKE_CORE), ("fake_top", FAKE_TOP)):
+        (d / f"{name}.vhd").write_text(text, encoding="utf-8")
+    (d / "sources.f").write_text("fake_pkg.vhd\nfake_core.vhd\nfake_top.vhd\n", encoding="utf-8")
+    return d
+
+
+def test_synthesize_resources_cores_and_top(tools, fake_design: Path, tmp_path: Path):
+    from dsgen.hwsynth import synthesize_resources
+
+    messages: list[str] = []
+    rep = synthesize_resources(fake_design, progress=messages.append, jobs=2, work_dir=tmp_path / "w")
+    assert rep.top == "fake_top" and rep.arch is None
+    assert [u.name for u in rep.units] == ["core 0", "core 1", "top fake_top"]
+    assert [u.generics for u in rep.units] == [{"core_g": 0}, {"core_g": 1}, {}]
+    for u in rep.cores:
+        assert u.counts["dsp48e1"] == 1 and u.fixes["signed_multiplies_folded"] == 1
+    # the top holds both cores; the shared input register is merged
+    assert rep.top_unit.counts["dsp48e1"] == 2
+    assert rep.cores_total()["dsp48e1"] == 2
+    assert any("top fake_top" in m for m in messages)
+    assert (tmp_path / "w" / "core_0.v").is_file() and (tmp_path / "w" / "top_fake_top.stat.json").is_file()
+    assert "not Vivado post-implementation" in rep.text_table()
+
+
+def test_synth_command_writes_json(tools, fake_design: Path, tmp_path: Path):
+    from click.testing import CliRunner
+
+    from dsgen.commands.synth import synth_cmd
+
+    out = tmp_path / "res.json"
+    res = CliRunner().invoke(synth_cmd, [str(fake_design), "--cores", "1", "--no-top", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "core 1" in res.output and "paper Table 3" in res.output
+    data = json.loads(out.read_text(encoding="utf-8"))
+    assert [u["name"] for u in data["units"]] == ["core 1"]
+    assert data["units"][0]["counts"]["dsp48e1"] == 1
+    assert data["paper_table3"]["dsp48e1"] == 294
+    bad = CliRunner().invoke(synth_cmd, [str(fake_design), "--cores", "5", "--no-top"])
+    assert bad.exit_code != 0 and "core 5 does not exist" in str(bad.exception or bad.output)

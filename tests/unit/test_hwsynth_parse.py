@@ -317,3 +317,24 @@ def test_report_table_and_json_are_labelled_and_stable():
     assert d["paper_table3"]["dsp48e1"] == 294 and d["label"] == LABEL
     assert json.dumps(d, sort_keys=True) == json.dumps(rep.to_dict(), sort_keys=True)
     assert rep.to_dict(timings=True)["units"][0]["seconds"] == {"yosys": 1.5}
+
+
+def test_fold_constant_operands():
+    src = """module k
+  (input  [15:0] x_r,
+   output [31:0] y);
+  wire [31:0] n3_o;
+  wire [31:0] n6_o;
+  wire [31:0] n7_o;
+  assign n3_o = {{16{x_r[15]}}, x_r}; // sext
+  assign n6_o = n3_o * 32'b11111111111111111111111110110011; // smul
+  assign n7_o = n3_o * 32'b00000000000000000000000001011101; // smul
+  assign y = n6_o ^ n7_o;
+endmodule
+"""
+    text, fixes = fold_signed_multiplies(src)
+    # -77 is 8 signed bits, 93 needs 8 (a leading 0)
+    assert "assign n6_o = $signed(x_r) * $signed(8'b10110011);" in text
+    assert "assign n7_o = $signed(x_r) * $signed(8'b01011101);" in text
+    assert [(f.a_width, f.b_width) for f in fixes] == [(16, 8), (16, 8)]
+    assert int("10110011", 2) - 256 == -77
