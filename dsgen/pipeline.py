@@ -38,6 +38,9 @@ class TrainConfig:
         min_thw_s: lower saturation of the personalization planes (minimum safe THW).
         options: hybrid-learning options.
         premises: the steady car-following premises and feature constants.
+        degenerate_planes: what to do when a cluster's three plane points are collinear (for
+            example every segment of the cluster has TITH = 0): ``"error"`` (default) or
+            ``"lstsq"`` (a least-squares THW_RMS line, marked degenerate in the model).
     """
 
     seed: int = 0
@@ -46,6 +49,7 @@ class TrainConfig:
     min_thw_s: float = 1.0
     options: TrainOptions = field(default_factory=TrainOptions)
     premises: Premises = field(default_factory=Premises)
+    degenerate_planes: str = "error"
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +127,8 @@ def train(loaded: LoadedTrips, config: TrainConfig = TrainConfig(), progress: Pr
     per_cluster = [float(cm[i, i] / cm[i].sum()) if cm[i].sum() else float("nan") for i in range(k)]
     tith = FEATURE_NAMES.index("tith")
     thw = FEATURE_NAMES.index("thw_rms")
-    planes = fit_planes(table.raw[:, thw], table.norm[:, tith], labels, n_classes=k, min_thw_s=config.min_thw_s)
+    planes = fit_planes(table.raw[:, thw], table.norm[:, tith], labels, n_classes=k, min_thw_s=config.min_thw_s,
+                        on_collinear=config.degenerate_planes)
     doc: dict[str, Any] = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,

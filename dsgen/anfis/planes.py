@@ -143,7 +143,8 @@ def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
         keep = [0, 1, 2]
     if on_collinear == "error":
         raise DsgenError(f"the three plane points are collinear: {reason}, so no unique plane "
-                         "exists (on_collinear='lstsq' fits a least-squares fallback)")
+                         "exists (on_collinear='lstsq', `dsgen train --degenerate-planes lstsq`, fits a "
+                         "least-squares fallback without the TITH term)")
     coef = np.zeros(3)
     coef[keep] = np.linalg.lstsq(m[:, keep], pts[:, 2], rcond=None)[0]
     return Plane(coefficients=coef, points=pts, min_thw_s=float(min_thw_s), degenerate=True)

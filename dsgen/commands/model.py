@@ -16,17 +16,22 @@ from dsgen.commands.common import echo_progress, input_format_from, input_format
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of k-means and the train/test split.")
 @click.option("--epochs", type=click.IntRange(1, 100000), default=None, help="Training epochs (default: TrainOptions).")
 @click.option("--step-size", type=click.FloatRange(min=0, min_open=True), default=None, help="Initial step size.")
-@click.option("--increase-rate", type=click.FloatRange(min=1.0), default=None, help="Step-size increase rate.")
-@click.option("--decrease-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step-size decrease rate.")
+@click.option("--increase-rate", type=click.FloatRange(min=1.0, min_open=True), default=None,
+              help="Step-size increase rate (> 1).")
+@click.option("--decrease-rate", type=click.FloatRange(0, 1, min_open=True, max_open=True),
+              default=None, help="Step-size decrease rate (in (0, 1)).")
 @click.option("--error-goal", type=click.FloatRange(min=0), default=None, help="Stop when the training RMSE reaches it.")
 @click.option("--mfs", "n_mfs", type=click.IntRange(2, 5), default=3, show_default=True, help="MFs per input.")
 @click.option("--min-thw", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
               help="Minimum safe THW (s): lower saturation of the personalization planes.")
+@click.option("--degenerate-planes", type=click.Choice(["error", "lstsq"]), default="error", show_default=True,
+              help="When a cluster's three plane points are collinear (e.g. all its TITH are 0): fail, or fit a "
+                   "least-squares THW_RMS line instead.")
 @click.option("--report", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for the training report (Table 2, plots).")
 @input_format_options
 def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, increase_rate, decrease_rate,
-              error_goal, n_mfs: int, min_thw: float, report: Path | None, column_specs, unit_specs,
+              error_goal, n_mfs: int, min_thw: float, degenerate_planes: str, report: Path | None, column_specs, unit_specs,
               range_rate_sign, delimiter) -> None:
     """Train the three-cluster ANFIS classifier and the THW planes; write model.json.
 
@@ -40,7 +45,8 @@ def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, i
 
     overrides = {k: v for k, v in dict(epochs=epochs, step_size=step_size, increase_rate=increase_rate,
                                        decrease_rate=decrease_rate, error_goal=error_goal).items() if v is not None}
-    config = TrainConfig(seed=seed, n_mfs=n_mfs, min_thw_s=min_thw, options=replace(TrainOptions(), **overrides))
+    config = TrainConfig(seed=seed, n_mfs=n_mfs, min_thw_s=min_thw, options=replace(TrainOptions(), **overrides),
+                         degenerate_planes=degenerate_planes)
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
     loaded = load_trips(trips_csv, fmt)
     result = train(loaded, config, progress=echo_progress)

@@ -61,6 +61,11 @@ _norm_firing = jax.jit(jf.normalized_firing)
 # LSE
 # ---------------------------------------------------------------------------------------------
 
+#: A small ridge threshold: these two tests check the solver itself (exactness, ridge only on
+#: rank deficiency); the default ``lse_rcond`` regularizes more (see TrainOptions).
+SOLVER_RCOND = 1e-4
+
+
 def test_lse_recovers_known_consequents() -> None:
     rng = np.random.default_rng(11)
     p = _random_anfis(rng, 3, 3)
@@ -68,7 +73,7 @@ def test_lse_recovers_known_consequents() -> None:
     t = p.evaluate(x)
     with jf.x64():
         wn = _norm_firing(p.a, p.b, p.e, x)
-        c = np.asarray(_solve(wn, t, TrainOptions().lse_rcond))
+        c = np.asarray(_solve(wn, t, SOLVER_RCOND))
     np.testing.assert_allclose(c, p.c, rtol=0, atol=1e-9)
 
 
@@ -83,11 +88,23 @@ def test_lse_ridge_only_on_rank_deficiency() -> None:
     t = AnfisParams(a=a, b=b, e=e, c=c_true).evaluate(x)
     with jf.x64():
         wn = np.asarray(_norm_firing(a, b, e, x))
-        c = np.asarray(_solve(wn, t, TrainOptions().lse_rcond))
+        c = np.asarray(_solve(wn, t, SOLVER_RCOND))
     assert np.all(np.isfinite(c))
     assert c[1] == pytest.approx(c[2], abs=1e-6)  # split evenly between the duplicates
     np.testing.assert_allclose(wn @ c, t, atol=1e-6)  # still fits the data
     assert np.abs(c).max() < 10
+
+
+def test_default_ridge_keeps_consequents_bounded_where_rules_hardly_fire() -> None:
+    rng = np.random.default_rng(13)
+    x = rng.random((40, 3)) * 0.5  # data in one corner: most of the 27 rules hardly fire
+    t = (x[:, 0] < 0.25).astype(float)
+    p = _random_anfis(rng, 3, 3)
+    with jf.x64():
+        wn = _norm_firing(p.a, p.b, p.e, x)
+        loose = np.asarray(_solve(wn, t, 1e-6))
+        default = np.asarray(_solve(wn, t, TrainOptions().lse_rcond))
+    assert np.abs(default).max() < 10 < np.abs(loose).max()
 
 
 #: One shape for the small single-network runs below (they share one compilation).
