@@ -88,9 +88,17 @@ class Clustering:
 
 
 def _kmeans(x: np.ndarray, n_clusters: int, seed: int, n_init: int):
-    from sklearn.cluster import KMeans
+    """scikit-learn KMeans on one OpenMP thread.
 
-    return KMeans(n_clusters=n_clusters, n_init=n_init, random_state=seed).fit(x)
+    On a few hundred segments the OpenMP fork/join of each Lloyd iteration costs ~10x the
+    arithmetic (16 ms vs 1.4 ms per initialization on this project's machine), and one thread
+    also makes the result independent of the machine's core count.
+    """
+    from sklearn.cluster import KMeans
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="openmp"):
+        return KMeans(n_clusters=n_clusters, n_init=n_init, random_state=seed).fit(x)
 
 
 def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_init: int = 20) -> Clustering:
