@@ -88,7 +88,7 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
         try:
             report.raise_for_failure()
         except VerificationError as exc:
-            failed.append(f"VHDL ({exc})")
+            failed.append(str(exc))
     if c_dir is not None:
         from dsgen.verify.c_run import summary, verify_c
 
@@ -98,10 +98,10 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
         if json_path is not None:
             write_json_section(json_path, "c", c_report)
         if not c_report["ok"]:
-            failed.append("C (see the C lines above)")
+            failed.append("C verification failed (see the C lines above)")
     if json_path is not None:
         click.echo(f"wrote {json_path}")
     if failed:
-        raise VerificationError("verification FAILED: " + "; ".join(failed))
+        raise VerificationError("; ".join(failed))
     click.echo("verification passed: " + " and ".join(
         n for n, d in (("VHDL (GHDL)", vhdl_dir), ("C (gcc)", c_dir)) if d is not None) + " bit-exact")
