@@ -24,6 +24,8 @@ Usage::
 
 from __future__ import annotations
 
+import sys
+
 import os
 
 # anfis-toolbox solves its 108 x 108 LSE systems with NumPy/OpenBLAS; on this 2-core machine
@@ -39,6 +41,8 @@ from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model  # noqa: E402
 
 #: Cluster centres / relative sizes / spread of the synthetic feature blobs (3 clusters in
 #: [0,1]^3; sizes like the paper's 176 segments: 24 / 108 / 44).
@@ -63,14 +67,7 @@ def machine() -> dict[str, str]:
 
     import anfis_toolbox
 
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     return {"cpu": cpu, "cores": str(os.cpu_count()), "python": platform.python_version(),
             "numpy": np.__version__, "jax": jax.__version__,
             "anfis-toolbox": anfis_toolbox.__version__,

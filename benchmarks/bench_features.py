@@ -30,6 +30,8 @@ from dsgen.cluster import cluster_segments, stability_ari
 from dsgen.data.synth import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
 from dsgen.features import extract_features, summary
 from dsgen.io_util import atomic_write_text
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model  # noqa: E402
 
 
 def replicate(trips: Trips, copies: int) -> Trips:
@@ -50,15 +52,7 @@ def replicate(trips: Trips, copies: int) -> Trips:
 
 
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+    cpu = cpu_model()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     return (f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}, "
             f"Python {platform.python_version()}, numpy {np.__version__}; "

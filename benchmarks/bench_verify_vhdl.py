@@ -22,17 +22,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model  # noqa: E402
 
 
 def _machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
     return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, load average {load}"
 
