@@ -223,6 +223,9 @@ class ArchStages:
 
 ARCHS: dict[str, ArchStages] = {
     "paper": ArchStages(mf_rom, rule_product_stages, sum_of_products, divider, argmax),
+    # the same integers in every stage: exact N and D, and a divider resolving several
+    # quotient bits per register gives the radix-2 quotient (docs/datapath.md, `stream`)
+    "stream": ArchStages(mf_rom, rule_product_stages, sum_of_products, divider, argmax),
 }
 
 

@@ -14,11 +14,18 @@ from dsgen.commands.common import echo_progress
 _SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the model with the default options."
 
 
-def _spec_for(model, spec_json: Path | None):
+def _spec_for(model, spec_json: Path | None, arch: str | None = None):
+    from dsgen.errors import DsgenError
     from dsgen.spec.build import spec_from_model
     from dsgen.spec.design import load_spec
+    from dsgen.spec.options import SpecOptions
 
-    return load_spec(spec_json) if spec_json is not None else spec_from_model(model)
+    if spec_json is not None:
+        spec = load_spec(spec_json)
+        if arch is not None and spec.arch != arch:
+            raise DsgenError(f"--arch {arch} given, but the spec is for arch {spec.arch}", source=str(spec_json))
+        return spec
+    return spec_from_model(model, SpecOptions(arch=arch or "paper"))
 
 
 @click.command("emit-vhdl")
@@ -27,15 +34,18 @@ def _spec_for(model, spec_json: Path | None):
               help="Folder to write the VHDL into (created if missing).")
 @click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
 @click.option("--design", default="dsgen", show_default=True, help="Design name: the package is <design>_pkg.")
-def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str) -> None:
+@click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
+              help="Architecture when no --spec is given: paper (default, the paper's core) or stream "
+                   "(fully pipelined, one vector per cycle).")
+def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None) -> None:
     """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
     testbenches and a SHA-256 manifest. Compile order: sources.f (then tb_sources.f)."""
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.model_file import load_model
 
-    spec = _spec_for(load_model(model_json), spec_json)
+    spec = _spec_for(load_model(model_json), spec_json, arch)
     paths = emit_vhdl(spec, out, design=design)
-    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, top anfis_axi, "
+    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, arch {spec.arch}, top anfis_axi, "
                f"latency {spec.latency_cycles} cycles)")
 
 
@@ -57,8 +67,11 @@ def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: s
 @click.option("--jobs", type=click.IntRange(1, 64), default=None,
               help="Simulator processes (default: one per CPU, at most 2).")
 @click.option("--no-fidelity", is_flag=True, help="Skip the fidelity sweep against the float model.")
+@click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
+              help="Architecture when no --spec is given (default: the one recorded in the --vhdl folder, else paper).")
 def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec_json: Path | None, n_vectors: int,
-               seed: int, json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool) -> None:
+               seed: int, json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool,
+               arch: str | None) -> None:
     """Verify the generated hardware (--vhdl) and software (--c) against the bit-accurate reference.
 
     --vhdl: simulate with GHDL and compare every stage (mu, w, N, D, y, dz, class, latency);
@@ -75,7 +88,11 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
     if vhdl_dir is None and c_dir is None:
         raise DsgenError("nothing to verify: give --vhdl DIR (from emit-vhdl) and/or --c DIR (from emit-c)")
     model = load_model(model_json)
-    spec = _spec_for(model, spec_json)
+    if arch is None and spec_json is None and vhdl_dir is not None:
+        from dsgen.verify.run import emitted_arch
+
+        arch = emitted_arch(vhdl_dir)
+    spec = _spec_for(model, spec_json, arch)
     failed: list[str] = []
     if vhdl_dir is not None:
         from dsgen.verify.run import verify_vhdl

@@ -12,7 +12,8 @@ from dsgen.commands.common import echo_progress
 @click.command("spec")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Spec JSON to write.")
-@click.option("--arch", type=click.Choice(["paper"]), default="paper", show_default=True, help="Hardware architecture.")
+@click.option("--arch", type=click.Choice(["paper", "stream"]), default="paper", show_default=True,
+              help="Hardware architecture: paper (the paper's core) or stream (fully pipelined, one vector per cycle).")
 @click.option("--input-bits", type=click.IntRange(2, 12), default=None, help="Width of the input codes (default 8).")
 @click.option("--mu-bits", type=click.IntRange(2, 24), default=None, help="Width of the MF ROM words (default: derived).")
 @click.option("--mu-normalize", type=click.Choice(["fit", "max", "none"]), default=None,

@@ -30,6 +30,7 @@ from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom as rom_mod
 from dsgen.errors import SpecError
 from dsgen.io_util import atomic_write_text
+from dsgen.spec.build import STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, stream_div_stages, stream_sop_lengths
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import Register
 from dsgen.templates import environment
@@ -175,6 +176,47 @@ def paper_schedule(spec: DesignSpec) -> Schedule:
     return sched
 
 
+def stream_schedule(spec: DesignSpec) -> Schedule:
+    """The pipeline schedule of the ``stream`` core: the cycle each stage's input is valid.
+
+    ``t_mult``: mu valid (first product stage), ``t_prod``: w valid (the sums' product
+    registers load), ``n_ce``: registers of the sums (products + adder-tree levels),
+    ``t_div``: N and D valid (the divider's input register loads).
+    """
+    lat = spec.latency
+    lens = stream_sop_lengths(spec.n_rules)
+    if lat.sum_of_products != len(lens):
+        raise SpecError(f"sum_of_products latency {lat.sum_of_products} != 1 + adder-tree levels = {len(lens)}")
+    if lat.divider != stream_div_stages(spec.div_quotient_bits) + 2:
+        raise SpecError(f"divider latency {lat.divider} != ceil(Q / {STREAM_DIV_BITS_PER_STAGE}) + 2")
+    if lat.rule_product != max(spec.n_inputs - 1, 1):
+        raise SpecError(f"rule_product latency {lat.rule_product} != max(n - 1, 1)")
+    t_mult = lat.mf_rom
+    t_prod = t_mult + lat.rule_product
+    t_div = t_prod + lat.sum_of_products
+    sched = Schedule(t_rst=0, t_mult=t_mult, t_prod=t_prod, n_ce=lat.sum_of_products, t_div=t_div,
+                     latency_core=t_div + lat.divider)
+    if sched.latency_core != lat.core:
+        raise SpecError(f"schedule gives {sched.latency_core} core cycles, the spec {lat.core}")
+    return sched
+
+
+def multiplier_count(spec: DesignSpec) -> dict[str, int]:
+    """Multipliers (``*`` operators instantiated, one DSP48 each) per core and in total.
+
+    Counted from the emitted structure: the rule-product stage ``s`` has one product per
+    distinct prefix of ``s + 2`` MF indices (shared prefixes, ``m**(s + 2)``; none for
+    n = 1), the N sum one per rule, the D sum none (``v = 1``), the divider none. The same
+    for ``paper`` and ``stream`` (both keep every product of one vector in parallel).
+    """
+    n, m, R = spec.n_inputs, spec.n_mfs, spec.n_rules
+    reps = prefix_representatives(n, m)
+    rule = sum(len(set(reps[s * R:(s + 1) * R])) for s in range(1, n)) if n > 1 else 0
+    per_core = rule + R
+    return {"rule_product": rule, "sum_n": R, "sum_d": 0, "divider": 0, "per_core": per_core,
+            "total": per_core * spec.n_cores}
+
+
 @dataclass(frozen=True)
 class ArchTemplates:
     """The templates of one architecture, in compile order, and its controller schedule.
@@ -192,6 +234,11 @@ class ArchTemplates:
     top: str
     schedule: Callable[[DesignSpec], Schedule]
 
+    @property
+    def testbench_entities(self) -> tuple[str, ...]:
+        """The testbench entity names (a template in a subfolder is named by its file)."""
+        return tuple(_out_name(t) for t in self.testbenches)
+
 
 ARCH_TEMPLATES: dict[str, ArchTemplates] = {
     "paper": ArchTemplates(
@@ -201,6 +248,18 @@ ARCH_TEMPLATES: dict[str, ArchTemplates] = {
         testbenches=("tb_accelerator", "tb_anfis_axi"),
         top="anfis_axi",
         schedule=paper_schedule,
+    ),
+    # fully pipelined (II = 1), docs/datapath.md section `stream`: shares mf_rom,
+    # rule_product (one product stage per cycle), argmax, the package, the AXI top and the
+    # testbenches; its own sums, divider, core and accelerator (entity `accelerator`, same
+    # ports) live in templates/vhdl/stream/
+    "stream": ArchTemplates(
+        package="package",
+        entities=("mf_rom", "rule_product", "argmax", "stream/stream_sop", "stream/stream_divider",
+                  "stream/stream_core", "stream/accelerator", "anfis_axi"),
+        testbenches=("tb_accelerator", "tb_anfis_axi", "stream/tb_stream"),
+        top="anfis_axi",
+        schedule=stream_schedule,
     ),
 }
 
@@ -308,6 +367,17 @@ def _package_groups(spec: DesignSpec, sched: Schedule, design: str) -> list[Cons
             Constant("rom_dir_default_c", "string", f'"{ROM_SUBDIR}/"', "default folder of the ROM init files"),
         )),
     ]
+    if spec.arch == "stream":
+        lens = stream_sop_lengths(R)
+        groups.append(ConstantGroup("stream pipeline: sums through an adder tree, a multi-bit divider", (
+            Constant("stream_sop_fan_in_c", pos, str(STREAM_SOP_FAN_IN), "registers summed per tree register"),
+            Constant("stream_sop_levels_c", nat, str(len(lens) - 1), "adder-tree levels after the products"),
+            Constant("stream_sop_len_c", f"integer_vector(0 to {len(lens) - 1})", int_vector_literal(lens),
+                     "registers per level (level 0: the products)"),
+            Constant("stream_div_bits_c", pos, str(STREAM_DIV_BITS_PER_STAGE), "quotient bits per divider register"),
+            Constant("stream_div_stages_c", pos, str(stream_div_stages(spec.div_quotient_bits)),
+                     "divider quotient registers"),
+        )))
     regs = [Constant("axi_addr_width_c", pos, str(spec.regmap.addr_bits), "byte-address bits of the register map")]
     for r in spec.regmap:
         regs.append(Constant(f"reg_{r.name.lower()}_offset_c", nat, f"16#{r.offset:02X}#", f"{r.access} {r.name}"))
@@ -407,6 +477,11 @@ def build_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> VhdlDesign:
 
 
 # ---- writing ---------------------------------------------------------------------------------------
+def _out_name(template: str) -> str:
+    """Emitted file name of *template* (a template in a subfolder keeps only its name)."""
+    return template.rsplit("/", 1)[-1]
+
+
 def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, str]:
     """Every emitted file of *spec* as ``{relative path: text}`` (sources in compile order)."""
     ir = build_design(spec, design)
@@ -420,12 +495,12 @@ def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
     files[pkg_path] = env.get_template(f"{tpl.package}.vhd.j2").render(**ctx)
     sources.append(pkg_path)
     for ent in tpl.entities:
-        path = f"{ent}.vhd"
+        path = f"{_out_name(ent)}.vhd"
         files[path] = env.get_template(f"{ent}.vhd.j2").render(**ctx)
         sources.append(path)
     tb_sources: list[str] = []
     for tb in tpl.testbenches:
-        path = f"{TB_SUBDIR}/{tb}.vhd"
+        path = f"{TB_SUBDIR}/{_out_name(tb)}.vhd"
         files[path] = env.get_template(f"{tb}.vhd.j2").render(**ctx)
         tb_sources.append(path)
     files.update(ir.rom_files)

@@ -21,12 +21,35 @@ if TYPE_CHECKING:  # pragma: no cover
 _DEFAULT_OPTIONS = SpecOptions()
 
 
+#: ``stream`` architecture: registers summed per adder-tree register of the N and D sums.
+STREAM_SOP_FAN_IN: int = 4
+#: ``stream`` architecture: quotient bits resolved per divider pipeline register.
+STREAM_DIV_BITS_PER_STAGE: int = 4
+
+
+def stream_sop_lengths(n_rules: int, fan_in: int = STREAM_SOP_FAN_IN) -> tuple[int, ...]:
+    """Registers per level of the ``stream`` sum of products: ``R``, ``ceil(R / f)``, ..., 1."""
+    out = [n_rules]
+    while out[-1] > 1:
+        out.append(-(-out[-1] // fan_in))
+    return tuple(out)
+
+
+def stream_div_stages(div_quotient_bits: int, bits_per_stage: int = STREAM_DIV_BITS_PER_STAGE) -> int:
+    """Quotient registers of the ``stream`` divider: ``ceil(Q / bits_per_stage)``."""
+    return -(-div_quotient_bits // bits_per_stage)
+
+
 def stage_latency(arch: str, n_inputs: int, n_rules: int, div_quotient_bits: int) -> StageLatency:
-    """Cycles per stage of architecture *arch* (see ``docs/datapath.md``, Latency)."""
+    """Cycles per stage of architecture *arch* (see ``docs/datapath.md``, Latency and ``stream``)."""
     if arch == "paper":
         return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
                             sum_of_products=(n_rules - 1).bit_length() + 2,
                             divider=div_quotient_bits + 2, argmax=1)
+    if arch == "stream":
+        return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
+                            sum_of_products=len(stream_sop_lengths(n_rules)),
+                            divider=stream_div_stages(div_quotient_bits) + 2, argmax=1)
     raise SpecError(f"architecture {arch!r} has no latency model yet")
 
 

@@ -15,6 +15,7 @@ import os
 import re
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
@@ -39,6 +40,7 @@ AXI_VECTORS: int = 3
 SECONDS_PER_VECTOR: float = 0.1
 TB_ACCEL: str = "tb_accelerator"
 TB_AXI: str = "tb_anfis_axi"
+TB_STREAM: str = "tb_stream"
 
 _SPEC_LINE = re.compile(r"^#\s*spec_hash\s+([0-9a-f]{64})", re.MULTILINE)
 
@@ -52,6 +54,18 @@ def emitted_spec_hash(vhdl_dir: str | Path) -> str:
     if not m:
         raise DsgenError("no spec_hash line in the manifest", source=str(path))
     return m.group(1)
+
+
+_ARCH_LINE = re.compile(r"^#\s*arch\s+(\w+)\s*:", re.MULTILINE)
+
+
+def emitted_arch(vhdl_dir: str | Path) -> str | None:
+    """The architecture recorded in the folder's manifest banner (None if the folder has none)."""
+    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
+    if not path.is_file():
+        return None
+    m = _ARCH_LINE.search(path.read_text(encoding="utf-8", errors="replace"))
+    return m.group(1) if m else None
 
 
 def default_jobs(n_vectors: int) -> int:
@@ -187,6 +201,70 @@ def run_axi_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, code
     return int(ops), int(bad), first, seconds
 
 
+@dataclass(frozen=True)
+class StreamResult:
+    """What ``tb_stream`` measured (one vector entered per cycle).
+
+    Attributes:
+        vectors: vectors fed, one per cycle.
+        mismatches: results (y of every core, class) that differ from the reference.
+        latency_cycles: cycles from the first vector's entry to its result.
+        outputs: result cycles seen; ``span``: cycles from the first to the last result,
+            both included (``span == outputs == vectors`` means one result per cycle, II = 1).
+        seconds: wall-clock time of the simulation.
+    """
+
+    vectors: int
+    mismatches: int
+    latency_cycles: int
+    outputs: int
+    span: int
+    seconds: float
+
+    @property
+    def initiation_interval(self) -> float:
+        """Cycles per result in the steady state (1.0 for a fully pipelined design)."""
+        return self.span / self.outputs if self.outputs else float("inf")
+
+
+def run_stream_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet) -> StreamResult:
+    """Run ``tb_stream`` (compiled in *work*) on *vectors*, one per cycle; ToolError if it did not finish."""
+    vec = work / "stream_vectors.txt"
+    vec.write_text(vectors_text(spec, vectors), encoding="utf-8")
+    res = work / "stream_results.txt"
+    if res.exists():
+        res.unlink()
+    log = work / "stream.log"
+    t0 = time.monotonic()
+    p = gh.start_run(ghdl, TB_STREAM, work, generics={"vectors_g": vec, "results_g": res,
+                                                      "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+                     run_dir=work, log=log)
+    try:
+        p.wait(timeout=120 + SECONDS_PER_VECTOR * len(vectors))
+    except Exception:
+        p.kill()
+        p.wait()
+        raise ToolError("the streaming testbench timed out") from None
+    seconds = time.monotonic() - t0
+    lines = res.read_text(encoding="utf-8").splitlines() if res.is_file() else []
+    if len(lines) != 3 or not lines[-1].startswith("end "):
+        raise ToolError(f"GHDL simulation of {TB_STREAM} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+    try:
+        lat = int(lines[0].split()[1])
+        _, outputs, _, span = lines[1].split()
+        _, n, bad = lines[2].split()
+        out = StreamResult(vectors=int(n), mismatches=int(bad), latency_cycles=lat, outputs=int(outputs),
+                           span=int(span), seconds=seconds)
+    except (IndexError, ValueError):
+        raise ToolError(f"{res}: unexpected results {lines!r}") from None
+    if p.returncode != 0 and out.mismatches == 0 and out.latency_cycles == spec.latency_cycles \
+            and out.span == out.outputs == out.vectors:
+        raise ToolError(f"GHDL exited with {p.returncode} without a failure: {_log_excerpt(log)}")
+    if out.vectors != len(vectors):
+        raise ToolError(f"{res}: {out.vectors} vectors fed, {len(vectors)} given")
+    return out
+
+
 def compile_testbenches(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path) -> None:
     """Analyse the emitted sources and testbenches into *work*; elaborate both testbenches."""
     sources = sources_in(vhdl_dir, SOURCES_LIST) + sources_in(vhdl_dir, TB_SOURCES_LIST)
@@ -194,7 +272,7 @@ def compile_testbenches(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: P
     if missing:
         raise DsgenError(f"{vhdl_dir}: missing emitted files {missing}; re-run 'dsgen emit-vhdl'")
     gh.analyse(ghdl, sources, work)
-    for top in arch_templates(spec.arch).testbenches:
+    for top in arch_templates(spec.arch).testbench_entities:
         gh.elaborate(ghdl, top, work)
 
 
@@ -254,6 +332,23 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
             raise ToolError("the testbench reported mismatches that the comparison does not find")
         progress(f"ghdl ({ghdl.backend}): AXI4-Lite testbench, {axi_vectors} inferences")
         ops, bad, first_axi, axi_s = run_axi_tb(ghdl, spec, vdir, work, vectors.codes[:max(1, axi_vectors)])
+        stream = None
+        if TB_STREAM in arch_templates(spec.arch).testbench_entities:
+            progress(f"ghdl ({ghdl.backend}): streaming testbench, {len(vectors)} vectors, one per cycle")
+            stream = run_stream_tb(ghdl, spec, vdir, work, vectors)
+            progress(f"  stream: latency {stream.latency_cycles} cycles, {stream.outputs} results in "
+                     f"{stream.span} cycles (II {stream.initiation_interval:g}), {stream.mismatches} mismatches, "
+                     f"{stream.seconds:.1f} s")
+    stage_mismatches = dict(comp.stage_mismatches)
+    mismatches, latency = comp.mismatches, comp.latency_cycles
+    if stream is not None:
+        # streamed results that differ, or are not one per cycle, fail the verification
+        stage_mismatches["stream"] = stream.mismatches + (stream.outputs - stream.vectors != 0) \
+            + (stream.span != stream.outputs)
+        mismatches += stage_mismatches["stream"]
+        if stream.latency_cycles != spec.latency_cycles:
+            latency = stream.latency_cycles
+        axi_s += stream.seconds
     fid_err = fid_agree = fid_codes = None
     if cores is not None:
         from dsgen import fidelity  # the sweep needs only numpy; imported when used
@@ -265,11 +360,11 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
             fr = fidelity.sample_sweep(spec, list(cores), progress=progress)
         fid_err, fid_agree, fid_codes = fr.max_abs_error_vs_float, fr.class_agreement_vs_float, fr.n_codes
     return VhdlReport(
-        vectors=comp.vectors, mismatches=comp.mismatches, latency_cycles=comp.latency_cycles,
+        vectors=comp.vectors, mismatches=mismatches, latency_cycles=latency,
         latency_expected=spec.latency_cycles, max_abs_error_vs_float=fid_err,
         class_agreement_vs_float=fid_agree, fidelity_codes=fid_codes,
         first_mismatch=comp.first.to_dict() if comp.first else None,
-        stage_mismatches=comp.stage_mismatches, vector_kinds=vectors.counts(),
+        stage_mismatches=stage_mismatches, vector_kinds=vectors.counts(),
         axi_operations=ops, axi_failures=bad, axi_first_failure=first_axi, modified_files=modified,
         simulator=f"{ghdl.backend}: {ghdl.version}", sim_seconds=sim_s + axi_s,
         seconds=time.monotonic() - t_start, spec_hash=spec.spec_hash,

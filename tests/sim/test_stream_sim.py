@@ -1,0 +1,103 @@
+"""The `stream` architecture in GHDL: bit-exact against the reference (per stage, single
+shot), one vector per cycle through tb_stream (latency, II = 1), the AXI4-Lite top, and
+``ghdl --synth`` without latches."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dsgen.anfis.params import AnfisParams
+from dsgen.emit.vhdl import emit_vhdl, sources_in
+from dsgen.fidelity import trained_like_cores
+from dsgen.spec.build import build_spec
+from dsgen.spec.options import SpecOptions
+from dsgen.verify import ghdl as gh
+from dsgen.verify.run import compile_testbenches, run_stream_tb, verify_vhdl
+from dsgen.verify.vectors import make_vectors
+
+pytestmark = pytest.mark.ghdl
+
+STREAM = SpecOptions(arch="stream")
+
+
+def random_cores(rng: np.random.Generator, n: int, m: int, k: int, cscale: float) -> list[AnfisParams]:
+    cores = []
+    for _ in range(k):
+        e = np.sort(rng.uniform(0, 1, (n, m)), axis=1)
+        cores.append(AnfisParams(a=rng.uniform(0.1, 0.4, (n, m)), b=rng.uniform(1, 4, (n, m)), e=e,
+                                 c=rng.uniform(-cscale, cscale, m**n)))
+    return cores
+
+
+def test_stream_default_like_model_is_bit_exact_with_ii_1(ghdl, tmp_path: Path):
+    spec = build_spec(trained_like_cores(), np.zeros(3), np.ones(3), STREAM)
+    emit_vhdl(spec, tmp_path / "vhdl")
+    rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=400, seed=3)
+    assert rep.passed, rep.to_text()
+    assert rep.vectors == 400 and rep.mismatches == 0 and rep.stage_mismatches["stream"] == 0
+    assert rep.latency_cycles == spec.latency_cycles and spec.latency.core <= 20
+    assert rep.axi_operations > 50 and rep.axi_failures == 0
+
+
+CONFIGS = [
+    # n, m, K, cscale, options: n = 1, 2 and 4 (two code delays), a quotient width that is
+    # not a multiple of the bits per divider stage, one core
+    (1, 2, 2, 3.0, {}),
+    (2, 5, 3, 20.0, {"input_bits": 6, "y_bits": 20}),
+    (3, 3, 1, 1.0, {"mu_bits": 12, "prod_bits": 20, "c_bits": 14, "y_bits": 23}),
+    (4, 2, 4, 8.0, {"input_bits": 5}),
+]
+
+
+@pytest.mark.parametrize("n,m,k,cscale,options", CONFIGS)
+def test_stream_random_configurations_are_bit_exact(ghdl, tmp_path: Path, n, m, k, cscale, options):
+    rng = np.random.default_rng(100 * n + 10 * m + k)
+    spec = build_spec(random_cores(rng, n, m, k, cscale), np.zeros(n), np.ones(n),
+                      SpecOptions(arch="stream", **options))
+    emit_vhdl(spec, tmp_path / "vhdl")
+    rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, seed=n, axi_vectors=2)
+    assert rep.passed, rep.to_text()
+    assert rep.latency_cycles == spec.latency_cycles and rep.stage_mismatches["stream"] == 0
+
+
+def test_stream_testbench_catches_a_misaligned_pipeline(ghdl, tmp_path: Path):
+    """Reading the ROMs of input 2 in the entry cycle gives the right single-shot result but
+    mixes consecutive vectors when streaming: tb_stream must see it."""
+    spec = build_spec(trained_like_cores(), np.zeros(3), np.ones(3), STREAM)
+    out = tmp_path / "vhdl"
+    emit_vhdl(spec, out)
+    core = out / "stream_core.vhd"
+    text = core.read_text()
+    bad = (text.replace("rom_en(i)   <= vld_r(i - 1);", "rom_en(i)   <= valid_i;")
+           .replace("rom_addr(i) <= code_r(i - 1)(", "rom_addr(i) <= codes("))
+    assert bad != text
+    core.write_text(bad)
+    work = tmp_path / "work"
+    work.mkdir()
+    compile_testbenches(ghdl, spec, out, work)
+    res = run_stream_tb(ghdl, spec, out, work, make_vectors(spec, 60, seed=0))
+    assert res.vectors == 60 and res.mismatches > 30
+
+
+def test_stream_entities_synthesize_without_latches(ghdl, tmp_path: Path):
+    spec = build_spec(trained_like_cores(), np.zeros(3), np.ones(3), STREAM)
+    out = tmp_path / "vhdl"
+    emit_vhdl(spec, out)
+    rom = str((out / "rom").resolve()) + "/"
+    work = tmp_path / "work"
+    gh.analyse(ghdl, sources_in(out), work)
+    tops = {
+        "stream_divider": {"n_width_g": spec.n_fmt.width, "d_width_g": spec.d_fmt.width,
+                           "a_width_g": spec.div_dividend_bits, "y_width_g": spec.y_fmt.width,
+                           "shift_g": spec.div_shift, "quot_bits_g": spec.div_quotient_bits,
+                           "bits_per_stage_g": 4, "n_stages_g": 8},
+        "stream_core": {"core_g": 2, "rom_dir_g": rom},
+        "anfis_axi": {"rom_dir_g": rom},
+    }
+    for top, generics in tops.items():
+        res = gh.synth_unit(ghdl, top, work, generics=generics)
+        assert "architecture" in res.netlist.lower(), top
+        assert res.latches == [], (top, res.latches)

@@ -1,0 +1,127 @@
+"""The `stream` architecture without a simulator: latency model, schedule, package constants,
+emitted files, multiplier count, reference selection and the --arch options."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from dsgen.cli import cli
+from dsgen.emit.vhdl import ARCH_TEMPLATES, multiplier_count, render_design, stream_schedule
+from dsgen.errors import SpecError
+from dsgen.fidelity import trained_like_cores
+from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
+from dsgen import reference as ref
+from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, build_spec, stage_latency,
+                              stream_div_stages, stream_sop_lengths)
+from dsgen.spec.options import SpecOptions
+
+
+@pytest.fixture(scope="module")
+def specs():
+    cores = trained_like_cores()
+    paper = build_spec(cores, np.zeros(3), np.ones(3))
+    stream = build_spec(cores, np.zeros(3), np.ones(3), SpecOptions(arch="stream"))
+    return paper, stream
+
+
+def test_sop_levels_and_divider_stages():
+    assert stream_sop_lengths(27, 4) == (27, 7, 2, 1)
+    assert stream_sop_lengths(1, 4) == (1,)
+    assert stream_sop_lengths(16, 4) == (16, 4, 1)
+    assert stream_sop_lengths(17, 2) == (17, 9, 5, 3, 2, 1)
+    assert stream_div_stages(31, 4) == 8 and stream_div_stages(32, 4) == 8 and stream_div_stages(33, 4) == 9
+    assert stream_div_stages(1, 4) == 1
+
+
+def test_stream_latency_of_the_default_model_meets_the_issue(specs):
+    paper, stream = specs
+    lat = stream.latency
+    assert (lat.mf_rom, lat.rule_product, lat.sum_of_products, lat.argmax) == (1, 2, 4, 1)
+    assert lat.divider == -(-31 // STREAM_DIV_BITS_PER_STAGE) + 2 == 10
+    assert lat.core == 17 <= 20 and stream.latency_cycles == lat.total == 18
+    assert paper.latency_cycles == 44  # the paper architecture is unchanged
+    assert stream.regmap["LATENCY"].reset == 18 and stream.regmap["CONFIG"].reset >> 24 == 1
+    with pytest.raises(SpecError, match="no latency model"):
+        stage_latency("nope", 3, 27, 31)
+
+
+def test_same_integers_as_paper_except_the_timing(specs):
+    paper, stream = specs
+    assert ref.arch_stages(stream) == ref.arch_stages(paper)
+    codes = np.random.default_rng(0).integers(0, 256, (500, 3))
+    a, b = ref.accelerator(paper, codes), ref.accelerator(stream, codes)
+    assert np.array_equal(a.cls, b.cls)
+    for ca, cb in zip(a.cores, b.cores):
+        assert np.array_equal(ca.y, cb.y) and np.array_equal(ca.w, cb.w) and np.array_equal(ca.n, cb.n)
+    assert stream.spec_hash != paper.spec_hash and stream.arch == "stream"
+
+
+def test_stream_schedule_checks_the_spec(specs):
+    _, stream = specs
+    s = stream_schedule(stream)
+    assert (s.t_mult, s.t_prod, s.n_ce, s.t_div, s.latency_core) == (1, 3, 4, 7, 17)
+    lat = replace(stream.latency, divider=33)
+    bad = replace(stream, latency=lat, latency_cycles=lat.total, spec_hash="")
+    with pytest.raises(SpecError, match="divider latency"):
+        stream_schedule(bad)
+
+
+def test_multiplier_count(specs):
+    paper, stream = specs
+    m = multiplier_count(stream)
+    assert m == {"rule_product": 9 + 27, "sum_n": 27, "sum_d": 0, "divider": 0, "per_core": 63, "total": 189}
+    assert m["total"] < 294 and multiplier_count(paper) == m
+    two = build_spec(trained_like_cores(n_inputs=2, n_mfs=4, n_cores=2, seed=1), np.zeros(2), np.ones(2),
+                     SpecOptions(arch="stream"))
+    assert multiplier_count(two) == {"rule_product": 16, "sum_n": 16, "sum_d": 0, "divider": 0,
+                                     "per_core": 32, "total": 64}
+
+
+def test_stream_files_and_package(specs):
+    paper, stream = specs
+    files = render_design(stream)
+    src = files["sources.f"].split()
+    assert src == ["dsgen_pkg.vhd", "mf_rom.vhd", "rule_product.vhd", "argmax.vhd", "stream_sop.vhd",
+                   "stream_divider.vhd", "stream_core.vhd", "accelerator.vhd", "anfis_axi.vhd"]
+    assert files["tb_sources.f"].split() == ["tb/tb_accelerator.vhd", "tb/tb_anfis_axi.vhd", "tb/tb_stream.vhd"]
+    assert "anfis_core.vhd" not in files and "entity accelerator is" in files["accelerator.vhd"]
+    pkg = files["dsgen_pkg.vhd"]
+    assert f"constant stream_sop_fan_in_c : positive := {STREAM_SOP_FAN_IN};" in pkg
+    assert "constant stream_sop_len_c : integer_vector(0 to 3) := (27, 7, 2, 1);" in pkg
+    assert "constant stream_div_stages_c : positive := 8;" in pkg
+    assert "constant latency_c : positive := 18;" in pkg
+    assert "stream_" not in render_design(paper)["dsgen_pkg.vhd"]
+    assert ARCH_TEMPLATES["stream"].testbench_entities == ("tb_accelerator", "tb_anfis_axi", "tb_stream")
+    assert render_design(stream) == files  # byte-stable
+
+
+def _model(path: Path) -> Path:
+    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=5)
+    save_model({
+        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
+        "features": {"names": ["thw_rms", "tith"], "norm_lo": [0.0, 0.0], "norm_hi": [3.0, 1.0],
+                     "thw_star_s": 1.5, "premises": {}},
+        "anfis": {"n_inputs": 2, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
+        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
+    }, path)
+    return path
+
+
+def test_cli_arch_options(tmp_path: Path):
+    model = _model(tmp_path / "model.json")
+    runner = CliRunner()
+    r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "s"), "--arch", "stream"])
+    assert r.exit_code == 0, r.output
+    assert "arch stream" in r.output and (tmp_path / "s" / "stream_core.vhd").is_file()
+    r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "p")])
+    assert r.exit_code == 0 and "arch paper" in r.output and (tmp_path / "p" / "anfis_core.vhd").is_file()
+    r = runner.invoke(cli, ["spec", str(model), "--out", str(tmp_path / "spec.json"), "--arch", "stream"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "x"), "--spec",
+                            str(tmp_path / "spec.json"), "--arch", "paper"])
+    assert r.exit_code != 0 and "arch stream" in r.output and "Traceback" not in r.output
