@@ -125,3 +125,17 @@ def test_cli_arch_options(tmp_path: Path):
     r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "x"), "--spec",
                             str(tmp_path / "spec.json"), "--arch", "paper"])
     assert r.exit_code != 0 and "arch stream" in r.output and "Traceback" not in r.output
+
+
+def test_stream_templates_follow_the_house_rules():
+    import re
+
+    from dsgen.templates import templates_dir
+
+    paths = sorted((templates_dir() / "vhdl" / "stream").glob("*.j2"))
+    assert len(paths) == 5
+    for path in paths:
+        text = path.read_text()
+        assert "math_real" not in text, path.name
+        for expr in re.findall(r"{{(.*?)}}", text):
+            assert not re.search(r"[-+*/%]", expr), (path.name, expr)
