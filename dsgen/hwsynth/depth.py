@@ -175,6 +175,7 @@ def logic_depth(module: Mapping[str, Any]) -> DepthReport:
 
     # endpoints: inputs of sequential cells and registered DSP inputs, and module outputs
     worst, worst_bit, worst_end, worst_extra = -1, None, "(none)", 0
+    worst_at: tuple[str, str] | None = None
     for name, c in cells.items():
         t = c["type"]
         dirs = c.get("port_directions", {})
@@ -192,14 +193,37 @@ def logic_depth(module: Mapping[str, Any]) -> DepthReport:
                 continue
             for b in bits:
                 if isinstance(b, int) and bit_level(b) + extra > worst:
-                    worst, worst_bit, worst_end, worst_extra = bit_level(b) + extra, b, f"{t} {name}.{port}", extra
+                    worst, worst_bit, worst_extra = bit_level(b) + extra, b, extra
+                    worst_at = (name, port)
     for pname, p in ports.items():
         if p.get("direction") in ("output", "inout"):
             for b in p.get("bits", []):
                 if isinstance(b, int) and bit_level(b) > worst:
                     worst, worst_bit, worst_end = bit_level(b), b, f"output {pname}"
+                    worst_at = None
     if worst < 0:
         return DepthReport(levels=0, composition={}, start="(none)", end="(none)", unknown_cells=tuple(sorted(unknown)))
+
+    names: dict[Any, str] = {}
+    for nname, nd in sorted(module.get("netnames", {}).items(), key=lambda kv: (len(kv[0]), kv[0])):
+        if nd.get("hide_name", 0):
+            continue
+        for i, b in enumerate(nd.get("bits", [])):
+            if isinstance(b, int) and b not in names:
+                names[b] = f"{nname}[{i}]" if len(nd.get("bits", [])) > 1 else nname
+
+    def label(cell: str) -> str:
+        c = cells[cell]
+        dirs = c.get("port_directions", {})
+        for port, bits in sorted(c.get("connections", {}).items()):
+            if dirs.get(port) == "output":
+                for b in bits:
+                    if b in names:
+                        return f"{c['type']} {names[b]}"
+        return f"{c['type']} {cell}"
+
+    if worst_at is not None:
+        worst_end = f"{label(worst_at[0])} ({worst_at[1]})"
 
     # walk the deepest path back to its start
     comp: dict[str, int] = {"DSP48E1": worst_extra} if worst_extra else {}
@@ -212,7 +236,7 @@ def logic_depth(module: Mapping[str, Any]) -> DepthReport:
         name = d[0]
         t = cells[name]["type"]
         if is_start(name):
-            start = f"{t} {name}"
+            start = label(name)
             break
         if own_levels(name):
             comp[t] = comp.get(t, 0) + 1

@@ -55,9 +55,31 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
         t1 = time.monotonic()
         rep = logic_depth(read_netlist_module(net, entity))
         t_depth = time.monotonic() - t1
-    return UnitResources(name=name, entity=entity, generics=dict(generics), counts=count_resources(cells),
+    unit = UnitResources(name=name, entity=entity, generics=dict(generics), counts=count_resources(cells),
                          cells=cells, depth=rep, fixes=log.to_dict(),
                          seconds={"ghdl": t_ghdl, "yosys": t_yosys, "depth": t_depth})
+    (work_dir / f"{stem}.unit.json").write_text(json.dumps(unit.to_dict(timings=True), indent=1, sort_keys=True)
+                                                + "\n", encoding="utf-8")
+    return unit
+
+
+def unit_from_work_dir(work_dir: str | Path, name: str, entity: str, *,
+                       generics: Mapping[str, str | int] | None = None, depth: bool = True) -> UnitResources:
+    """Rebuild a unit's result from the files a run left in *work_dir* (no tool is run).
+
+    Reads ``<name>.stat.json``, ``<name>.fixes.json``, ``<name>.netlist.json`` (for the depth,
+    when ``depth``) and the timings of ``<name>.unit.json`` when present.
+    """
+    wdir = Path(work_dir)
+    stem = _safe(name)
+    cells = read_stat(wdir / f"{stem}.stat.json", entity)
+    fixes_path = wdir / f"{stem}.fixes.json"
+    fixes = json.loads(fixes_path.read_text(encoding="utf-8")) if fixes_path.is_file() else {}
+    rep = logic_depth(read_netlist_module(wdir / f"{stem}.netlist.json", entity)) if depth else None
+    unit_path = wdir / f"{stem}.unit.json"
+    seconds = json.loads(unit_path.read_text(encoding="utf-8")).get("seconds", {}) if unit_path.is_file() else {}
+    return UnitResources(name=name, entity=entity, generics=dict(generics or {}), counts=count_resources(cells),
+                         cells=cells, depth=rep, fixes=fixes, seconds=seconds)
 
 
 def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Mapping[str, str | int] | None = None,

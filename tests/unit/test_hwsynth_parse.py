@@ -204,7 +204,13 @@ def test_logic_depth_lut_chain_between_registers():
     rep = logic_depth(_module(cells, {"clk": [1], "x": [3]}, {"y": [7]}))
     assert rep.levels == 3
     assert rep.composition == {"LUT2": 1, "LUT6": 1, "MUXF7": 1}
-    assert rep.start.startswith("FDRE ff0") and rep.end == "FDRE ff1.D"
+    assert rep.start == "FDRE ff0" and rep.end == "FDRE ff1 (D)"
+    # with public net names the registers are named by the nets they drive
+    mod = _module(cells, {"clk": [1], "x": [3]}, {"y": [7]})
+    mod["netnames"] = {"acc_r": {"hide_name": 0, "bits": [2, 99]}, "$auto$1": {"hide_name": 1, "bits": [7]},
+                       "y": {"hide_name": 0, "bits": [7]}}
+    rep = logic_depth(mod)
+    assert rep.start == "FDRE acc_r[0]" and rep.end == "FDRE y (D)"
     assert rep.unknown_cells == ()
     assert rep.describe() == "3 (LUT2 1, LUT6 1, MUXF7 1)"
 
@@ -225,7 +231,7 @@ def test_logic_depth_carry_chain_and_dsp_registers():
     rep = logic_depth(_module(cells, {"clk": [1]}, {}))
     assert rep.levels == 1 + 2 + 1
     assert rep.composition == {"LUT2": 1, "CARRY4": 2, "DSP48E1": 1}
-    assert rep.end == "DSP48E1 dsp.A"
+    assert rep.end == "DSP48E1 dsp (A)"
     # with AREG = 1 the A input is registered: the path ends before the DSP
     cells["dsp"]["parameters"]["AREG"] = 1
     rep = logic_depth(_module(cells, {"clk": [1]}, {}))
