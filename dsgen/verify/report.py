@@ -32,6 +32,9 @@ class VhdlReport:
         simulator: GHDL backend and version.
         seconds: wall-clock time of the simulations (``sim_seconds``) and in total.
         spec_hash: the verified spec.
+        stream: for a streaming architecture, what the streaming testbench measured
+            (``vectors``, ``mismatches``, ``latency_cycles``, ``initiation_interval``); None
+            for the paper architecture.
     """
 
     vectors: int
@@ -53,6 +56,7 @@ class VhdlReport:
     seconds: float
     spec_hash: str
     first_mismatch_text: str = field(default="")
+    stream: dict[str, Any] | None = field(default=None)
 
     @property
     def passed(self) -> bool:
@@ -79,6 +83,7 @@ class VhdlReport:
             "modified_files": list(self.modified_files),
             "simulator": self.simulator,
             "spec_hash": self.spec_hash,
+            "stream": self.stream,
         }
 
     def to_text(self) -> str:
@@ -91,6 +96,10 @@ class VhdlReport:
                     if self.mismatches else ""),
                  f"  latency      {self.latency_cycles} cycles measured, {self.latency_expected} in the spec",
                  f"  AXI4-Lite    {self.axi_operations} bus operations, {self.axi_failures} failed"]
+        if self.stream is not None:
+            st = self.stream
+            lines.append(f"  streaming    {st['vectors']} vectors one per cycle: latency {st['latency_cycles']} cycles, "
+                         f"II {st['initiation_interval']:g}, {st['mismatches']} mismatches")
         if self.max_abs_error_vs_float is not None:
             lines.append(f"  vs float     max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g}, "
                          f"class agreement {100 * self.class_agreement_vs_float:.3f} % "

@@ -368,4 +368,7 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         axi_operations=ops, axi_failures=bad, axi_first_failure=first_axi, modified_files=modified,
         simulator=f"{ghdl.backend}: {ghdl.version}", sim_seconds=sim_s + axi_s,
         seconds=time.monotonic() - t_start, spec_hash=spec.spec_hash,
-        first_mismatch_text=comp.first.describe() if comp.first else "")
+        first_mismatch_text=comp.first.describe() if comp.first else "",
+        stream=None if stream is None else {
+            "vectors": stream.vectors, "mismatches": stream.mismatches, "latency_cycles": stream.latency_cycles,
+            "initiation_interval": stream.initiation_interval})

@@ -40,6 +40,9 @@ def test_stream_default_like_model_is_bit_exact_with_ii_1(ghdl, tmp_path: Path):
     assert rep.vectors == 400 and rep.mismatches == 0 and rep.stage_mismatches["stream"] == 0
     assert rep.latency_cycles == spec.latency_cycles and spec.latency.core <= 20
     assert rep.axi_operations > 50 and rep.axi_failures == 0
+    st = rep.to_dict()["stream"]
+    assert st == {"vectors": 400, "mismatches": 0, "latency_cycles": spec.latency_cycles, "initiation_interval": 1.0}
+    assert "II 1," in rep.to_text()
 
 
 CONFIGS = [
