@@ -43,12 +43,13 @@ class StageLatency:
     Each count is from the cycle a stage's input is valid to the cycle its registered output
     is valid (``docs/datapath.md``, section Latency).
 
-    Attributes:
+    Attributes (the ``paper`` architecture; ``stream`` in ``docs/datapath.md``, section stream):
         mf_rom: ROM read (1).
         rule_product: ``max(n - 1, 1)``: one DSP product per cycle, or one register for n = 1.
-        sum_of_products: ``ceil(log2 R) + 2`` (product store, halvings, output register).
+        sum_of_products: ``ceil(log2 R) + 2`` (product store, halvings, output register);
+            stream: the levels of its adder tree.
         divider: ``div_quotient_bits + 2`` (input register, one quotient bit per stage,
-            output register).
+            output register); stream: several quotient bits per stage.
         argmax: 1 (the class register of the accelerator, after all cores).
     """
 

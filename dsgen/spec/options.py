@@ -37,8 +37,10 @@ class SpecOptions:
     """Options of :func:`dsgen.spec.build.build_spec`.
 
     Attributes:
-        arch: hardware architecture, a key of :data:`ARCH_IDS` (``"paper"``: the paper's core,
-            product pipeline + sum-of-products module + pipelined divider).
+        arch: hardware architecture, a key of :data:`ARCH_IDS`: ``"paper"``, the paper's core
+            (product pipeline + sum-of-products module + pipelined divider, one vector at a
+            time), or ``"stream"``, fully pipelined (a new vector every clock, adder trees and
+            a divider resolving several quotient bits per stage; the same integers per stage).
         input_bits: width ``Wx`` of the unsigned input codes (and address bits of each MF ROM).
         mu_bits: width of each membership degree (unsigned). ``None``: the DSP B port
             (``dsp_b_bits - 1`` = 17 bits for DSP48E1).
