@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         to_stderr("bench: core 0 without the Verilog fixes ...")
         traps.append(synthesize_unit(d.sources, d.core_entity, generics={CORE_GENERIC: 0}, run_dir=vhdl_dir,
                                      work_dir=work / "nofix", name="core 0, no fixes", signed_multiplies=False,
-                                     block_roms=False))
+                                     block_roms=False, case_defaults=False))
     text = markdown(report, what, traps, time.monotonic() - t0, _machine())
     print(text)
     if args.write:

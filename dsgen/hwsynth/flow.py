@@ -33,14 +33,20 @@ def _safe(name: str) -> str:
 def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entity: str, name: str, *,
                          generics: Mapping[str, str | int], run_dir: Path, work_dir: Path,
                          signed_multiplies: bool, block_roms: bool, block_rom_min_depth: int,
-                         depth: bool, timeout: float | None) -> UnitResources:
+                         depth: bool, timeout: float | None, case_defaults: bool = True) -> UnitResources:
     stem = _safe(name)
     raw = work_dir / f"{stem}.ghdl.v"
     t0 = time.monotonic()
     ghdl_verilog(ghdl.exe, entity, lib_dir, run_dir, raw, generics=generics, timeout=timeout)
+    vhdl_net = None
+    if case_defaults:
+        raw_vhdl = work_dir / f"{stem}.ghdl.vhd"
+        ghdl_verilog(ghdl.exe, entity, lib_dir, run_dir, raw_vhdl, generics=generics, timeout=timeout, out="vhdl")
+        vhdl_net = raw_vhdl.read_text(encoding="utf-8")
     t_ghdl = time.monotonic() - t0
     text, log = verilog_fix.fix_ghdl_verilog(raw.read_text(encoding="utf-8"), signed_multiplies=signed_multiplies,
-                                             block_roms=block_roms, block_rom_min_depth=block_rom_min_depth)
+                                             block_roms=block_roms, block_rom_min_depth=block_rom_min_depth,
+                                             vhdl_netlist=vhdl_net)
     fixed = work_dir / f"{stem}.v"
     fixed.write_text(text, encoding="utf-8")
     (work_dir / f"{stem}.fixes.json").write_text(json.dumps(log.to_dict(), indent=1, sort_keys=True) + "\n",
@@ -86,14 +92,15 @@ def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Map
                     run_dir: str | Path | None = None, work_dir: str | Path | None = None,
                     name: str | None = None, signed_multiplies: bool = True, block_roms: bool = True,
                     block_rom_min_depth: int = verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH, depth: bool = True,
-                    timeout: float | None = 3600) -> UnitResources:
+                    case_defaults: bool = True, timeout: float | None = 3600) -> UnitResources:
     """Analyse *sources* (VHDL-2008, in order) and synthesize *entity* with GHDL + Yosys.
 
     ``run_dir`` is where GHDL runs (relative file names in the VHDL, e.g. ROM init files,
     resolve there; default: the folder of the first source). ``work_dir`` keeps the
     intermediate files (Verilog before/after the fixes, Yosys script, log, ``stat -json``,
     netlist); default: a temporary folder, removed. ``signed_multiplies`` / ``block_roms``
-    switch the two Verilog fixes (to measure them); ``depth`` computes the logic depth.
+    / ``case_defaults`` switch the Verilog fixes (to measure them); ``depth`` computes the
+    logic depth.
     """
     ghdl = ghdl_mod.find_ghdl()
     yosys = find_yosys()
@@ -109,7 +116,8 @@ def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Map
         return _synthesize_analysed(ghdl, yosys, lib, entity.lower(), name or entity.lower(),
                                     generics=dict(generics or {}), run_dir=rdir, work_dir=wdir,
                                     signed_multiplies=signed_multiplies, block_roms=block_roms,
-                                    block_rom_min_depth=block_rom_min_depth, depth=depth, timeout=timeout)
+                                    block_rom_min_depth=block_rom_min_depth, depth=depth,
+                                    case_defaults=case_defaults, timeout=timeout)
 
 
 def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progress: ProgressFn | None = None,

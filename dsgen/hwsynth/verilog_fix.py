@@ -19,6 +19,12 @@ resources a Vivado run would not use:
   :func:`mark_block_roms` puts ``(* rom_style = "block" *)`` on the read-only memories with a
   clocked read port and at least ``min_depth`` words (the only ones a block RAM can hold);
   small or asynchronously read tables stay in LUTs.
+* **lost case defaults.** GHDL 2.0's Verilog writer drops the ``others`` value of a
+  one-hot multiplexer: ``with s select y <= a when "10", b when "01", c when others;`` in
+  its VHDL netlist becomes ``always @* case (s) 2'b10: y <= a; 2'b01: y <= b; endcase`` in
+  Verilog, and Yosys infers a latch (``LDCE``) that keeps the old value instead of ``c``.
+  :func:`restore_case_defaults` reads the ``others`` values from GHDL's VHDL netlist of the
+  same unit (same module and net names) and adds ``default: y <= c;``.
 
 :func:`find_pragma_comments` lists VHDL comments that GHDL reads as synthesis pragmas
 (``-- synthesis ...``, ``-- pragma ...``, ``-- synopsys ...``): a comment that merely starts
@@ -74,6 +80,100 @@ class RomMark:
     width: int
 
 
+_VHDL_ARCH = re.compile(r"^architecture rtl of (?P<name>\S+) is$", re.M)
+_WITH_SELECT = re.compile(r"with (?P<sel>\w+) select (?P<y>\w+) <=\n(?P<body>(?:[^;]*\n)*?)\s*(?P<val>[^\n;]+) when others;")
+_VCASE = re.compile(r"^(?P<ind>\s*)always @\*\n\s*case \((?P<sel>\w+)\)\n(?P<body>(?:(?!\s*endcase).*\n)*?)(?P<end>\s*endcase)",
+                    re.M)
+
+
+def _vhdl_value_to_verilog(value: str) -> str | None:
+    """A value of GHDL's VHDL netlist as Verilog (None when not understood)."""
+    v = value.strip()
+    m = re.fullmatch(r'"([01xXzZuU-]+)"', v)
+    if m:
+        bits = m.group(1).lower().replace("u", "x").replace("-", "x")
+        return f"{len(bits)}'b{bits}"
+    m = re.fullmatch(r"'([01xXzZuU-])'", v)
+    if m:
+        b = m.group(1).lower().replace("u", "x").replace("-", "x")
+        return f"1'b{b}"
+    m = re.fullmatch(r"\((\d+) downto (\d+) => '([01xXzZuU-])'\)", v)
+    if m:
+        n = int(m.group(1)) - int(m.group(2)) + 1
+        b = m.group(3).lower().replace("u", "x").replace("-", "x")
+        return f"{{{n}{{1'b{b}}}}}"
+    m = re.fullmatch(r"(\w+)\s*\((\d+) downto (\d+)\)", v)
+    if m:
+        return f"{m.group(1)}[{m.group(2)}:{m.group(3)}]"
+    m = re.fullmatch(r"(\w+)\s*\((\d+)\)", v)
+    if m:
+        return f"{m.group(1)}[{m.group(2)}]"
+    if re.fullmatch(r"\w+", v):
+        return v
+    return None
+
+
+@dataclass(frozen=True)
+class CaseDefault:
+    """One ``default:`` restored in module ``module`` for net ``net``."""
+
+    module: str
+    net: str
+    value: str
+
+
+def vhdl_case_defaults(vhdl_netlist: str) -> dict[tuple[str, str], str]:
+    """``{(module, net): Verilog value}`` of every ``with .. select .. when others`` of GHDL's
+    VHDL netlist (values not understood are left out)."""
+    out: dict[tuple[str, str], str] = {}
+    archs = [(m.group("name"), m.end()) for m in _VHDL_ARCH.finditer(vhdl_netlist)]
+    for i, (name, start) in enumerate(archs):
+        end = archs[i + 1][1] if i + 1 < len(archs) else len(vhdl_netlist)
+        for m in _WITH_SELECT.finditer(vhdl_netlist, start, end):
+            val = _vhdl_value_to_verilog(m.group("val"))
+            if val is not None:
+                out[(name, m.group("y"))] = val
+    return out
+
+
+def restore_case_defaults(verilog: str, vhdl_netlist: str) -> tuple[str, list[CaseDefault], list[str]]:
+    """Add the ``default:`` GHDL's Verilog writer dropped (see the module doc).
+
+    Returns the new text, the restored defaults and the ``module/net`` of the default-less
+    cases that had no ``others`` value in the VHDL netlist (left as they are).
+    """
+    defaults = vhdl_case_defaults(vhdl_netlist)
+    restored: list[CaseDefault] = []
+    missing: list[str] = []
+    parts: list[str] = []
+    pos = 0
+    for name, s, e in _split_modules(verilog):
+        parts.append(verilog[pos:s])
+        body = verilog[s:e]
+
+        def rewrite(m: re.Match) -> str:
+            cbody = m.group("body")
+            if re.search(r"^\s*default\s*:", cbody, re.M):
+                return m.group(0)
+            targets = set(re.findall(r":\s*(\w+)\s*<=", cbody))
+            if len(targets) != 1:
+                return m.group(0)
+            (net,) = targets
+            val = defaults.get((name, net))
+            if val is None:
+                missing.append(f"{name}/{net}")
+                return m.group(0)
+            restored.append(CaseDefault(module=name, net=net, value=val))
+            ind = re.match(r"\s*", cbody).group(0) if cbody else m.group("ind") + "    "
+            return (f"{m.group('ind')}always @*\n{m.group('ind')}  case ({m.group('sel')})\n{cbody}"
+                    f"{ind}default: {net} <= {val}; // dsgen: GHDL's 'others' value\n{m.group('end').lstrip(chr(10))}")
+
+        parts.append(_VCASE.sub(rewrite, body))
+        pos = e
+    parts.append(verilog[pos:])
+    return "".join(parts), restored, missing
+
+
 @dataclass
 class FixLog:
     """What :func:`fix_ghdl_verilog` changed."""
@@ -81,6 +181,8 @@ class FixLog:
     multiplies: list[MultiplyFix] = field(default_factory=list)
     roms: list[RomMark] = field(default_factory=list)
     roms_left: list[RomMark] = field(default_factory=list)  # ROMs kept in LUTs (small or async)
+    case_defaults: list[CaseDefault] = field(default_factory=list)
+    cases_without_default: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """A JSON-ready summary."""
@@ -91,6 +193,8 @@ class FixLog:
             "block_rom_shapes": _rom_counts(self.roms),
             "lut_roms": len(self.roms_left),
             "lut_rom_shapes": _rom_counts(self.roms_left),
+            "case_defaults_restored": len(self.case_defaults),
+            "cases_without_default": list(self.cases_without_default),
         }
 
 
@@ -239,9 +343,13 @@ def mark_block_roms(text: str, min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH
 
 
 def fix_ghdl_verilog(text: str, *, signed_multiplies: bool = True, block_roms: bool = True,
-                     block_rom_min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH) -> tuple[str, FixLog]:
-    """Apply both rewrites (each can be switched off to measure its effect)."""
+                     block_rom_min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH,
+                     vhdl_netlist: str | None = None) -> tuple[str, FixLog]:
+    """Apply the rewrites (each can be switched off to measure its effect; the case defaults
+    are restored when GHDL's VHDL netlist of the unit is given)."""
     log = FixLog()
+    if vhdl_netlist is not None:
+        text, log.case_defaults, log.cases_without_default = restore_case_defaults(text, vhdl_netlist)
     if signed_multiplies:
         text, log.multiplies = fold_signed_multiplies(text)
     if block_roms:

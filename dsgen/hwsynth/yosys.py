@@ -83,10 +83,12 @@ def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float | None,
 
 
 def ghdl_verilog(ghdl_exe: str, entity: str, lib_dir: Path, run_dir: Path, out_path: Path, *,
-                 generics: Mapping[str, str | int] | None = None, timeout: float | None = 1800) -> str:
+                 generics: Mapping[str, str | int] | None = None, timeout: float | None = 1800,
+                 out: str = "verilog") -> str:
     """``ghdl --synth --std=08 --out=verilog`` of *entity* (analysed into *lib_dir*) into
-    *out_path*; returns GHDL's messages. Raises :class:`ToolError` when GHDL fails."""
-    cmd = [ghdl_exe, "--synth", "--std=08", f"--workdir={lib_dir}", "--out=verilog",
+    *out_path*; returns GHDL's messages. ``out="vhdl"`` writes GHDL's VHDL netlist instead.
+    Raises :class:`ToolError` when GHDL fails."""
+    cmd = [ghdl_exe, "--synth", "--std=08", f"--workdir={lib_dir}", f"--out={out}",
            *[f"-g{k}={v}" for k, v in (generics or {}).items()], entity]
     proc = _run(cmd, run_dir, f"ghdl --synth {entity}", timeout, stdout_path=out_path)
     if proc.returncode != 0:

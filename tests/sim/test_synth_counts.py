@@ -220,6 +220,48 @@ def test_signed_multiply_fold_is_equivalent(tools, tmp_path: Path, block: str, g
     assert _miter(yosys.exe, tmp_path, text, wrong, block).returncode != 0
 
 
+CASE = HEADER + """
+entity case_fn is
+  port (w : in std_logic_vector(4 downto 0); wr : in std_logic; r : out std_logic_vector(1 downto 0));
+end entity case_fn;
+architecture rtl of case_fn is
+  function resp_f(word : natural; is_write : boolean) return std_logic_vector is
+  begin
+    case word is
+      when 0 =>
+        if is_write then
+          return "10";
+        end if;
+        return "00";
+      when 3 =>
+        return "00";
+      when others =>
+        return "10";
+    end case;
+  end function resp_f;
+begin
+  r <= resp_f(to_integer(unsigned(w)), wr = '1');
+end architecture rtl;
+"""
+
+
+def test_case_others_value_is_restored(tools, tmp_path: Path):
+    """GHDL's Verilog drops a case's `others` value: Yosys makes a latch unless it is restored."""
+    ghdl, yosys = tools
+    src = _write(tmp_path, "case_fn", CASE)
+    broken = synthesize_unit([src], "case_fn", case_defaults=False, depth=False)
+    assert broken.counts["latch"] > 0
+    u = synthesize_unit([src], "case_fn", work_dir=tmp_path / "w", depth=False)
+    assert u.fixes["case_defaults_restored"] == 1 and u.fixes["cases_without_default"] == []
+    assert u.counts["latch"] == 0
+    # the restored netlist computes the VHDL function: word 5 ('others') answers "10"
+    fixed = tmp_path / "w" / "case_fn.v"
+    for w, wr, r in ((5, 0, 2), (0, 1, 2), (0, 0, 0), (3, 1, 0), (31, 0, 2)):
+        script = f"read_verilog {fixed}; proc; flatten; sat -prove r {r} -set w {w} -set wr {wr} -verify case_fn"
+        proc = subprocess.run([yosys.exe, "-q", "-p", script], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, (w, wr, r, proc.stdout[-1500:])
+
+
 def _rom_file(tmp_path: Path, depth: int, width: int) -> Path:
     rng = random.Random(depth * 100 + width)
     p = tmp_path / "rom.mem"

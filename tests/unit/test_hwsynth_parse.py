@@ -11,8 +11,9 @@ from dsgen.errors import DataError, DsgenError, ToolError
 from dsgen.hwsynth.depth import logic_depth
 from dsgen.hwsynth.design import read_design
 from dsgen.hwsynth.report import LABEL, PAPER_TABLE3, ResourceReport, UnitResources
-from dsgen.hwsynth.verilog_fix import (find_pragma_comments, fix_ghdl_verilog, fold_signed_multiplies,
-                                       mark_block_roms)
+from dsgen.hwsynth.verilog_fix import (_vhdl_value_to_verilog, find_pragma_comments, fix_ghdl_verilog,
+                                       fold_signed_multiplies, mark_block_roms, restore_case_defaults,
+                                       vhdl_case_defaults)
 from dsgen.hwsynth.yosys import count_resources, parse_stat
 
 # GHDL 2.0's rendering of p <= signed(a) * signed(b) (16 x 16) and of an unsigned 17 x 17 product
@@ -344,3 +345,59 @@ endmodule
     assert "assign n7_o = $signed(x_r) * $signed(8'b01011101);" in text
     assert [(f.a_width, f.b_width) for f in fixes] == [(16, 8), (16, 8)]
     assert int("10110011", 2) - 256 == -77
+
+
+GHDL_CASE_V = """module cs
+  (input  [4:0] w,
+   output [1:0] r);
+  wire [1:0] n20_o;
+  wire [1:0] n27_o;
+  reg [1:0] n36_o;
+  assign r = n36_o;
+  always @*
+    case (n27_o)
+      2'b10: n36_o <= 2'b00;
+      2'b01: n36_o <= n20_o;
+    endcase
+  always @*
+    case (n27_o)
+      2'b10: n40_o <= 2'b00;
+      default: n40_o <= 2'b11;
+    endcase
+endmodule
+"""
+
+GHDL_CASE_VHDL = """architecture rtl of cs is
+begin
+  with n27_o select n36_o <=
+    "00" when "10",
+    n20_o when "01",
+    "10" when others;
+  with n27_o select n50_o <=
+    n20_o when "01",
+    (29 downto 0 => 'X') when others;
+end rtl;
+"""
+
+
+def test_restore_case_defaults_from_the_vhdl_netlist():
+    text, restored, missing = restore_case_defaults(GHDL_CASE_V, GHDL_CASE_VHDL)
+    assert [(r.module, r.net, r.value) for r in restored] == [("cs", "n36_o", "2'b10")]
+    assert missing == []
+    assert "      2'b01: n36_o <= n20_o;\n      default: n36_o <= 2'b10;" in text
+    assert text.count("default:") == 2  # the case that had one is untouched
+    # a case whose net has no `others` value in the VHDL netlist is reported, not guessed
+    _, restored, missing = restore_case_defaults(GHDL_CASE_V, "architecture rtl of cs is\nend rtl;\n")
+    assert restored == [] and missing == ["cs/n36_o"]
+    # another module's net of the same name does not count
+    _, restored, _ = restore_case_defaults(GHDL_CASE_V, GHDL_CASE_VHDL.replace("of cs is", "of other is"))
+    assert restored == []
+    assert vhdl_case_defaults(GHDL_CASE_VHDL) == {("cs", "n36_o"): "2'b10", ("cs", "n50_o"): "{30{1'bx}}"}
+
+
+@pytest.mark.parametrize("vhdl,verilog", [
+    ('"01X"', "3'b01x"), ("'1'", "1'b1"), ("(7 downto 0 => '0')", "{8{1'b0}}"), ("n5_o", "n5_o"),
+    ("n5_o (3 downto 1)", "n5_o[3:1]"), ("n5_o (2)", "n5_o[2]"), ("f(x) + 1", None),
+])
+def test_vhdl_values_as_verilog(vhdl, verilog):
+    assert _vhdl_value_to_verilog(vhdl) == verilog
