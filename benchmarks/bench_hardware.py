@@ -90,14 +90,16 @@ def markdown(report, what: str, trap_units=(), wall: float = 0.0, machine: str =
     lines += ["", "BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper's \"RAM blocks\"). LUT = LUT1..LUT6 + LUT6_2 + "
               "INV; FF = all FD* cells. Logic levels: most primitives on one register-to-register path "
               "(composition in brackets), a count, not a timing report.", ""]
-    lines += ["| unit | GHDL s | Yosys s | depth s | signed products folded | ROMs to block RAM | ROMs left in LUTs |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["| unit | GHDL s | Yosys s | depth s | signed products folded | ROMs to block RAM | ROMs left in LUTs "
+              "| case defaults restored |",
+              "|---|---|---|---|---|---|---|---|"]
     for u in list(report.units) + list(trap_units):
         s, fx = u.seconds, u.fixes
         lines.append(f"| {u.name} | {s.get('ghdl', 0):.1f} | {s.get('yosys', 0):.1f} | {s.get('depth', 0):.1f} "
                      f"| {fx.get('signed_multiplies_folded', 0)} {fx.get('multiply_shapes', {})} "
                      f"| {fx.get('block_roms', 0)} {fx.get('block_rom_shapes', {})} "
-                     f"| {fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})} |")
+                     f"| {fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})} "
+                     f"| {fx.get('case_defaults_restored', '-')} |")
     if trap_units:
         lines += ["", "Without the fixes (GHDL's netlist as is):", "",
                   "| unit | LUT | FF | DSP48E1 | RAMB18E1 | RAMB36E1 | BRAM tiles | CARRY4 | logic levels |",
