@@ -168,7 +168,8 @@ class ResourceReport:
                 extra.append(f"{f.get('signed_multiplies_folded', 0)} signed multiplies folded "
                              f"{f.get('multiply_shapes', {})}, {f.get('block_roms', 0)} ROMs to block RAM "
                              f"{f.get('block_rom_shapes', {})}, {f.get('lut_roms', 0)} left in LUTs "
-                             f"{f.get('lut_rom_shapes', {})}")
+                             f"{f.get('lut_rom_shapes', {})}, {f.get('case_defaults_restored', 0)} case defaults "
+                             "restored")
             if timings and u.seconds:
                 extra.append("time " + ", ".join(f"{k} {v:.1f} s" for k, v in u.seconds.items()))
             out.append(f"{u.name}: " + "; ".join(extra))
