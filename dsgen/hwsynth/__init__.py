@@ -8,7 +8,7 @@ figures are Yosys estimates, not Vivado post-implementation numbers.
 
 Modules: :mod:`~dsgen.hwsynth.design` (what to synthesize in a folder),
 :mod:`~dsgen.hwsynth.verilog_fix` (GHDL netlist fixes: signed products, block ROMs,
-pragma comments), :mod:`~dsgen.hwsynth.yosys` (running the tools, reading ``stat -json``),
+lost case defaults, pragma comments), :mod:`~dsgen.hwsynth.yosys` (running the tools, reading ``stat -json``),
 :mod:`~dsgen.hwsynth.depth` (logic levels), :mod:`~dsgen.hwsynth.report` (the report),
 :mod:`~dsgen.hwsynth.flow` (the two entry points).
 """

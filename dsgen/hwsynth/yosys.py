@@ -5,7 +5,8 @@ One *unit* (a core, or the whole top) goes through:
 1. ``ghdl --synth --std=08 --out=verilog [-g<generic>=<value>] <entity>`` on the analysed
    sources (run in the emitted folder, so the ROM init files are found where the VHDL's
    ``rom_dir_g`` default points);
-2. :func:`dsgen.hwsynth.verilog_fix.fix_ghdl_verilog` (signed products, block ROMs);
+2. :func:`dsgen.hwsynth.verilog_fix.fix_ghdl_verilog` (signed products, block ROMs, the case
+   defaults GHDL's Verilog writer drops, read from a second ``ghdl --synth`` with VHDL output);
 3. ``yosys``: ``read_verilog``; ``synth_xilinx -family xc7 -flatten -noiopad -noclkbuf -top``
    (flattened, as Vivado optimizes across the hierarchy; no I/O or clock buffers, because the
    accelerator sits behind the PS's AXI interconnect, not on package pins); ``stat -json``
