@@ -160,7 +160,7 @@ def emit_c(spec: DesignSpec, model: TrainedModel | None, out_dir: str | os.PathL
         SpecError: the spec does not fit the 64-bit C model.
         DsgenError: the model does not belong to the spec, or an option is invalid.
     """
-    root = Path(out_dir)
+    root = Path(out_dir).resolve()
     texts = render_c(spec, model, options)
     paths = []
     for rel, text in texts.items():

@@ -517,7 +517,7 @@ def emit_vhdl(spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DE
     files read by textio at elaboration, and ``.coe`` copies) and the manifest listing every
     file with its SHA-256. The same spec gives byte-identical files. Writes are atomic.
     """
-    out = Path(out_dir)
+    out = Path(out_dir).resolve()
     files = render_design(spec, design)
     written: list[Path] = []
     for rel, text in files.items():

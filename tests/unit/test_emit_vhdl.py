@@ -188,3 +188,4 @@ def test_prefix_representatives_share_equal_prefixes(n, m):
             assert rep[s * R + q] == q
         # one representative per distinct prefix: m**(s+1) products at stage s
         assert len({rep[s * R + r] for r in range(R)}) == m**depth
+
