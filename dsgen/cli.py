@@ -25,6 +25,7 @@ COMMANDS: dict[str, str] = {
     "fidelity": "dsgen.commands.spec:fidelity_cmd",
     "emit-vhdl": "dsgen.commands.hw:emit_vhdl_cmd",
     "verify": "dsgen.commands.hw:verify_cmd",
+    "synth": "dsgen.commands.synth:synth_cmd",
     "emit-c": "dsgen.commands.sw:emit_c_cmd",
     "personalize": "dsgen.commands.sw:personalize_cmd",
 }
