@@ -476,15 +476,10 @@ def read_features_csv(path: str | os.PathLike[str]) -> FeatureTable:
             fields, an empty id, a value that is not a finite number, a negative feature or a
             duration that is not positive; or no data rows.
     """
+    from dsgen.data.csv_io import read_text_file
+
     src = str(path)
-    p = Path(path)
-    if not p.is_file():
-        raise DataError("no such file", source=src)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(f"not a UTF-8 text file ({exc.reason} at byte {exc.start})", source=src) from None
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(read_text_file(path)))
     try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
@@ -540,5 +535,5 @@ def read_features_csv(path: str | os.PathLike[str]) -> FeatureTable:
         norm_hi=hi,
         segments=None,
         n_trips=len(set(trips)),
-        source=p.name,
+        source=Path(path).name,
     )

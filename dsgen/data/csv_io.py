@@ -144,6 +144,18 @@ def _parse_floats(values: list[str], column: str, source: str, first_line: int,
     return arr
 
 
+def read_text_file(path: str | os.PathLike[str]) -> str:
+    """The UTF-8 text of a data file (a BOM is dropped), or a :class:`DataError` naming it."""
+    src = str(path)
+    p = Path(path)
+    if not p.is_file():
+        raise DataError("no such file", source=src)
+    try:
+        return p.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"not a UTF-8 text file ({exc.reason} at byte {exc.start})", source=src) from None
+
+
 def read_trips_csv(path: str | os.PathLike[str], fmt: InputFormat | None = None) -> Trips:
     """Read and validate a trip CSV (canonical, or mapped through *fmt*).
 
@@ -156,15 +168,7 @@ def read_trips_csv(path: str | os.PathLike[str], fmt: InputFormat | None = None)
             trip with mixed drivers, or a ``target_valid`` other than 0/1.
     """
     fmt = fmt or InputFormat()
-    src = str(path)
-    p = Path(path)
-    if not p.is_file():
-        raise DataError("no such file", source=src)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(f"not a UTF-8 text file ({exc.reason} at byte {exc.start})", source=src) from None
-    return parse_trips_csv(text, fmt, source=src)
+    return parse_trips_csv(read_text_file(path), fmt, source=str(path))
 
 
 def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = "<string>") -> Trips:
