@@ -9,26 +9,12 @@ import pytest
 from click.testing import CliRunner
 
 from dsgen.cli import cli
-from dsgen.fidelity import trained_like_cores
-from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
 
 pytestmark = pytest.mark.ghdl
 
 
-def _model(path: Path) -> Path:
-    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=5)
-    save_model({
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": ["thw_rms", "tith"], "norm_lo": [0.0, 0.0], "norm_hi": [3.0, 1.0],
-                     "thw_star_s": 1.5, "premises": {}},
-        "anfis": {"n_inputs": 2, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
-    }, path)
-    return path
-
-
-def test_emit_and_verify_commands(ghdl, tmp_path: Path):
-    model = _model(tmp_path / "model.json")
+def test_emit_and_verify_commands(small_model, ghdl, tmp_path: Path):
+    model = small_model(tmp_path / "model.json")
     runner = CliRunner()  # its output includes stderr
     r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "vhdl")])
     assert r.exit_code == 0, r.output
@@ -57,8 +43,8 @@ def test_emit_and_verify_commands(ghdl, tmp_path: Path):
     assert "error: VHDL verification failed" in r.output and "stage mu" in r.output
 
 
-def test_verify_refuses_a_folder_of_another_model(ghdl, tmp_path: Path):
-    model = _model(tmp_path / "model.json")
+def test_verify_refuses_a_folder_of_another_model(small_model, ghdl, tmp_path: Path):
+    model = small_model(tmp_path / "model.json")
     runner = CliRunner()
     (tmp_path / "vhdl").mkdir()
     r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl")])

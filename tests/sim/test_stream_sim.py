@@ -106,21 +106,12 @@ def test_stream_entities_synthesize_without_latches(ghdl, tmp_path: Path):
         assert res.latches == [], (top, res.latches)
 
 
-def test_verify_command_takes_the_arch_of_the_folder(ghdl, tmp_path: Path):
+def test_verify_command_takes_the_arch_of_the_folder(ghdl, small_model, tmp_path: Path):
     from click.testing import CliRunner
 
     from dsgen.cli import cli
-    from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
 
-    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=5)
-    model = tmp_path / "model.json"
-    save_model({
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": ["thw_rms", "tith"], "norm_lo": [0.0, 0.0], "norm_hi": [3.0, 1.0],
-                     "thw_star_s": 1.5, "premises": {}},
-        "anfis": {"n_inputs": 2, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
-    }, model)
+    model = small_model(tmp_path / "model.json")
     runner = CliRunner()
     r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "vhdl"), "--arch", "stream"])
     assert r.exit_code == 0, r.output

@@ -14,7 +14,6 @@ from dsgen.cli import cli
 from dsgen.emit.vhdl import ARCH_TEMPLATES, multiplier_count, render_design, stream_schedule
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
 from dsgen import reference as ref
 from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, build_spec, stage_latency,
                               stream_div_stages, stream_sop_lengths)
@@ -100,20 +99,8 @@ def test_stream_files_and_package(specs):
     assert render_design(stream) == files  # byte-stable
 
 
-def _model(path: Path) -> Path:
-    cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=5)
-    save_model({
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": ["thw_rms", "tith"], "norm_lo": [0.0, 0.0], "norm_hi": [3.0, 1.0],
-                     "thw_star_s": 1.5, "premises": {}},
-        "anfis": {"n_inputs": 2, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
-    }, path)
-    return path
-
-
-def test_cli_arch_options(tmp_path: Path):
-    model = _model(tmp_path / "model.json")
+def test_cli_arch_options(small_model, tmp_path: Path):
+    model = small_model(tmp_path / "model.json")
     runner = CliRunner()
     r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "s"), "--arch", "stream"])
     assert r.exit_code == 0, r.output
