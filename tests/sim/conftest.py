@@ -10,8 +10,10 @@ import os
 from pathlib import Path
 
 import jinja2
+import numpy as np
 import pytest
 
+from dsgen.anfis.params import AnfisParams
 from dsgen.errors import ToolError
 from dsgen.verify.ghdl import Ghdl, find_ghdl
 
@@ -34,3 +36,13 @@ def render_tb(name: str, **context: object) -> str:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TB_DIR)),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     return env.get_template(f"{name}.vhd.j2").render(**context)
+
+
+def random_cores(rng: np.random.Generator, n: int, m: int, k: int, cscale: float) -> list[AnfisParams]:
+    """*k* random ANFIS (n inputs x m MFs, sorted centres, consequents in +-cscale)."""
+    cores = []
+    for _ in range(k):
+        e = np.sort(rng.uniform(0, 1, (n, m)), axis=1)
+        cores.append(AnfisParams(a=rng.uniform(0.1, 0.4, (n, m)), b=rng.uniform(1, 4, (n, m)), e=e,
+                                 c=rng.uniform(-cscale, cscale, m**n)))
+    return cores

@@ -8,23 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dsgen.anfis.params import AnfisParams
 from dsgen.emit.vhdl import emit_vhdl
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.spec.options import SpecOptions
 from dsgen.verify.run import verify_vhdl
 
+from .conftest import random_cores
+
 pytestmark = pytest.mark.ghdl
-
-
-def random_cores(rng: np.random.Generator, n: int, m: int, k: int, cscale: float) -> list[AnfisParams]:
-    cores = []
-    for _ in range(k):
-        e = np.sort(rng.uniform(0, 1, (n, m)), axis=1)
-        cores.append(AnfisParams(a=rng.uniform(0.1, 0.4, (n, m)), b=rng.uniform(1, 4, (n, m)), e=e,
-                                 c=rng.uniform(-cscale, cscale, m**n)))
-    return cores
 
 
 def test_default_like_model_is_bit_exact(ghdl, tmp_path: Path):
