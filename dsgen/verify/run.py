@@ -169,35 +169,47 @@ def _count_lines(path: Path) -> int:
         return 0
 
 
-def run_axi_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, codes: np.ndarray) -> tuple[int, int, str, float]:
-    """Run ``tb_anfis_axi`` (compiled in *work*) on *codes*: (operations, failures, first failure, seconds)."""
-    script = work / "axi_script.txt"
-    script.write_text(axi_script(spec, codes), encoding="utf-8")
-    res = work / "axi_results.txt"
+def _run_tb(ghdl: gh.Ghdl, tb: str, vhdl_dir: Path, work: Path, input_generic: str, input_name: str,
+            input_text: str, stem: str, *, timeout: float, n_lines: int | None) -> tuple[list[str], int, Path, float]:
+    """Run testbench *tb* (compiled in *work*) on one input file; its results file must end with
+    an ``end ...`` line (and have *n_lines* lines when given). Returns (result lines, exit code,
+    log path, seconds); ToolError when it timed out or did not finish."""
+    inp = work / input_name
+    inp.write_text(input_text, encoding="utf-8")
+    res = work / f"{stem}_results.txt"
     if res.exists():
         res.unlink()
-    log = work / "axi.log"
+    log = work / f"{stem}.log"
     t0 = time.monotonic()
-    p = gh.start_run(ghdl, TB_AXI, work, generics={"script_g": script, "results_g": res,
-                                                   "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+    p = gh.start_run(ghdl, tb, work, generics={input_generic: inp, "results_g": res,
+                                               "rom_dir_g": _rom_dir_generic(vhdl_dir)},
                      run_dir=work, log=log)
     try:
-        p.wait(timeout=600)
+        p.wait(timeout=timeout)
     except Exception:
         p.kill()
-        raise ToolError("the AXI testbench timed out") from None
+        p.wait()
+        raise ToolError(f"the testbench {tb} timed out") from None
     seconds = time.monotonic() - t0
     lines = res.read_text(encoding="utf-8").splitlines() if res.is_file() else []
-    if not lines or not lines[-1].startswith("end "):
-        raise ToolError(f"GHDL simulation of {TB_AXI} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+    if not lines or not lines[-1].startswith("end ") or (n_lines is not None and len(lines) != n_lines):
+        raise ToolError(f"GHDL simulation of {tb} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+    return lines, p.returncode, log, seconds
+
+
+def run_axi_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, codes: np.ndarray) -> tuple[int, int, str, float]:
+    """Run ``tb_anfis_axi`` (compiled in *work*) on *codes*: (operations, failures, first failure, seconds)."""
+    lines, returncode, log, seconds = _run_tb(
+        ghdl, TB_AXI, vhdl_dir, work, "script_g", "axi_script.txt", axi_script(spec, codes), "axi",
+        timeout=600, n_lines=None)
     _, ops, bad = lines[-1].split()
     first = ""
     if int(bad):
         msgs = [ln for ln in log.read_text(encoding="utf-8", errors="replace").splitlines()
                 if "tb_anfis_axi: operation" in ln]
         first = msgs[0].split("(report error): ", 1)[-1] if msgs else _log_excerpt(log)
-    elif p.returncode != 0:
-        raise ToolError(f"GHDL exited with {p.returncode} without a failed operation: {_log_excerpt(log)}")
+    elif returncode != 0:
+        raise ToolError(f"GHDL exited with {returncode} without a failed operation: {_log_excerpt(log)}")
     return int(ops), int(bad), first, seconds
 
 
@@ -229,26 +241,10 @@ class StreamResult:
 
 def run_stream_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet) -> StreamResult:
     """Run ``tb_stream`` (compiled in *work*) on *vectors*, one per cycle; ToolError if it did not finish."""
-    vec = work / "stream_vectors.txt"
-    vec.write_text(vectors_text(spec, vectors), encoding="utf-8")
+    lines, returncode, log, seconds = _run_tb(
+        ghdl, TB_STREAM, vhdl_dir, work, "vectors_g", "stream_vectors.txt", vectors_text(spec, vectors), "stream",
+        timeout=120 + SECONDS_PER_VECTOR * len(vectors), n_lines=3)
     res = work / "stream_results.txt"
-    if res.exists():
-        res.unlink()
-    log = work / "stream.log"
-    t0 = time.monotonic()
-    p = gh.start_run(ghdl, TB_STREAM, work, generics={"vectors_g": vec, "results_g": res,
-                                                      "rom_dir_g": _rom_dir_generic(vhdl_dir)},
-                     run_dir=work, log=log)
-    try:
-        p.wait(timeout=120 + SECONDS_PER_VECTOR * len(vectors))
-    except Exception:
-        p.kill()
-        p.wait()
-        raise ToolError("the streaming testbench timed out") from None
-    seconds = time.monotonic() - t0
-    lines = res.read_text(encoding="utf-8").splitlines() if res.is_file() else []
-    if len(lines) != 3 or not lines[-1].startswith("end "):
-        raise ToolError(f"GHDL simulation of {TB_STREAM} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
     try:
         lat = int(lines[0].split()[1])
         _, outputs, _, span = lines[1].split()
@@ -257,9 +253,9 @@ def run_stream_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, v
                            span=int(span), seconds=seconds)
     except (IndexError, ValueError):
         raise ToolError(f"{res}: unexpected results {lines!r}") from None
-    if p.returncode != 0 and out.mismatches == 0 and out.latency_cycles == spec.latency_cycles \
+    if returncode != 0 and out.mismatches == 0 and out.latency_cycles == spec.latency_cycles \
             and out.span == out.outputs == out.vectors:
-        raise ToolError(f"GHDL exited with {p.returncode} without a failure: {_log_excerpt(log)}")
+        raise ToolError(f"GHDL exited with {returncode} without a failure: {_log_excerpt(log)}")
     if out.vectors != len(vectors):
         raise ToolError(f"{res}: {out.vectors} vectors fed, {len(vectors)} given")
     return out
