@@ -1,113 +1,145 @@
-"""Yosys resource estimates of the default design beside the paper's Table 3.
+"""Both hardware architectures side by side with the paper's Table 3 (Yosys estimates + GHDL).
 
-Emits the VHDL of a model (``--model model.json``, default: the pipeline's model of the
-embedded default data; or ``--vhdl-dir`` an emitted folder) and runs
-:func:`dsgen.hwsynth.synthesize_resources` on it: each core and the whole top through
-``ghdl --synth --out=verilog`` and Yosys ``synth_xilinx -family xc7``. With ``--traps`` it
-also synthesizes core 0 without the two Verilog fixes (signed-multiply fold, block ROM
-style) to measure what they change. Prints markdown (the table, the tools, the machine,
-the time of each run); ``--write`` saves it (``benchmarks/hardware.md``).
+For each architecture (``--arch``, default ``paper`` and ``stream``) it emits the VHDL of a
+model (``--model model.json``; default: the pipeline's model of the embedded default data),
+synthesizes every core and the whole top with :func:`dsgen.hwsynth.synthesize_resources`
+(``ghdl --synth --out=verilog``, the Verilog fixes, Yosys ``synth_xilinx -family xc7``) and
+times ``dsgen verify``'s GHDL run on ``--vectors`` vectors (per-stage comparison, the
+streaming testbench for ``stream``, the AXI testbench). Prints markdown: the comparison
+(latency, results per cycle, LUT, FF, DSP48E1, BRAM, logic levels, verification time), the
+per-unit tables, the tools, the machine and the time of every run. ``--write`` saves it
+(``benchmarks/hardware.md``), keeping the hand-written part of the file below the line
+``<!-- hand-written -->``. ``--reuse`` rebuilds a unit from the files a previous run left in
+``--work-dir`` instead of running Yosys again.
 
-    .venv/bin/python benchmarks/bench_hardware.py [--model model.json | --vhdl-dir DIR]
-        [--work-dir DIR] [--jobs 2] [--traps] [--write benchmarks/hardware.md]
+    .venv/bin/python benchmarks/bench_hardware.py [--model model.json] [--arch paper --arch stream]
+        [--jobs 2] [--vectors 10000] [--work-dir DIR [--reuse]] [--write benchmarks/hardware.md]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_verify_vhdl import timed_verify  # noqa: E402
+from machine import describe  # noqa: E402
 
-def _machine() -> str:
-    cpu = platform.processor() or "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg()
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-            f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end of the run")
+#: Everything from this line on in the ``--write`` file is kept as it is.
+HAND_WRITTEN = "<!-- hand-written -->"
 
 
-def _emit(model_path: str | None, out: Path) -> str:
-    from dsgen.emit.vhdl import emit_vhdl
+def _model(model_path: str | None):
     from dsgen.model_file import load_model, save_model
-    from dsgen.spec.build import spec_from_model
 
     if model_path:
-        model = load_model(model_path)
-        what = f"model {model_path}"
-    else:
-        from dsgen.pipeline import default_trips, train
+        return load_model(model_path), f"model `{model_path}`"
+    from dsgen.pipeline import default_trips, train
 
-        tmp = Path(tempfile.mkdtemp(prefix="dsgen_bench_hw_model_"))
-        model = load_model(save_model(train(default_trips()).document, tmp / "model.json"))
-        what = "the pipeline's model of the embedded default data"
-    spec = spec_from_model(model)
-    emit_vhdl(spec, out)
-    return f"{what}, spec `{spec.spec_hash[:16]}`"
+    tmp = Path(tempfile.mkdtemp(prefix="dsgen_bench_hw_model_"))
+    model = save_model(train(default_trips()).document, tmp / "model.json")
+    return model, "the pipeline's model of the embedded default data (`dsgen train`, seed 2019)"
 
 
-def _row(name: str, c: dict, levels: str) -> str:
-    def f(v):
-        return "-" if v is None else (f"{v:,.1f}" if isinstance(v, float) and not float(v).is_integer() else f"{int(v):,}")
-    return (f"| {name} | {f(c.get('lut'))} | {f(c.get('ff'))} | {f(c.get('dsp48e1'))} | {f(c.get('ramb18e1'))} "
-            f"| {f(c.get('ramb36e1'))} | {f(c.get('bram36'))} | {f(c.get('carry4'))} | {levels} |")
+def _reused(vhdl_dir: Path, work: Path, cores: list[int] | None, include_top: bool):
+    """The report of a previous run, rebuilt from its files in *work* (no tool runs)."""
+    from dsgen.hwsynth import find_yosys
+    from dsgen.hwsynth.design import CORE_GENERIC, read_design
+    from dsgen.hwsynth.flow import unit_from_work_dir
+    from dsgen.hwsynth.report import ResourceReport
+    from dsgen.verify.ghdl import find_ghdl
+
+    d = read_design(vhdl_dir)
+    want = list(range(d.n_cores)) if cores is None else cores
+    units = [unit_from_work_dir(work, f"core {k}", d.core_entity, generics={CORE_GENERIC: k}) for k in want]
+    if include_top:
+        units.append(unit_from_work_dir(work, f"top {d.top}", d.top))
+    return ResourceReport(vhdl_dir=str(vhdl_dir), arch=d.arch, top=d.top, units=tuple(units),
+                          tools={"ghdl": find_ghdl().version, "yosys": find_yosys().version},
+                          notes=("rebuilt from the files of an earlier run (--reuse)",),
+                          latency_cycles=d.latency_cycles, initiation_interval=d.initiation_interval)
 
 
-def markdown(report, what: str, trap_units=(), wall: float = 0.0, machine: str = "") -> str:
+def _unit_tables(report) -> list[str]:
+    from dsgen.hwsynth.report import COLUMNS, _fmt, markdown_table
+
+    heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels (deepest path)"]
+    rows = [[u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
+            + [u.depth.describe() if u.depth else "-"] for u in report.units]
+    if len(report.cores) > 1:
+        tot = report.cores_total()
+        rows.append([f"sum of {len(report.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-"])
+    out = markdown_table(heads, rows) + [""]
+    heads = ["unit", "GHDL s", "Yosys s", "depth s", "signed products folded", "ROMs to block RAM",
+             "ROMs left in LUTs", "case defaults restored"]
+    rows = []
+    for u in report.units:
+        s, fx = u.seconds, u.fixes
+        rows.append([u.name, f"{s.get('ghdl', 0):.1f}", f"{s.get('yosys', 0):.1f}", f"{s.get('depth', 0):.1f}",
+                     f"{fx.get('signed_multiplies_folded', 0)} {fx.get('multiply_shapes', {})}",
+                     f"{fx.get('block_roms', 0)} {fx.get('block_rom_shapes', {})}",
+                     f"{fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})}",
+                     str(fx.get("case_defaults_restored", "-"))])
+    out += markdown_table(heads, rows)
+    for u in report.units:
+        if u.depth is not None:
+            out += ["", f"{u.name}: deepest path `{u.depth.start}` -> `{u.depth.end}`."]
+    out += [f"\nNote: {n}" for n in report.notes]
+    return out
+
+
+def markdown(results: list[dict], what: str, wall: float, machine: str, command: str, vectors: int) -> str:
+    """The benchmark page: *results* holds per architecture its spec, report and verify figures."""
     from dsgen.hwsynth import LABEL
+    from dsgen.hwsynth.report import comparison, markdown_table
 
-    p = report.paper
+    reports = [r["report"] for r in results]
+    extra = []
+    if vectors:
+        def verdict(r: dict) -> str:
+            v = r["verify"]
+            st = v.stream
+            s = f"{'PASS' if v.passed else 'FAIL'}, {v.mismatches} mismatches, latency {v.latency_cycles} measured"
+            if st:
+                s += f", II {st['initiation_interval']:g} measured over {st['vectors']:,} vectors"
+            return s
+        extra = [
+            [f"GHDL verify, {vectors:,} vectors: CPU s", *(f"{r['verify_cpu']:.1f}" for r in results), "-"],
+            [f"GHDL verify, {vectors:,} vectors: wall s", *(f"{r['verify_wall']:.1f}" for r in results), "-"],
+            ["GHDL verify verdict", *(verdict(r) for r in results), "-"],
+        ]
+    heads, rows = comparison(reports, extra_rows=extra)
+    tools = reports[0].tools
     lines = [
-        "# Hardware resource estimates (`benchmarks/bench_hardware.py`)",
+        "# Hardware: the architectures side by side with the paper (`benchmarks/bench_hardware.py`)",
         "",
-        f"**{LABEL}.** Design: {what}; architecture `{report.arch}`, top `{report.top}`.",
+        f"**{LABEL}.** Design: {what}; "
+        + ", ".join(f"arch `{r['report'].arch}` spec `{r['spec_hash'][:16]}`" for r in results) + ".",
         "",
-        f"Tools: {report.tools['ghdl']}; {report.tools['yosys']}. Flow per unit: `ghdl --synth --std=08 "
-        "--out=verilog`, the Verilog fixes of `dsgen.hwsynth.verilog_fix`, `synth_xilinx -family xc7 -flatten "
-        "-noiopad -noclkbuf`, `stat -json`.",
+        f"Tools: {tools['ghdl']}; {tools['yosys']}. Flow per unit: `ghdl --synth --std=08 --out=verilog`, the "
+        "Verilog fixes of `dsgen.hwsynth.verilog_fix`, `synth_xilinx -family xc7 -flatten -noiopad -noclkbuf`, "
+        "`stat -json`. Verification: `verify_vhdl` (what `dsgen verify --vhdl` runs), GHDL llvm backend.",
         "",
         f"Machine: {machine}.",
         "",
-        "| unit | LUT | FF | DSP48E1 | RAMB18E1 | RAMB36E1 | BRAM tiles | CARRY4 | logic levels |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"Command: `{command}`",
+        "",
+        "## Side by side",
+        "",
+        *markdown_table(heads, rows),
+        "",
+        "All cores together: the whole top (three cores, the AXI4-Lite slave and its registers) when it was "
+        "synthesized. BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper's \"RAM blocks\"). LUT = LUT1..LUT6 + "
+        "LUT6_2 + INV; FF = all FD* cells (registers inside DSP48E1 / RAMB not counted). Logic levels: most "
+        "primitives on one register-to-register path, a count, not a timing report. The paper's results per "
+        "cycle: one classification per 53-cycle run.",
     ]
-    for u in report.units:
-        lines.append(_row(u.name, u.counts, u.depth.describe() if u.depth else "-"))
-    if len(report.cores) > 1:
-        lines.append(_row(f"sum of {len(report.cores)} cores", report.cores_total(), "-"))
-    lines.append(_row(f"paper Table 3 ({p.n_cores} cores, Vivado, {p.device})",
-                      {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}, "-"))
-    lines += ["", "BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper's \"RAM blocks\"). LUT = LUT1..LUT6 + LUT6_2 + "
-              "INV; FF = all FD* cells. Logic levels: most primitives on one register-to-register path "
-              "(composition in brackets), a count, not a timing report.", ""]
-    lines += ["| unit | GHDL s | Yosys s | depth s | signed products folded | ROMs to block RAM | ROMs left in LUTs "
-              "| case defaults restored |",
-              "|---|---|---|---|---|---|---|---|"]
-    for u in list(report.units) + list(trap_units):
-        s, fx = u.seconds, u.fixes
-        lines.append(f"| {u.name} | {s.get('ghdl', 0):.1f} | {s.get('yosys', 0):.1f} | {s.get('depth', 0):.1f} "
-                     f"| {fx.get('signed_multiplies_folded', 0)} {fx.get('multiply_shapes', {})} "
-                     f"| {fx.get('block_roms', 0)} {fx.get('block_rom_shapes', {})} "
-                     f"| {fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})} "
-                     f"| {fx.get('case_defaults_restored', '-')} |")
-    if trap_units:
-        lines += ["", "Without the fixes (GHDL's netlist as is):", "",
-                  "| unit | LUT | FF | DSP48E1 | RAMB18E1 | RAMB36E1 | BRAM tiles | CARRY4 | logic levels |",
-                  "|---|---|---|---|---|---|---|---|---|"]
-        for u in trap_units:
-            lines.append(_row(u.name, u.counts, u.depth.describe() if u.depth else "-"))
-    if report.notes:
-        lines += [""] + [f"Note: {n}" for n in report.notes]
+    for r in results:
+        rep = r["report"]
+        lines += ["", f"## Arch `{rep.arch}`: per unit", "", *_unit_tables(rep)]
     lines += ["", f"Total wall-clock time of the run: {wall / 60:.1f} min.", ""]
     return "\n".join(lines)
 
@@ -115,40 +147,58 @@ def markdown(report, what: str, trap_units=(), wall: float = 0.0, machine: str =
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None, help="model.json (default: train on the embedded default data)")
-    ap.add_argument("--vhdl-dir", default=None, help="an emitted VHDL folder (instead of --model)")
-    ap.add_argument("--work-dir", default=None, help="keep the intermediate files here")
-    ap.add_argument("--jobs", type=int, default=2, help="units synthesized at the same time (default 2)")
-    ap.add_argument("--traps", action="store_true", help="also synthesize core 0 without the Verilog fixes")
+    ap.add_argument("--arch", action="append", choices=["paper", "stream"], default=None,
+                    help="architecture (repeatable; default paper and stream)")
+    ap.add_argument("--jobs", type=int, default=2, help="units synthesized (and GHDL processes) at a time")
+    ap.add_argument("--no-cores", action="store_true", help="synthesize only the whole tops")
+    ap.add_argument("--vectors", type=int, default=10000, help="vectors of the timed GHDL verification (0: skip)")
+    ap.add_argument("--work-dir", default=None, help="keep the emitted VHDL and the synthesis files here")
+    ap.add_argument("--reuse", action="store_true", help="rebuild the synthesis results from --work-dir")
     ap.add_argument("--write", default=None, help="write the markdown to this file")
     args = ap.parse_args(argv)
+    if args.reuse and not args.work_dir:
+        ap.error("--reuse needs --work-dir")
 
-    from dsgen.hwsynth import synthesize_resources, synthesize_unit
-    from dsgen.hwsynth.design import CORE_GENERIC, read_design
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.hwsynth import synthesize_resources
     from dsgen.io_util import atomic_write_text
     from dsgen.progress import to_stderr
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.options import SpecOptions
 
     t0 = time.monotonic()
-    tmp = Path(tempfile.mkdtemp(prefix="dsgen_bench_hw_"))
-    if args.vhdl_dir:
-        vhdl_dir = Path(args.vhdl_dir)
-        what = f"the emitted folder `{vhdl_dir}`"
-    else:
-        vhdl_dir = tmp / "vhdl"
-        what = _emit(args.model, vhdl_dir)
-    work = Path(args.work_dir) if args.work_dir else tmp / "work"
-    report = synthesize_resources(vhdl_dir, progress=to_stderr, work_dir=work, jobs=args.jobs)
-    traps = []
-    if args.traps:
-        d = read_design(vhdl_dir)
-        to_stderr("bench: core 0 without the Verilog fixes ...")
-        traps.append(synthesize_unit(d.sources, d.core_entity, generics={CORE_GENERIC: 0}, run_dir=vhdl_dir,
-                                     work_dir=work / "nofix", name="core 0, no fixes", signed_multiplies=False,
-                                     block_roms=False, case_defaults=False))
-    text = markdown(report, what, traps, time.monotonic() - t0, _machine())
+    work = Path(args.work_dir) if args.work_dir else Path(tempfile.mkdtemp(prefix="dsgen_bench_hw_"))
+    model, what = _model(args.model)
+    cores = [] if args.no_cores else None
+    results = []
+    ok = True
+    for arch in args.arch or ["paper", "stream"]:
+        spec = spec_from_model(model, SpecOptions(arch=arch))
+        vhdl_dir = work / arch / "vhdl"
+        emit_vhdl(spec, vhdl_dir)
+        if args.reuse:
+            report = _reused(vhdl_dir, work / arch / "units", cores, True)
+        else:
+            report = synthesize_resources(vhdl_dir, progress=to_stderr, cores=cores, work_dir=work / arch / "units",
+                                          jobs=args.jobs)
+        res = {"report": report, "spec_hash": spec.spec_hash}
+        if args.vectors:
+            to_stderr(f"bench: arch {arch}: verify_vhdl on {args.vectors} vectors ...")
+            res["verify"], res["verify_wall"], res["verify_cpu"] = timed_verify(spec, args.vectors, args.jobs)
+            ok = ok and res["verify"].passed
+        results.append(res)
+    command = "python benchmarks/bench_hardware.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    text = markdown(results, what, time.monotonic() - t0, describe(), command.strip(), args.vectors)
     print(text)
     if args.write:
-        atomic_write_text(args.write, text)
-    return 0
+        out = Path(args.write)
+        kept = ""
+        if out.is_file():
+            old = out.read_text(encoding="utf-8")
+            if HAND_WRITTEN in old:
+                kept = old[old.index(HAND_WRITTEN):]
+        atomic_write_text(out, text + ("\n" + kept if kept else ""))
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

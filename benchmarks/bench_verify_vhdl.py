@@ -32,6 +32,24 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, load average {load}"
 
 
+def timed_verify(spec, n_vectors: int, jobs: int | None = None):
+    """Emit *spec*'s VHDL to a temporary folder and run ``verify_vhdl`` on it.
+
+    Returns ``(report, wall seconds, CPU seconds of the GHDL child processes)``.
+    """
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.verify.run import verify_vhdl
+
+    with tempfile.TemporaryDirectory() as tmp:
+        emit_vhdl(spec, Path(tmp) / "vhdl")
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.monotonic()
+        rep = verify_vhdl(spec, Path(tmp) / "vhdl", n_vectors=n_vectors, jobs=jobs)
+        wall = time.monotonic() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return rep, wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vectors", type=int, default=10000)
@@ -39,11 +57,10 @@ def main() -> int:
     ap.add_argument("--model", type=Path, default=None)
     args = ap.parse_args()
 
-    from dsgen.emit.vhdl import emit_vhdl
     from dsgen.fidelity import trained_like_cores
     from dsgen.spec.build import build_spec, spec_from_model
     from dsgen.verify.ghdl import find_ghdl
-    from dsgen.verify.run import default_jobs, verify_vhdl
+    from dsgen.verify.run import default_jobs
 
     if args.model is not None:
         from dsgen.model_file import load_model
@@ -54,14 +71,7 @@ def main() -> int:
         spec = build_spec(trained_like_cores(), np.zeros(3), np.ones(3))
         what = "trained_like_cores() (3 inputs x 3 MFs, 3 cores)"
     jobs = args.jobs or default_jobs(args.vectors)
-    with tempfile.TemporaryDirectory() as tmp:
-        emit_vhdl(spec, Path(tmp) / "vhdl")
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.monotonic()
-        rep = verify_vhdl(spec, Path(tmp) / "vhdl", n_vectors=args.vectors, jobs=jobs)
-        wall = time.monotonic() - t0
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    rep, wall, cpu = timed_verify(spec, args.vectors, jobs)
     g = find_ghdl()
     print(f"# dsgen verify (GHDL {g.backend}): {args.vectors} vectors, {spec.n_cores} cores\n")
     print(f"Design: {what}, spec `{spec.spec_hash[:16]}`.\n")

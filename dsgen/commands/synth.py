@@ -1,6 +1,8 @@
-"""``dsgen synth``: resource estimates of an emitted design with GHDL + Yosys.
+"""``dsgen synth``: resource estimates of emitted designs with GHDL + Yosys.
 
-A thin layer over :func:`dsgen.hwsynth.synthesize_resources`.
+A thin layer over :func:`dsgen.hwsynth.synthesize_resources`; with several designs (folders,
+or ``--model`` with several ``--arch``) it also prints them side by side
+(:func:`dsgen.hwsynth.report.comparison_text`).
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from pathlib import Path
 import click
 
 from dsgen.commands.common import echo_progress
+from dsgen.errors import DsgenError
 
 
 def _cores(value: str | None) -> list[int] | None:
@@ -23,10 +26,32 @@ def _cores(value: str | None) -> list[int] | None:
         raise click.BadParameter(f"{value!r}: expected 'all', 'none' or core numbers like 0,2") from None
 
 
+def _emit_for_model(model_json: Path, archs: tuple[str, ...], root: Path) -> list[Path]:
+    """Emit the VHDL of *model_json* for each architecture into ``root/<arch>/vhdl``."""
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.model_file import load_model
+    from dsgen.spec.build import spec_from_model
+    from dsgen.spec.options import SpecOptions
+
+    model = load_model(model_json)
+    out = []
+    for arch in archs:
+        d = root / arch / "vhdl"
+        spec = spec_from_model(model, SpecOptions(arch=arch))
+        emit_vhdl(spec, d)
+        echo_progress(f"synth: emitted arch {arch} of {model_json} to {d} (spec {spec.spec_hash[:12]})")
+        out.append(d)
+    return out
+
+
 @click.command("synth")
-@click.argument("vhdl_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.argument("vhdl_dirs", nargs=-1, type=click.Path(file_okay=False, path_type=Path))
+@click.option("--model", "model_json", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
+              help="Emit this model.json's VHDL for each --arch and synthesize it (instead of VHDL_DIRS).")
+@click.option("--arch", "archs", type=click.Choice(["paper", "stream"]), multiple=True,
+              help="With --model: the architectures to emit and compare (repeatable; default both).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Also write the report as JSON (byte-stable: no timings).")
+              help="Also write the report as JSON (byte-stable: no timings; with several designs a list).")
 @click.option("--top", default=None, help="Top entity of the whole-design run (default: the architecture's top).")
 @click.option("--cores", "cores_opt", default="all", show_default=True,
               help="Cores to synthesize on their own: 'all', 'none' or numbers like 0,2.")
@@ -34,19 +59,51 @@ def _cores(value: str | None) -> list[int] | None:
 @click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Units synthesized at the same time (each Yosys run uses one CPU and up to a few GB).")
 @click.option("--work-dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Keep the intermediate files (GHDL Verilog, fixed Verilog, Yosys scripts, logs, netlists) here.")
-def synth_cmd(vhdl_dir: Path, json_path: Path | None, top: str | None, cores_opt: str, no_top: bool,
-              jobs: int, work_dir: Path | None) -> None:
-    """Estimate the FPGA resources of VHDL_DIR (a folder written by 'dsgen emit-vhdl') with
-    'ghdl --synth' and Yosys 'synth_xilinx -family xc7': LUT, FF, DSP48E1, RAMB18E1/RAMB36E1,
-    CARRY4 and logic levels per core and for the whole top, beside the paper's Table 3.
-    These are Yosys estimates, not Vivado post-implementation numbers."""
+              help="Keep the intermediate files (emitted VHDL with --model, GHDL Verilog, fixed Verilog, Yosys "
+                   "scripts, logs, netlists) here.")
+def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple[str, ...], json_path: Path | None,
+              top: str | None, cores_opt: str, no_top: bool, jobs: int, work_dir: Path | None) -> None:
+    """Estimate the FPGA resources of VHDL_DIRS (folders written by 'dsgen emit-vhdl'), or of
+    --model's design for each --arch, with 'ghdl --synth' and Yosys 'synth_xilinx -family xc7':
+    LUT, FF, DSP48E1, RAMB18E1/RAMB36E1, CARRY4 and logic levels per core and for the whole top,
+    beside the paper's Table 3; several designs are also compared side by side (latency,
+    results per cycle, resources). These are Yosys estimates, not Vivado post-implementation
+    numbers.
+
+    \b
+    dsgen synth --model model.json --jobs 2          # both architectures, compared
+    dsgen synth build/vhdl --cores 0 --no-top        # one core of an emitted folder
+    """
+    import tempfile
+
     from dsgen.hwsynth import synthesize_resources
+    from dsgen.hwsynth.report import comparison_text
     from dsgen.io_util import atomic_write_json
 
-    report = synthesize_resources(vhdl_dir, top=top, progress=echo_progress, cores=_cores(cores_opt),
-                                  include_top=not no_top, work_dir=work_dir, jobs=jobs)
-    click.echo(report.text_table(timings=True), nl=False)
-    if json_path is not None:
-        atomic_write_json(json_path, report.to_dict())
-        click.echo(f"wrote {json_path}", err=True)
+    if model_json is not None and vhdl_dirs:
+        raise DsgenError("give VHDL_DIRS or --model, not both")
+    if model_json is None and not vhdl_dirs:
+        raise DsgenError("nothing to synthesize: give VHDL_DIRS (from 'dsgen emit-vhdl') or --model model.json")
+    if archs and model_json is None:
+        raise DsgenError("--arch needs --model (an emitted folder already has its architecture)")
+    with tempfile.TemporaryDirectory(prefix="dsgen-synth-cli-") as tmp:
+        root = work_dir if work_dir is not None else Path(tmp)
+        dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or ("paper", "stream"),
+                                                                           root)
+        reports = []
+        for i, d in enumerate(dirs):
+            wdir = None
+            if work_dir is not None:
+                if model_json is not None:
+                    wdir = d.parent / "units"
+                else:
+                    wdir = work_dir if len(dirs) == 1 else work_dir / f"design-{i}"
+            reports.append(synthesize_resources(d, top=top, progress=echo_progress, cores=_cores(cores_opt),
+                                                include_top=not no_top, work_dir=wdir, jobs=jobs))
+            click.echo(reports[-1].text_table(timings=True))
+        if len(reports) > 1:
+            click.echo(comparison_text(reports), nl=False)
+        if json_path is not None:
+            doc = reports[0].to_dict() if len(reports) == 1 else [r.to_dict() for r in reports]
+            atomic_write_json(json_path, doc)
+            click.echo(f"wrote {json_path}", err=True)

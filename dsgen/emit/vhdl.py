@@ -30,7 +30,8 @@ from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom as rom_mod
 from dsgen.errors import SpecError
 from dsgen.io_util import atomic_write_text
-from dsgen.spec.build import STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, stream_div_stages, stream_sop_lengths
+from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, initiation_interval, stream_div_stages,
+                              stream_sop_lengths)
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import Register
 from dsgen.templates import environment
@@ -354,6 +355,8 @@ def _package_groups(spec: DesignSpec, sched: Schedule, design: str) -> list[Cons
             Constant("lat_argmax_c", pos, str(lat.argmax)),
             Constant("latency_core_c", pos, str(sched.latency_core), "start to a core's done"),
             Constant("latency_c", pos, str(spec.latency_cycles), "start to the accelerator's done (LATENCY)"),
+            Constant("initiation_interval_c", pos, str(initiation_interval(spec.arch, spec.latency_cycles)),
+                     "cycles between accepted feature vectors"),
             Constant("t_rst_c", nat, str(sched.t_rst), "rst"),
             Constant("t_mult_c", pos, str(sched.t_mult), "first CE_mult"),
             Constant("t_prod_c", pos, str(sched.t_prod), "CE with is_prod"),

@@ -4,7 +4,9 @@ Nothing here knows an architecture: the sources and their analysis order come fr
 folder's ``sources.f``, the architecture from the manifest banner (``# arch <name>: ...``)
 and its synthesis top from the emitter's :data:`dsgen.emit.vhdl.ARCH_TEMPLATES`. The entities
 are read from the sources: the *core* entity is the one with a ``core_g`` generic (one
-instance per cluster), the number of cores is the package constant ``n_cores_c``. A folder
+instance per cluster), the number of cores is the package constant ``n_cores_c`` (the
+latency and initiation interval, for the comparison table, ``latency_c`` and
+``initiation_interval_c``). A folder
 of another architecture is handled the same way as long as it keeps these two conventions.
 """
 
@@ -23,6 +25,8 @@ _END_ENTITY = re.compile(r"^\s*end\s+(?:entity\s+)?(\w+)?\s*;", re.I | re.M)
 _INSTANCE = re.compile(r"\bentity\s+work\s*\.\s*(\w+)", re.I)
 _GENERIC = re.compile(r"^\s*(\w+)\s*:\s*(?:in\s+)?\w", re.M)
 _N_CORES = re.compile(r"constant\s+n_cores_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
+_LATENCY = re.compile(r"constant\s+latency_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
+_II = re.compile(r"constant\s+initiation_interval_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
 _ARCH_LINE = re.compile(r"^#\s*arch\s+(\w+)\s*:", re.M)
 _COMMENT = re.compile(r"--[^\n]*")
 
@@ -52,6 +56,8 @@ class EmittedDesign:
     n_cores: int
     entities: dict[str, EntityInfo]
     modified: tuple[str, ...]  # files whose SHA-256 differs from the manifest
+    latency_cycles: int | None = None  # package constant latency_c (start to done)
+    initiation_interval: int | None = None  # package constant initiation_interval_c
 
 
 def _entities_of(path: Path) -> list[EntityInfo]:
@@ -91,12 +97,19 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
         modified = tuple(manifest_mod.check_manifest(d))
     entities: dict[str, EntityInfo] = {}
     n_cores = 0
+    latency: int | None = None
+    ii: int | None = None
     for s in sources:
         for e in _entities_of(s):
             entities[e.name] = e
-        nm = _N_CORES.search(_COMMENT.sub("", s.read_text(encoding="utf-8", errors="replace")))
+        code = _COMMENT.sub("", s.read_text(encoding="utf-8", errors="replace"))
+        nm = _N_CORES.search(code)
         if nm:
             n_cores = int(nm.group(1))
+        if (m := _LATENCY.search(code)) is not None:
+            latency = int(m.group(1))
+        if (m := _II.search(code)) is not None:
+            ii = int(m.group(1))
     if not entities:
         raise DataError(f"{d}: no VHDL entity in the sources of {vhdl_mod.SOURCES_LIST}")
     if top is None:
@@ -119,4 +132,5 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
     if core is not None and n_cores < 1:
         raise DataError(f"{d}: the sources declare no 'constant n_cores_c' (number of cores)")
     return EmittedDesign(vhdl_dir=d, sources=sources, arch=arch, top=top, core_entity=core,
-                         n_cores=n_cores if core else 0, entities=entities, modified=modified)
+                         n_cores=n_cores if core else 0, entities=entities, modified=modified,
+                         latency_cycles=latency, initiation_interval=ii)

@@ -190,4 +190,5 @@ def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progre
             units.append(u)
     tools = {"ghdl": ghdl.version, "yosys": yosys.version}
     return ResourceReport(vhdl_dir=str(design.vhdl_dir), arch=design.arch, top=design.top, units=tuple(units),
-                          tools=tools, notes=tuple(notes))
+                          tools=tools, notes=tuple(notes), latency_cycles=design.latency_cycles,
+                          initiation_interval=design.initiation_interval)

@@ -10,7 +10,7 @@ two ROMs into the two ports of one block.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from dsgen.hwsynth.depth import DepthReport
 
@@ -95,6 +95,8 @@ class ResourceReport:
     tools: Mapping[str, str]
     notes: tuple[str, ...] = ()
     paper: PaperResources = PAPER_TABLE3
+    latency_cycles: int | None = None  # start to done (package latency_c)
+    initiation_interval: int | None = None  # cycles between accepted vectors (initiation_interval_c)
 
     @property
     def cores(self) -> tuple[UnitResources, ...]:
@@ -121,12 +123,24 @@ class ResourceReport:
             "vhdl_dir": self.vhdl_dir,
             "arch": self.arch,
             "top": self.top,
+            "latency_cycles": self.latency_cycles,
+            "initiation_interval": self.initiation_interval,
             "tools": dict(self.tools),
             "units": [u.to_dict(timings=timings) for u in self.units],
             "cores_total": self.cores_total() if self.cores else None,
             "paper_table3": self.paper.to_dict(),
             "notes": list(self.notes),
         }
+
+    def all_cores(self) -> tuple[str, Mapping[str, int | float]] | None:
+        """The figures of all cores together: the whole top when it was synthesized, else the
+        sum of the per-core runs when every core ran; with a word saying which."""
+        top = self.top_unit
+        if top is not None:
+            return f"top {self.top}", top.counts
+        if self.cores:
+            return f"sum of {len(self.cores)} cores", self.cores_total()
+        return None
 
     def text_table(self, *, timings: bool = False) -> str:
         """The human-readable table, the paper's Table 3 in the last row."""
@@ -142,17 +156,10 @@ class ResourceReport:
         paper_vals = {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}
         rows.append([f"paper Table 3 ({p.n_cores} cores, Vivado)"]
                     + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS] + ["-"])
-        widths = [max(len(r[i]) for r in rows + [heads]) for i in range(len(heads))]
-
-        def line(r: list[str]) -> str:
-            return "  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(r)).rstrip()
-
         out = [LABEL + ".",
                f"design {self.vhdl_dir} (arch {self.arch or '?'}, top {self.top}); "
                + ", ".join(f"{k} {v}" for k, v in sorted(self.tools.items())),
-               "", line(heads), line(["-" * w for w in widths])]
-        out += [line(r) for r in rows]
-        out.append("")
+               "", *aligned(heads, rows), ""]
         out.append(f"paper: {p.device}, post-implementation (Vivado); BRAM tiles = RAMB36E1 + RAMB18E1 / 2 "
                    f"(the paper's 'RAM blocks'); paper min. clock period {p.min_period_ns} ns, "
                    f"latency {p.latency_cycles} cycles.")
@@ -176,3 +183,79 @@ class ResourceReport:
         for n in self.notes:
             out.append(f"note: {n}")
         return "\n".join(out) + "\n"
+
+
+def aligned(heads: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """Plain-text table lines: the first column left-aligned, the others right-aligned."""
+    widths = [max(len(r[i]) for r in [*rows, heads]) for i in range(len(heads))]
+
+    def line(r: Sequence[str]) -> str:
+        return "  ".join(c.ljust(widths[0]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(r)).rstrip()
+
+    return [line(heads), line(["-" * w for w in widths]), *(line(r) for r in rows)]
+
+
+def markdown_table(heads: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """The same table as markdown lines."""
+    return ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads), *("| " + " | ".join(r) + " |" for r in rows)]
+
+
+def _per_cycle(ii: int | None) -> str:
+    if ii is None:
+        return "-"
+    return "1" if ii == 1 else f"1/{ii}"
+
+
+def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
+               extra_rows: Sequence[Sequence[str]] = ()) -> tuple[list[str], list[list[str]]]:
+    """Designs side by side with the paper's Table 3: (headings, rows), one column per design.
+
+    Rows: latency (cycles and ns at *clock_mhz*), results per cycle and per second, then LUT,
+    FF, DSP48E1, RAMB18E1 / RAMB36E1, BRAM tiles and logic levels of all cores together (the
+    whole top when it was synthesized, else the sum of the cores), and where the figures come
+    from. ``extra_rows`` (a label and one value per design plus one for the paper) are added.
+    """
+    p = reports[0].paper if reports else PAPER_TABLE3
+    names = [f"arch {r.arch or '?'}" for r in reports]
+    if len(set(names)) < len(names):
+        names = [f"{n} ({r.vhdl_dir})" for n, r in zip(names, reports)]
+    heads = ["", *names, f"paper Table 3 ({p.device})"]
+    period_ns = 1e3 / clock_mhz
+    figures = [r.all_cores() for r in reports]
+    paper_counts: dict[str, int | float] = {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}
+
+    def row(label: str, values: Sequence[str], paper: str) -> list[str]:
+        return [label, *values, paper]
+
+    def lat(r: ResourceReport, scale: float = 1.0) -> str:
+        return "-" if r.latency_cycles is None else _fmt(r.latency_cycles * scale)
+
+    def per_second(ii: int | None) -> str:
+        return "-" if ii is None else f"{clock_mhz / ii:,.2f} M"
+
+    rows = [
+        row("latency (cycles)", [lat(r) for r in reports], str(p.latency_cycles)),
+        row(f"latency at {clock_mhz:g} MHz (ns)", [lat(r, period_ns) for r in reports],
+            _fmt(p.latency_cycles * period_ns)),
+        row("results per cycle", [_per_cycle(r.initiation_interval) for r in reports], _per_cycle(p.latency_cycles)),
+        row(f"results per s at {clock_mhz:g} MHz", [per_second(r.initiation_interval) for r in reports],
+            per_second(p.latency_cycles)),
+    ]
+    for key, head in (("lut", "LUT"), ("ff", "FF"), ("dsp48e1", "DSP48E1"), ("ramb18e1", "RAMB18E1"),
+                      ("ramb36e1", "RAMB36E1"), ("bram36", "BRAM tiles")):
+        rows.append(row(f"{head} ({p.n_cores} cores)", [_fmt(f[1].get(key)) if f else "-" for f in figures],
+                        _fmt(paper_counts.get(key))))
+    depths = []
+    for r in reports:
+        ds = [u.depth.levels for u in r.units if u.depth is not None]
+        depths.append(str(max(ds)) if ds else "-")
+    rows.append(row("logic levels (deepest path)", depths, "-"))
+    rows += [list(x) for x in extra_rows]
+    rows.append(row("figures from", [f"Yosys, {f[0]}" if f else "-" for f in figures], "Vivado, post-implementation"))
+    return heads, rows
+
+
+def comparison_text(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0) -> str:
+    """:func:`comparison` as aligned plain text, with the estimate label."""
+    heads, rows = comparison(reports, clock_mhz=clock_mhz)
+    return "\n".join([f"Architectures side by side ({LABEL}):", "", *aligned(heads, rows)]) + "\n"

@@ -53,6 +53,19 @@ def stage_latency(arch: str, n_inputs: int, n_rules: int, div_quotient_bits: int
     raise SpecError(f"architecture {arch!r} has no latency model yet")
 
 
+def initiation_interval(arch: str, latency_cycles: int) -> int:
+    """Cycles between two feature vectors the accelerator of *arch* accepts.
+
+    ``paper``: one classification at a time (start, then done after ``latency_cycles``);
+    ``stream``: fully pipelined, a new vector every cycle.
+    """
+    if arch == "paper":
+        return latency_cycles
+    if arch == "stream":
+        return 1
+    raise SpecError(f"architecture {arch!r} has no initiation interval yet")
+
+
 def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
     if len(cores) == 0:
         raise SpecError("at least one ANFIS core is needed")

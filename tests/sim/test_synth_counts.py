@@ -325,6 +325,8 @@ FAKE_PKG = """library ieee;
 use ieee.std_logic_1164.all;
 package fake_pkg is
   constant n_cores_c : positive := 2;
+  constant latency_c : positive := 2;
+  constant initiation_interval_c : positive := 1;
   type coef_t is array (0 to n_cores_c - 1) of integer;
   constant coef_c : coef_t := (-77, 93);
 end package fake_pkg;
@@ -403,3 +405,55 @@ def test_synth_command_writes_json(tools, fake_design: Path, tmp_path: Path):
     assert data["paper_table3"]["dsp48e1"] == 294
     bad = CliRunner().invoke(synth_cmd, [str(fake_design), "--cores", "5", "--no-top"])
     assert bad.exit_code != 0 and "core 5 does not exist" in str(bad.exception or bad.output)
+
+
+def test_synth_command_compares_designs_side_by_side(tools, fake_design: Path, tmp_path: Path):
+    import shutil
+
+    from click.testing import CliRunner
+
+    from dsgen.commands.synth import synth_cmd
+
+    other = tmp_path / "other"
+    shutil.copytree(fake_design, other)
+    pkg = other / "fake_pkg.vhd"
+    pkg.write_text(pkg.read_text(encoding="utf-8").replace("latency_c : positive := 2", "latency_c : positive := 9")
+                   .replace("initiation_interval_c : positive := 1", "initiation_interval_c : positive := 9"),
+                   encoding="utf-8")
+    out = tmp_path / "res.json"
+    res = CliRunner().invoke(synth_cmd, [str(fake_design), str(other), "--cores", "0", "--no-top", "--jobs", "2",
+                                         "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "Architectures side by side" in res.output
+    rows = {ln.split("  ")[0]: ln.split() for ln in res.output.splitlines()}
+    assert rows["latency (cycles)"][-3:] == ["2", "9", "53"]
+    assert rows["results per cycle"][-3:] == ["1", "1/9", "1/53"]
+    assert rows["DSP48E1 (3 cores)"][-3:] == ["1", "1", "294"]  # one core of each: its sum
+    data = json.loads(out.read_text(encoding="utf-8"))
+    assert [d["latency_cycles"] for d in data] == [2, 9] and [d["initiation_interval"] for d in data] == [1, 9]
+
+
+def test_synth_command_emits_both_architectures_of_a_model(tools, small_model, tmp_path: Path):
+    from click.testing import CliRunner
+
+    from dsgen.commands.synth import synth_cmd
+
+    model = small_model(tmp_path / "model.json")
+    out = tmp_path / "res.json"
+    # no unit synthesized (a core takes minutes): the emission and the latency rows only
+    res = CliRunner().invoke(synth_cmd, ["--model", str(model), "--cores", "none", "--no-top", "--json", str(out),
+                                         "--work-dir", str(tmp_path / "w")])
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text(encoding="utf-8"))
+    assert [d["arch"] for d in data] == ["paper", "stream"]
+    paper, stream = data
+    assert stream["initiation_interval"] == 1 and paper["initiation_interval"] == paper["latency_cycles"]
+    assert stream["latency_cycles"] < paper["latency_cycles"]
+    assert (tmp_path / "w" / "stream" / "vhdl" / "sources.f").is_file()
+    assert "arch paper" in res.output and "arch stream" in res.output
+    bad = CliRunner().invoke(synth_cmd, ["--model", str(model), str(tmp_path)])
+    assert bad.exit_code != 0 and "not both" in str(bad.exception)
+    bad = CliRunner().invoke(synth_cmd, [str(tmp_path), "--arch", "paper"])
+    assert bad.exit_code != 0 and "--arch needs --model" in str(bad.exception)
+    bad = CliRunner().invoke(synth_cmd, [])
+    assert bad.exit_code != 0 and "nothing to synthesize" in str(bad.exception)

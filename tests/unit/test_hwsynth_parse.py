@@ -280,6 +280,22 @@ def test_read_design_finds_top_core_and_cores(emitted: Path):
         read_design(emitted, top="nope")
 
 
+def test_read_design_reads_latency_and_initiation_interval(emitted: Path, tmp_path: Path):
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.fidelity import trained_like_cores
+    from dsgen.spec.build import build_spec
+    from dsgen.spec.options import SpecOptions
+
+    d = read_design(emitted)
+    assert d.latency_cycles is not None and d.latency_cycles > 10
+    assert d.initiation_interval == d.latency_cycles  # paper: one classification at a time
+    spec = build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0.0] * 2, [1.0] * 2,
+                      SpecOptions(input_bits=6, arch="stream"))
+    emit_vhdl(spec, tmp_path / "stream")
+    s = read_design(tmp_path / "stream")
+    assert s.arch == "stream" and s.latency_cycles == spec.latency_cycles and s.initiation_interval == 1
+
+
 def test_read_design_notices_edits_and_bad_folders(emitted: Path, tmp_path: Path):
     import shutil
 
@@ -401,3 +417,31 @@ def test_restore_case_defaults_from_the_vhdl_netlist():
 ])
 def test_vhdl_values_as_verilog(vhdl, verilog):
     assert _vhdl_value_to_verilog(vhdl) == verilog
+
+
+def test_comparison_puts_architectures_beside_the_paper():
+    from dsgen.hwsynth.report import comparison, comparison_text
+
+    tools = {"ghdl": "GHDL 2.0.0", "yosys": "Yosys 0.23"}
+    paper = ResourceReport(vhdl_dir="/p", arch="paper", top="anfis_axi", tools=tools,
+                           units=(_unit("core 0", 100, 63), _unit("top anfis_axi", 320, 189)),
+                           latency_cycles=44, initiation_interval=44)
+    stream = ResourceReport(vhdl_dir="/s", arch="stream", top="anfis_axi", tools=tools,
+                            units=(_unit("core 0", 90, 63), _unit("core 1", 91, 63), _unit("core 2", 92, 63)),
+                            latency_cycles=18, initiation_interval=1)
+    heads, rows = comparison([paper, stream], clock_mhz=100.0)
+    assert heads == ["", "arch paper", "arch stream", f"paper Table 3 ({PAPER_TABLE3.device})"]
+    by = {r[0]: r[1:] for r in rows}
+    assert by["latency (cycles)"] == ["44", "18", "53"]
+    assert by["latency at 100 MHz (ns)"] == ["440", "180", "530"]
+    assert by["results per cycle"] == ["1/44", "1", "1/53"]
+    assert by["results per s at 100 MHz"] == ["2.27 M", "100.00 M", "1.89 M"]
+    # the whole top when it was synthesized, else the sum of the cores, and it says which
+    assert by["LUT (3 cores)"] == ["320", "273", "13,500"]
+    assert by["DSP48E1 (3 cores)"] == ["189", "189", "294"]
+    assert by["figures from"] == ["Yosys, top anfis_axi", "Yosys, sum of 3 cores", "Vivado, post-implementation"]
+    assert comparison_text([paper, stream]).startswith("Architectures side by side (" + LABEL)
+    # two designs of one architecture are told apart by their folder
+    heads2, _ = comparison([paper, paper])
+    assert heads2[1:3] == ["arch paper (/p)", "arch paper (/p)"]
+    assert paper.to_dict()["latency_cycles"] == 44 and stream.to_dict()["initiation_interval"] == 1
