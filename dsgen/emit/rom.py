@@ -1,14 +1,15 @@
 """ROM images of the spec's tables: VHDL textio ``.mem`` files and Xilinx ``.coe`` copies.
 
-``.mem``: one word per line, in address order, exactly ``width`` binary digits (most
-significant first, two's complement for signed words), LF line ends, nothing else (no
-banner: the VHDL ``mf_rom`` reads exactly one word per line with textio, in GHDL and in Vivado
-synthesis, and ``$readmemb`` reads the same file). ``.coe``: ``memory_initialization_radix=16``,
-one hex word per line, opened by the dsgen banner as ``;`` comments.
+``.mem``: the dsgen banner as ``//`` comment lines, then one word per line, in address order,
+exactly ``width`` binary digits (most significant first, two's complement for signed words),
+LF line ends. The VHDL readers (``mf_rom``, the package's ``read_c_rom_f``) skip lines that
+start with ``/``; ``$readmemb`` and Vivado's memory init files take ``//`` comments too.
+``.coe``: ``memory_initialization_radix=16``, one hex word per line, opened by the dsgen
+banner as ``;`` comments.
 
 File names (0-based core ``k``, input ``i``, MF ``j``): ``mf_c{k}_i{i}_m{j}.mem`` and
-``cons_c{k}.mem`` (and the same names with ``.coe``). Provenance (spec hash) of the
-``.mem`` files is recorded in the manifest (:mod:`dsgen.emit.manifest`).
+``cons_c{k}.mem`` (and the same names with ``.coe``); the manifest
+(:mod:`dsgen.emit.manifest`) also lists their SHA-256.
 """
 
 from __future__ import annotations
@@ -40,10 +41,11 @@ def _word_bits(v: int, fmt: FixFormat) -> int:
     return v & ((1 << fmt.width) - 1)
 
 
-def mem_text(words: Iterable[int], fmt: FixFormat) -> str:
-    """``.mem`` text: one ``fmt.width``-digit binary word per line (two's complement if signed)."""
+def mem_text(words: Iterable[int], fmt: FixFormat, header: str = "") -> str:
+    """``.mem`` text: *header* lines (already ``//`` comments), then one ``fmt.width``-digit
+    binary word per line (two's complement if signed)."""
     w = fmt.width
-    return "".join(f"{_word_bits(int(v), fmt):0{w}b}\n" for v in words)
+    return header + "".join(f"{_word_bits(int(v), fmt):0{w}b}\n" for v in words)
 
 
 def coe_text(words: Sequence[int], fmt: FixFormat, header: str = "") -> str:
@@ -58,6 +60,8 @@ def parse_mem(text: str, fmt: FixFormat, *, source: str = "<mem>") -> list[int]:
     """Read ``.mem`` text back into integers (signed if *fmt* is), checking every line."""
     out = []
     for n, line in enumerate(text.splitlines(), start=1):
+        if line.startswith("//"):
+            continue
         if len(line) != fmt.width or set(line) - {"0", "1"}:
             raise DataError(f"expected {fmt.width} binary digits", source=source, line=n)
         v = int(line, 2)
@@ -85,13 +89,14 @@ def rom_files(spec: DesignSpec) -> dict[str, str]:
     """Every ROM image of *spec*: ``{file name: text}``, ``.mem`` and ``.coe`` for each table."""
     files: dict[str, str] = {}
     head = banner(spec, comment=";")
+    mem_head = banner(spec, comment="//")
     for k in range(spec.n_cores):
         for i in range(spec.n_inputs):
             for j in range(spec.n_mfs):
                 words = spec.mf_rom[k][i][j]
-                files[mu_rom_filename(k, i, j)] = mem_text(words, spec.mu_fmt)
+                files[mu_rom_filename(k, i, j)] = mem_text(words, spec.mu_fmt, mem_head)
                 files[mu_rom_filename(k, i, j, "coe")] = coe_text(words, spec.mu_fmt, head)
-        files[c_rom_filename(k)] = mem_text(spec.c_rom[k], spec.c_fmt)
+        files[c_rom_filename(k)] = mem_text(spec.c_rom[k], spec.c_fmt, mem_head)
         files[c_rom_filename(k, "coe")] = coe_text(spec.c_rom[k], spec.c_fmt, head)
     return files
 

@@ -35,7 +35,8 @@ def test_emit_and_verify_commands(small_model, ghdl, tmp_path: Path):
     # a corrupted ROM word: exit code 1, one error line naming the stage
     rom = tmp_path / "vhdl" / "rom" / "mf_c0_i0_m0.mem"
     lines = rom.read_text().splitlines()
-    lines[0] = lines[0][:-1] + ("0" if lines[0].endswith("1") else "1")
+    first = next(i for i, ln in enumerate(lines) if not ln.startswith("//"))  # after the banner
+    lines[first] = lines[first][:-1] + ("0" if lines[first].endswith("1") else "1")
     rom.write_text("\n".join(lines) + "\n")
     r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "20",
                             "--no-fidelity"])

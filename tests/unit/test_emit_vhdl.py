@@ -91,11 +91,18 @@ def test_package_constants_come_from_the_spec(spec):
 
 def test_rom_files_hold_the_spec_tables(spec):
     files = render_design(spec)
-    words = files["rom/mf_c2_i1_m0.mem"].splitlines()
+    from dsgen.emit.banner import banner
+    from dsgen.emit.rom import parse_mem
+
+    text = files["rom/mf_c2_i1_m0.mem"]
+    assert text.startswith(banner(spec, "//"))  # provenance in the file itself
+    words = [w for w in text.splitlines() if not w.startswith("//")]
     assert [int(w, 2) for w in words] == list(spec.mf_rom[2][1][0])
-    c = [int(w, 2) for w in files["rom/cons_c1.mem"].splitlines()]
+    assert parse_mem(text, spec.mu_fmt) == list(spec.mf_rom[2][1][0])
+    c = [int(w, 2) for w in files["rom/cons_c1.mem"].splitlines() if not w.startswith("//")]
     cw = spec.c_fmt.width
     assert [v - (1 << cw) if v >> (cw - 1) else v for v in c] == list(spec.c_rom[1])
+    assert parse_mem(files["rom/cons_c1.mem"], spec.c_fmt) == list(spec.c_rom[1])
 
 
 def test_schedule_matches_the_stage_latencies(spec):

@@ -24,6 +24,8 @@ def test_mem_text_exact_width_and_twos_complement():
     f = FixFormat(1, 1, 2)  # 4 bits
     assert rom.mem_text([0, 1, -1, 7, -8], f) == "0000\n0001\n1111\n0111\n1000\n"
     assert rom.parse_mem("0000\n1111\n1000\n", f) == [0, -1, -8]
+    assert rom.parse_mem("// a banner\n// line 2\n0000\n1111\n", f) == [0, -1]
+    assert rom.mem_text([1], f, "// b\n") == "// b\n0001\n"
     with pytest.raises(ValueError):
         rom.mem_text([8], f)
     with pytest.raises(DataError, match="line 2"):
@@ -46,7 +48,9 @@ def test_rom_files_round_trip(spec):
         for i in range(n):
             for j in range(m):
                 text = files[rom.mu_rom_filename(k, i, j)]
-                lines = text.splitlines()
+                head = banner_mod.banner(spec, comment="//")
+                assert text.startswith(head)  # the banner in the file, as '//' comments
+                lines = text[len(head):].splitlines()
                 assert len(lines) == 1 << spec.input_bits
                 assert all(len(ln) == spec.mu_fmt.width for ln in lines)
                 assert tuple(rom.parse_mem(text, spec.mu_fmt)) == spec.mf_rom[k][i][j]
