@@ -66,12 +66,13 @@ def _reused(vhdl_dir: Path, work: Path, cores: list[int] | None, include_top: bo
 def _unit_tables(report) -> list[str]:
     from dsgen.hwsynth.report import COLUMNS, _fmt, markdown_table
 
-    heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels (deepest path)"]
+    heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels (deepest path)", "logic delay (slowest path)"]
     rows = [[u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
-            + [u.depth.describe() if u.depth else "-"] for u in report.units]
+            + [u.depth.describe() if u.depth else "-", u.timing.describe() if u.timing else "-"]
+            for u in report.units]
     if len(report.cores) > 1:
         tot = report.cores_total()
-        rows.append([f"sum of {len(report.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-"])
+        rows.append([f"sum of {len(report.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-", "-"])
     out = markdown_table(heads, rows) + [""]
     heads = ["unit", "GHDL s", "Yosys s", "depth s", "signed products folded", "ROMs to block RAM",
              "ROMs left in LUTs", "case defaults restored"]
@@ -87,6 +88,8 @@ def _unit_tables(report) -> list[str]:
     for u in report.units:
         if u.depth is not None:
             out += ["", f"{u.name}: deepest path `{u.depth.start}` -> `{u.depth.end}`."]
+        if u.timing is not None and len(u.timing.path) > 1:
+            out += [f"{u.name}: slowest path from `{u.timing.path[1][1]}` to `{u.timing.path[-1][1]}`."]
     out += [f"\nNote: {n}" for n in report.notes]
     return out
 
@@ -134,8 +137,11 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
         "All cores together: the whole top (three cores, the AXI4-Lite slave and its registers) when it was "
         "synthesized. BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper's \"RAM blocks\"). LUT = LUT1..LUT6 + "
         "LUT6_2 + INV; FF = all FD* cells (registers inside DSP48E1 / RAMB not counted). Logic levels: most "
-        "primitives on one register-to-register path, a count, not a timing report. The paper's results per "
-        "cycle: one classification per 53-cycle run.",
+        "primitives on one register-to-register path, a count. Logic delay: Yosys `sta` with the xc7 cell "
+        "delays of `+/xilinx/cells_sim.v` on the mapped netlist, the slowest register-to-register path, cells "
+        "only (no routing, no setup: a lower bound on the clock period, not a Vivado timing report; the "
+        "paper's figure is Vivado's post-route minimum period). The paper's results per cycle: one "
+        "classification per 53-cycle run.",
     ]
     for r in results:
         rep = r["report"]

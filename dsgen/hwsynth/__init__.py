@@ -9,16 +9,19 @@ figures are Yosys estimates, not Vivado post-implementation numbers.
 Modules: :mod:`~dsgen.hwsynth.design` (what to synthesize in a folder),
 :mod:`~dsgen.hwsynth.verilog_fix` (GHDL netlist fixes: signed products, block ROMs,
 lost case defaults, pragma comments), :mod:`~dsgen.hwsynth.yosys` (running the tools, reading ``stat -json``),
-:mod:`~dsgen.hwsynth.depth` (logic levels), :mod:`~dsgen.hwsynth.report` (the report),
+:mod:`~dsgen.hwsynth.depth` (logic levels), :mod:`~dsgen.hwsynth.timing` (logic delay with Yosys ``sta``),
+:mod:`~dsgen.hwsynth.report` (the report),
 :mod:`~dsgen.hwsynth.flow` (the two entry points).
 """
 
 from dsgen.hwsynth.depth import DepthReport, logic_depth
 from dsgen.hwsynth.flow import synthesize_resources, synthesize_unit
 from dsgen.hwsynth.report import LABEL, PAPER_TABLE3, PaperResources, ResourceReport, UnitResources
+from dsgen.hwsynth.timing import TimingReport, logic_delay
 from dsgen.hwsynth.yosys import count_resources, find_yosys
 
 __all__ = [
     "DepthReport", "LABEL", "PAPER_TABLE3", "PaperResources", "ResourceReport", "UnitResources",
-    "count_resources", "find_yosys", "logic_depth", "synthesize_resources", "synthesize_unit",
+    "TimingReport", "count_resources", "find_yosys", "logic_delay", "logic_depth", "synthesize_resources",
+    "synthesize_unit",
 ]

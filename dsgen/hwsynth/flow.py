@@ -20,6 +20,7 @@ from dsgen.hwsynth import verilog_fix
 from dsgen.hwsynth.depth import logic_depth
 from dsgen.hwsynth.design import CORE_GENERIC, read_design
 from dsgen.hwsynth.report import ResourceReport, UnitResources
+from dsgen.hwsynth.timing import logic_delay
 from dsgen.hwsynth.yosys import (Yosys, count_resources, find_yosys, ghdl_verilog, read_netlist_module, read_stat,
                                  run_yosys, synth_script)
 from dsgen.progress import ProgressFn, silent
@@ -56,14 +57,18 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
     t_yosys = run_yosys(yosys, synth_script(fixed, entity, stat, net), work_dir, stem, timeout=timeout)
     cells = read_stat(stat, entity)
     rep = None
-    t_depth = 0.0
+    timing = None
+    t_depth = t_sta = 0.0
     if net is not None:
         t1 = time.monotonic()
         rep = logic_depth(read_netlist_module(net, entity))
         t_depth = time.monotonic() - t1
+        t1 = time.monotonic()
+        timing = logic_delay(yosys, net, entity, work_dir, f"{stem}.sta", timeout=timeout)
+        t_sta = time.monotonic() - t1
     unit = UnitResources(name=name, entity=entity, generics=dict(generics), counts=count_resources(cells),
-                         cells=cells, depth=rep, fixes=log.to_dict(),
-                         seconds={"ghdl": t_ghdl, "yosys": t_yosys, "depth": t_depth})
+                         cells=cells, depth=rep, fixes=log.to_dict(), timing=timing,
+                         seconds={"ghdl": t_ghdl, "yosys": t_yosys, "depth": t_depth, "sta": t_sta})
     (work_dir / f"{stem}.unit.json").write_text(json.dumps(unit.to_dict(timings=True), indent=1, sort_keys=True)
                                                 + "\n", encoding="utf-8")
     return unit
@@ -71,21 +76,24 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
 
 def unit_from_work_dir(work_dir: str | Path, name: str, entity: str, *,
                        generics: Mapping[str, str | int] | None = None, depth: bool = True) -> UnitResources:
-    """Rebuild a unit's result from the files a run left in *work_dir* (no tool is run).
+    """Rebuild a unit's result from the files a run left in *work_dir* (no synthesis is run).
 
-    Reads ``<name>.stat.json``, ``<name>.fixes.json``, ``<name>.netlist.json`` (for the depth,
-    when ``depth``) and the timings of ``<name>.unit.json`` when present.
+    Reads ``<name>.stat.json``, ``<name>.fixes.json``, ``<name>.netlist.json`` (for the depth
+    and the logic delay, when ``depth``: the delay runs Yosys ``sta`` on the saved netlist, seconds)
+    and the timings of ``<name>.unit.json`` when present.
     """
     wdir = Path(work_dir)
     stem = _safe(name)
     cells = read_stat(wdir / f"{stem}.stat.json", entity)
     fixes_path = wdir / f"{stem}.fixes.json"
     fixes = json.loads(fixes_path.read_text(encoding="utf-8")) if fixes_path.is_file() else {}
-    rep = logic_depth(read_netlist_module(wdir / f"{stem}.netlist.json", entity)) if depth else None
+    net = wdir / f"{stem}.netlist.json"
+    rep = logic_depth(read_netlist_module(net, entity)) if depth else None
+    timing = logic_delay(find_yosys(), net, entity, wdir, f"{stem}.sta") if depth else None
     unit_path = wdir / f"{stem}.unit.json"
     seconds = json.loads(unit_path.read_text(encoding="utf-8")).get("seconds", {}) if unit_path.is_file() else {}
     return UnitResources(name=name, entity=entity, generics=dict(generics or {}), counts=count_resources(cells),
-                         cells=cells, depth=rep, fixes=fixes, seconds=seconds)
+                         cells=cells, depth=rep, fixes=fixes, seconds=seconds, timing=timing)
 
 
 def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Mapping[str, str | int] | None = None,

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 from dsgen.hwsynth.depth import DepthReport
+from dsgen.hwsynth.timing import TimingReport
 
 LABEL: str = "Yosys estimates (synth_xilinx -family xc7 after ghdl --synth), not Vivado post-implementation numbers"
 
@@ -62,6 +63,7 @@ class UnitResources:
     depth: DepthReport | None
     fixes: Mapping[str, Any]
     seconds: Mapping[str, float] = field(default_factory=dict)
+    timing: TimingReport | None = None
 
     def to_dict(self, *, timings: bool = False) -> dict[str, Any]:
         """A JSON-ready dict (``timings``: add the tools' wall-clock seconds)."""
@@ -69,6 +71,7 @@ class UnitResources:
             "name": self.name, "entity": self.entity, "generics": dict(self.generics),
             "counts": dict(self.counts), "cells": dict(sorted(self.cells.items())),
             "logic_depth": self.depth.to_dict() if self.depth is not None else None,
+            "logic_delay": self.timing.to_dict() if self.timing is not None else None,
             "fixes": dict(self.fixes),
         }
         if timings:
@@ -144,18 +147,19 @@ class ResourceReport:
 
     def text_table(self, *, timings: bool = False) -> str:
         """The human-readable table, the paper's Table 3 in the last row."""
-        heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels"]
+        heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels", "logic delay ns"]
         rows: list[list[str]] = []
         for u in self.units:
             rows.append([u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
-                        + [str(u.depth.levels) if u.depth is not None else "-"])
+                        + [str(u.depth.levels) if u.depth is not None else "-",
+                           f"{u.timing.arrival_ns:.2f}" if u.timing is not None else "-"])
         if len(self.cores) > 1:
             tot = self.cores_total()
-            rows.append([f"sum of {len(self.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-"])
+            rows.append([f"sum of {len(self.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-", "-"])
         p = self.paper
         paper_vals = {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}
         rows.append([f"paper Table 3 ({p.n_cores} cores, Vivado)"]
-                    + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS] + ["-"])
+                    + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS] + ["-", f"{p.min_period_ns} (period)"])
         out = [LABEL + ".",
                f"design {self.vhdl_dir} (arch {self.arch or '?'}, top {self.top}); "
                + ", ".join(f"{k} {v}" for k, v in sorted(self.tools.items())),
@@ -165,11 +169,15 @@ class ResourceReport:
                    f"latency {p.latency_cycles} cycles.")
         out.append("LUT = LUT1..LUT6 + LUT6_2 + INV cells; FF = all FD* cells (registers packed into DSP48E1 / "
                    "RAMB are not counted); logic levels = most primitives (LUT, MUXF7/8, CARRY4, unregistered "
-                   "DSP48E1) on one path between registers, not a timing figure.")
+                   "DSP48E1) on one path between registers; logic delay = Yosys 'sta' with the xc7 cell delays "
+                   "(no routing, no setup: a lower bound on the clock period; the paper's figure is Vivado's "
+                   "post-route minimum period).")
         for u in self.units:
             extra = []
             if u.depth is not None:
                 extra.append(f"deepest path {u.depth.describe()}: {u.depth.start} -> {u.depth.end}")
+            if u.timing is not None:
+                extra.append(f"slowest path {u.timing.describe()}")
             f = u.fixes
             if f:
                 extra.append(f"{f.get('signed_multiplies_folded', 0)} signed multiplies folded "
@@ -250,6 +258,11 @@ def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
         ds = [u.depth.levels for u in r.units if u.depth is not None]
         depths.append(str(max(ds)) if ds else "-")
     rows.append(row("logic levels (deepest path)", depths, "-"))
+    delays = []
+    for r in reports:
+        ts = [u.timing.arrival_ns for u in r.units if u.timing is not None]
+        delays.append(f"{max(ts):.2f}" if ts else "-")
+    rows.append(row("logic delay ns (cells only, no routing)", delays, f"{p.min_period_ns} (post-route period)"))
     rows += [list(x) for x in extra_rows]
     rows.append(row("figures from", [f"Yosys, {f[0]}" if f else "-" for f in figures], "Vivado, post-implementation"))
     return heads, rows

@@ -112,6 +112,7 @@ def synth_script(verilog: Path, top: str, stat_json: Path, netlist_json: Path | 
 
 def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: float | None = 3600) -> float:
     """Run *script* (saved as ``<name>.ys``, log ``<name>.log``) in *work_dir*; the seconds taken."""
+    work_dir = Path(work_dir).resolve()  # Yosys runs in it: the script and log paths must not be relative
     ys = work_dir / f"{name}.ys"
     ys.write_text(script, encoding="utf-8")
     log = work_dir / f"{name}.log"

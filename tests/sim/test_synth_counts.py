@@ -318,6 +318,23 @@ def test_adder_counts_its_carry4(tools, tmp_path: Path, width: int):
     assert u.depth is not None
     assert u.depth.composition.get("CARRY4") == math.ceil(width / 4)
     assert u.depth.levels == u.depth.composition.get("CARRY4") + 1
+    # the logic delay follows the same path: FF clock-to-out, the LUT, the carry chain, an FF input
+    t = u.timing
+    assert t is not None and t.cells()[0] in ("FDRE", "FDSE", "FDCE", "FDPE")
+    assert t.cells().count("CARRY4") == math.ceil(width / 4)
+    # 24 bits end in a flip-flop; 13 at the unused top output of the last CARRY4, marked as such
+    assert t.endpoint == ("FDRE.D" if width % 4 == 0 else "unconnected")
+    assert [a for a, _, _ in t.path] == sorted(a for a, _, _ in t.path) and t.arrival_ps == t.path[-1][0]
+
+
+def test_logic_delay_grows_with_the_carry_chain(tools, tmp_path: Path):
+    src = _write(tmp_path, "adder", ADDER)
+    short = synthesize_unit([src], "adder", generics={"width_g": 8}).timing
+    long = synthesize_unit([src], "adder", generics={"width_g": 48}).timing
+    assert short is not None and long is not None
+    # ten more CARRY4 on the path, each at least ~0.1 ns in the xc7 models; all well under a 10 ns clock
+    assert long.arrival_ps - short.arrival_ps >= 10 * 100
+    assert 500 < short.arrival_ps < long.arrival_ps < 10_000
 
 
 # ---- the whole flow on a small folder laid out like an emitted one ----------------------------

@@ -445,3 +445,37 @@ def test_comparison_puts_architectures_beside_the_paper():
     heads2, _ = comparison([paper, paper])
     assert heads2[1:3] == ["arch paper (/p)", "arch paper (/p)"]
     assert paper.to_dict()["latency_cycles"] == 44 and stream.to_dict()["initiation_interval"] == 1
+
+
+STA_LOG = """
+4. Executing STA pass (static timing analysis).
+Latest arrival time in 'anfis_core' is 5531:
+    5531 $flatten\\i_rules.$mul$core_0.v:6478$819 (DSP48E1.A)
+           \\i_rules.n248_o [23]
+    5277 $flatten\\i_rules.$mul$core_0.v:6323$792 (DSP48E1.A->P)
+           \\mu_o [51]
+    2454 g_input_n2_g_mf_n1_i_rom.n144.0.0 (RAMB18E1.CLKARDCLK->DOADO)
+       0   \\clk (<primary input>)
+
+Arrival histogram:
+"""
+
+
+def test_parse_sta_log_path_in_order():
+    from dsgen.errors import ToolError
+    from dsgen.hwsynth.timing import parse_sta_log
+
+    t = parse_sta_log(STA_LOG, "anfis_core")
+    assert t.arrival_ps == 5531 and t.arrival_ns == pytest.approx(5.531)
+    assert [a for a, _, _ in t.path] == [0, 2454, 5277, 5531]
+    assert t.cells() == ["RAMB18E1", "DSP48E1"] and t.endpoint == "DSP48E1.A"
+    assert t.describe() == "5.53 ns: RAMB18E1 -> DSP48E1 -> DSP48E1.A"
+    assert t.to_dict()["path"][1] == {"arrival_ps": 2454, "cell": "g_input_n2_g_mf_n1_i_rom.n144.0.0",
+                                      "arc": "RAMB18E1.CLKARDCLK->DOADO"}
+    assert not t.unconnected_end
+    dangling = STA_LOG.replace("    5531 $flatten", "    5531 (<unknown>)\nWarning: Critical-path does not terminate in "
+                               "a recognised endpoint.\n    5531 $flatten")
+    d = parse_sta_log(dangling, "anfis_core")
+    assert d.unconnected_end and d.endpoint == "unconnected" and d.describe().endswith("-> unconnected")
+    with pytest.raises(ToolError, match="no 'Latest arrival time' for module 'other'"):
+        parse_sta_log(STA_LOG, "other")
