@@ -28,9 +28,12 @@ def small_spec():
 
 
 def _flip_word(path: Path, address: int) -> None:
+    """Flip the last bit of word *address* of a .mem file (its '//' banner lines are not words)."""
     lines = path.read_text().splitlines()
-    word = lines[address]
-    lines[address] = word[:-1] + ("0" if word[-1] == "1" else "1")
+    words = [i for i, ln in enumerate(lines) if not ln.startswith("//")]
+    assert words and words[0] > 0  # the banner is there
+    k = words[address]
+    lines[k] = lines[k][:-1] + ("0" if lines[k][-1] == "1" else "1")
     path.write_text("\n".join(lines) + "\n")
 
 
