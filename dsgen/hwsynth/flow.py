@@ -34,7 +34,8 @@ def _safe(name: str) -> str:
 def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entity: str, name: str, *,
                          generics: Mapping[str, str | int], run_dir: Path, work_dir: Path,
                          signed_multiplies: bool, block_roms: bool, block_rom_min_depth: int,
-                         depth: bool, timeout: float | None, case_defaults: bool = True) -> UnitResources:
+                         depth: bool, timeout: float | None, case_defaults: bool = True,
+                         progress: ProgressFn | None = None) -> UnitResources:
     stem = _safe(name)
     raw = work_dir / f"{stem}.ghdl.v"
     t0 = time.monotonic()
@@ -54,7 +55,8 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
                                                  encoding="utf-8")
     stat = work_dir / f"{stem}.stat.json"
     net = work_dir / f"{stem}.netlist.json" if depth else None
-    t_yosys = run_yosys(yosys, synth_script(fixed, entity, stat, net), work_dir, stem, timeout=timeout)
+    t_yosys = run_yosys(yosys, synth_script(fixed, entity, stat, net), work_dir, stem, timeout=timeout,
+                        progress=progress)
     cells = read_stat(stat, entity)
     rep = None
     timing = None
@@ -176,7 +178,7 @@ def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progre
             u = _synthesize_analysed(ghdl, yosys, lib, entity, name, generics=generics, run_dir=rdir, work_dir=wdir,
                                      signed_multiplies=True, block_roms=True,
                                      block_rom_min_depth=verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
-                                     depth=depth, timeout=timeout)
+                                     depth=depth, timeout=timeout, progress=say)
             say(f"synth: {name}: {u.counts['lut']} LUT, {u.counts['ff']} FF, {u.counts['dsp48e1']} DSP48E1, "
                 f"{u.counts['ramb18e1']} RAMB18E1 ({sum(u.seconds.values()):.0f} s)")
             return u

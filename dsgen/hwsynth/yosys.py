@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from dsgen.errors import ToolError
 
@@ -110,18 +112,63 @@ def synth_script(verilog: Path, top: str, stat_json: Path, netlist_json: Path | 
     return "\n".join(lines) + "\n"
 
 
-def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: float | None = 3600) -> float:
-    """Run *script* (saved as ``<name>.ys``, log ``<name>.log``) in *work_dir*; the seconds taken."""
+#: Seconds between two progress messages of a running Yosys (see :func:`run_yosys`).
+HEARTBEAT_S: float = 60.0
+
+_PASS = re.compile(rb"^[\d.]+ Executing ([^\n]+?)\.?\s*$", re.M)
+
+
+def last_pass(log: Path) -> str:
+    """The pass Yosys runs now, from its log (``"TECHMAP pass (map to technology primitives)"``), or ""."""
+    try:
+        with open(log, "rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            fh.seek(max(0, fh.tell() - 65536))
+            tail = fh.read()
+    except OSError:
+        return ""
+    found = _PASS.findall(tail)
+    return found[-1].decode("utf-8", "replace") if found else ""
+
+
+def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: float | None = 3600,
+              progress: Callable[[str], None] | None = None, heartbeat_s: float = HEARTBEAT_S) -> float:
+    """Run *script* (saved as ``<name>.ys``, log ``<name>.log``) in *work_dir*; the seconds taken.
+
+    With *progress*, every *heartbeat_s* seconds of a long run it is told the elapsed time and
+    the pass Yosys is in (from the log)."""
     work_dir = Path(work_dir).resolve()  # Yosys runs in it: the script and log paths must not be relative
     ys = work_dir / f"{name}.ys"
     ys.write_text(script, encoding="utf-8")
     log = work_dir / f"{name}.log"
+    cmd = [yosys.exe, "-q", "-l", str(log), "-s", str(ys)]
     t0 = time.monotonic()
-    proc = _run([yosys.exe, "-q", "-l", str(log), "-s", str(ys)], work_dir, f"yosys ({name})", timeout)
-    seconds = time.monotonic() - t0
+    with tempfile.TemporaryFile("w+", encoding="utf-8") as out, tempfile.TemporaryFile("w+", encoding="utf-8") as err:
+        try:
+            proc = subprocess.Popen(cmd, cwd=work_dir, stdout=out, stderr=err, text=True)
+        except OSError as exc:
+            raise ToolError(f"yosys ({name}) could not start: {exc}") from exc
+        while True:
+            left = None if timeout is None else timeout - (time.monotonic() - t0)
+            if left is not None and left <= 0:
+                proc.kill()
+                proc.wait()
+                raise ToolError(f"yosys ({name}) timed out after {timeout:.0f} s: {' '.join(cmd)}")
+            try:
+                proc.wait(timeout=heartbeat_s if left is None else min(heartbeat_s, left))
+                break
+            except subprocess.TimeoutExpired:
+                if progress is not None:
+                    at = last_pass(log)
+                    progress(f"synth: {name}: Yosys running for {time.monotonic() - t0:.0f} s"
+                             + (f", in {at}" if at else ""))
+        seconds = time.monotonic() - t0
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read(), err.read()
     if proc.returncode != 0:
-        errs = [ln for ln in (proc.stderr + proc.stdout).splitlines() if "ERROR" in ln]
-        raise ToolError(f"yosys failed on {name}: {(errs or [(proc.stderr or proc.stdout).strip()[-300:]])[0]}"
+        errs = [ln for ln in (stderr + stdout).splitlines() if "ERROR" in ln]
+        raise ToolError(f"yosys failed on {name}: {(errs or [(stderr or stdout).strip()[-300:]])[0]}"
                         f" (log: {log})")
     return seconds
 

@@ -474,3 +474,22 @@ def test_synth_command_emits_both_architectures_of_a_model(tools, small_model, t
     assert bad.exit_code != 0 and "--arch needs --model" in str(bad.exception)
     bad = CliRunner().invoke(synth_cmd, [])
     assert bad.exit_code != 0 and "nothing to synthesize" in str(bad.exception)
+
+
+def test_long_yosys_runs_report_progress(tools, tmp_path: Path):
+    from dsgen.hwsynth.yosys import run_yosys
+
+    src = _write(tmp_path, "adder", ADDER)
+    verilog = tmp_path / "adder.v"
+    ghdl_dir = tmp_path / "lib"
+    ghdl_dir.mkdir()
+    analyse(tools[0], [src], ghdl_dir)
+    ghdl_verilog(tools[0].exe, "adder", ghdl_dir, tmp_path, verilog, generics={"width_g": 64})
+    messages: list[str] = []
+    script = f"read_verilog {verilog}\nsynth_xilinx -family xc7 -flatten -top adder\n"
+    seconds = run_yosys(tools[1], script, tmp_path, "adder", progress=messages.append, heartbeat_s=0.3)
+    assert seconds > 0.3 and messages, "a run longer than the heartbeat tells where it is"
+    assert all(m.startswith("synth: adder: Yosys running for ") for m in messages)
+    assert any(", in " in m and " pass" in m for m in messages)
+    with pytest.raises(ToolError, match="timed out"):
+        run_yosys(tools[1], script, tmp_path, "adder2", timeout=0.2, heartbeat_s=0.1)

@@ -479,3 +479,14 @@ def test_parse_sta_log_path_in_order():
     assert d.unconnected_end and d.endpoint == "unconnected" and d.describe().endswith("-> unconnected")
     with pytest.raises(ToolError, match="no 'Latest arrival time' for module 'other'"):
         parse_sta_log(STA_LOG, "other")
+
+
+def test_last_pass_reads_the_running_pass(tmp_path: Path):
+    from dsgen.hwsynth.yosys import last_pass
+
+    log = tmp_path / "u.log"
+    assert last_pass(log) == ""  # no log yet
+    log.write_text("1. Executing Verilog-2005 frontend: x.v\n\n2.1. Executing PROC pass (convert processes).\n"
+                   "noise\n2.17.3. Executing TECHMAP pass (map to technology primitives).\nmore noise\n",
+                   encoding="utf-8")
+    assert last_pass(log) == "TECHMAP pass (map to technology primitives)"
