@@ -136,13 +136,14 @@ class ResourceReport:
         }
 
     def all_cores(self) -> tuple[str, Mapping[str, int | float]] | None:
-        """The figures of all cores together: the whole top when it was synthesized, else the
-        sum of the per-core runs when every core ran; with a word saying which."""
+        """The figures of the design's cores together: the whole top when it was synthesized,
+        else the sum of the cores that ran; with the words saying which."""
         top = self.top_unit
         if top is not None:
             return f"top {self.top}", top.counts
         if self.cores:
-            return f"sum of {len(self.cores)} cores", self.cores_total()
+            n = len(self.cores)
+            return f"sum of {n} core{'s' if n > 1 else ''}", self.cores_total()
         return None
 
     def text_table(self, *, timings: bool = False) -> str:
@@ -219,9 +220,9 @@ def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
     """Designs side by side with the paper's Table 3: (headings, rows), one column per design.
 
     Rows: latency (cycles and ns at *clock_mhz*), results per cycle and per second, then LUT,
-    FF, DSP48E1, RAMB18E1 / RAMB36E1, BRAM tiles and logic levels of all cores together (the
-    whole top when it was synthesized, else the sum of the cores), and where the figures come
-    from. ``extra_rows`` (a label and one value per design plus one for the paper) are added.
+    FF, DSP48E1, RAMB18E1 / RAMB36E1, BRAM tiles, logic levels and logic delay of the whole top
+    when it was synthesized, else of the sum of the cores that ran (the last row, "figures
+    from", says which; the paper's column is its three-core accelerator). ``extra_rows`` (a label and one value per design plus one for the paper) are added.
     """
     p = reports[0].paper if reports else PAPER_TABLE3
     names = [f"arch {r.arch or '?'}" for r in reports]
@@ -251,8 +252,7 @@ def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
     ]
     for key, head in (("lut", "LUT"), ("ff", "FF"), ("dsp48e1", "DSP48E1"), ("ramb18e1", "RAMB18E1"),
                       ("ramb36e1", "RAMB36E1"), ("bram36", "BRAM tiles")):
-        rows.append(row(f"{head} ({p.n_cores} cores)", [_fmt(f[1].get(key)) if f else "-" for f in figures],
-                        _fmt(paper_counts.get(key))))
+        rows.append(row(head, [_fmt(f[1].get(key)) if f else "-" for f in figures], _fmt(paper_counts.get(key))))
     depths = []
     for r in reports:
         ds = [u.depth.levels for u in r.units if u.depth is not None]

@@ -445,7 +445,9 @@ def test_synth_command_compares_designs_side_by_side(tools, fake_design: Path, t
     rows = {ln.split("  ")[0]: ln.split() for ln in res.output.splitlines()}
     assert rows["latency (cycles)"][-3:] == ["2", "9", "53"]
     assert rows["results per cycle"][-3:] == ["1", "1/9", "1/53"]
-    assert rows["DSP48E1 (3 cores)"][-3:] == ["1", "1", "294"]  # one core of each: its sum
+    assert rows["DSP48E1"][-3:] == ["1", "1", "294"]  # one core of each
+    figures = next(ln for ln in res.output.splitlines() if ln.startswith("figures from"))
+    assert figures.count("Yosys, sum of 1 core ") == 2 and figures.endswith("Vivado, post-implementation")
     data = json.loads(out.read_text(encoding="utf-8"))
     assert [d["latency_cycles"] for d in data] == [2, 9] and [d["initiation_interval"] for d in data] == [1, 9]
 

@@ -437,8 +437,8 @@ def test_comparison_puts_architectures_beside_the_paper():
     assert by["results per cycle"] == ["1/44", "1", "1/53"]
     assert by["results per s at 100 MHz"] == ["2.27 M", "100.00 M", "1.89 M"]
     # the whole top when it was synthesized, else the sum of the cores, and it says which
-    assert by["LUT (3 cores)"] == ["320", "273", "13,500"]
-    assert by["DSP48E1 (3 cores)"] == ["189", "189", "294"]
+    assert by["LUT"] == ["320", "273", "13,500"]
+    assert by["DSP48E1"] == ["189", "189", "294"]
     assert by["figures from"] == ["Yosys, top anfis_axi", "Yosys, sum of 3 cores", "Vivado, post-implementation"]
     assert comparison_text([paper, stream]).startswith("Architectures side by side (" + LABEL)
     # two designs of one architecture are told apart by their folder
