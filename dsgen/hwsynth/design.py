@@ -21,12 +21,11 @@ from dsgen.emit import vhdl as vhdl_mod
 from dsgen.errors import DataError
 
 _ENTITY = re.compile(r"^\s*entity\s+(\w+)\s+is\b", re.I | re.M)
-_END_ENTITY = re.compile(r"^\s*end\s+(?:entity\s+)?(\w+)?\s*;", re.I | re.M)
 _INSTANCE = re.compile(r"\bentity\s+work\s*\.\s*(\w+)", re.I)
 _GENERIC = re.compile(r"^\s*(\w+)\s*:\s*(?:in\s+)?\w", re.M)
-_N_CORES = re.compile(r"constant\s+n_cores_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
-_LATENCY = re.compile(r"constant\s+latency_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
-_II = re.compile(r"constant\s+initiation_interval_c\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
+#: Integer package constants read from the sources (``constant <name> : <type> := <int>;``).
+_INT_CONSTANTS: tuple[str, ...] = ("n_cores_c", "latency_c", "initiation_interval_c")
+_INT_CONSTANT = re.compile(r"constant\s+(\w+)\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
 _ARCH_LINE = re.compile(r"^#\s*arch\s+(\w+)\s*:", re.M)
 _COMMENT = re.compile(r"--[^\n]*")
 
@@ -96,20 +95,15 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
         arch = m.group(1) if m else None
         modified = tuple(manifest_mod.check_manifest(d))
     entities: dict[str, EntityInfo] = {}
-    n_cores = 0
-    latency: int | None = None
-    ii: int | None = None
+    consts: dict[str, int] = {}
     for s in sources:
         for e in _entities_of(s):
             entities[e.name] = e
         code = _COMMENT.sub("", s.read_text(encoding="utf-8", errors="replace"))
-        nm = _N_CORES.search(code)
-        if nm:
-            n_cores = int(nm.group(1))
-        if (m := _LATENCY.search(code)) is not None:
-            latency = int(m.group(1))
-        if (m := _II.search(code)) is not None:
-            ii = int(m.group(1))
+        for m in _INT_CONSTANT.finditer(code):
+            if m.group(1).lower() in _INT_CONSTANTS:
+                consts[m.group(1).lower()] = int(m.group(2))
+    n_cores = consts.get("n_cores_c", 0)
     if not entities:
         raise DataError(f"{d}: no VHDL entity in the sources of {vhdl_mod.SOURCES_LIST}")
     if top is None:
@@ -133,4 +127,5 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
         raise DataError(f"{d}: the sources declare no 'constant n_cores_c' (number of cores)")
     return EmittedDesign(vhdl_dir=d, sources=sources, arch=arch, top=top, core_entity=core,
                          n_cores=n_cores if core else 0, entities=entities, modified=modified,
-                         latency_cycles=latency, initiation_interval=ii)
+                         latency_cycles=consts.get("latency_c"),
+                         initiation_interval=consts.get("initiation_interval_c"))
