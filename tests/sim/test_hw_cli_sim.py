@@ -10,6 +10,8 @@ from click.testing import CliRunner
 
 from dsgen.cli import cli
 
+from .conftest import flip_mem_word
+
 pytestmark = pytest.mark.ghdl
 
 
@@ -34,10 +36,7 @@ def test_emit_and_verify_commands(small_model, ghdl, tmp_path: Path):
     assert v["max_abs_error_vs_float"] is not None and 0.0 <= v["class_agreement_vs_float"] <= 1.0
     # a corrupted ROM word: exit code 1, one error line naming the stage
     rom = tmp_path / "vhdl" / "rom" / "mf_c0_i0_m0.mem"
-    lines = rom.read_text().splitlines()
-    first = next(i for i, ln in enumerate(lines) if not ln.startswith("//"))  # after the banner
-    lines[first] = lines[first][:-1] + ("0" if lines[first].endswith("1") else "1")
-    rom.write_text("\n".join(lines) + "\n")
+    flip_mem_word(rom, 0)
     r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "20",
                             "--no-fidelity"])
     assert r.exit_code == 1

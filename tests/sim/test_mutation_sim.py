@@ -18,6 +18,8 @@ from dsgen.verify import compare as cmp
 from dsgen.verify.run import compile_testbenches, run_accelerator_tb, verify_vhdl
 from dsgen.verify.vectors import VectorSet, make_vectors
 
+from .conftest import flip_mem_word
+
 pytestmark = pytest.mark.ghdl
 
 
@@ -27,21 +29,11 @@ def small_spec():
     return build_spec(cores, np.zeros(2), np.ones(2))
 
 
-def _flip_word(path: Path, address: int) -> None:
-    """Flip the last bit of word *address* of a .mem file (its '//' banner lines are not words)."""
-    lines = path.read_text().splitlines()
-    words = [i for i, ln in enumerate(lines) if not ln.startswith("//")]
-    assert words and words[0] > 0  # the banner is there
-    k = words[address]
-    lines[k] = lines[k][:-1] + ("0" if lines[k][-1] == "1" else "1")
-    path.write_text("\n".join(lines) + "\n")
-
-
 def test_corrupted_mf_rom_word_fails_at_stage_mu(ghdl, tmp_path: Path, small_spec):
     out = tmp_path / "vhdl"
     emit_vhdl(small_spec, out)
     # code 0 of input 1, MF 2 of core 1: read by the first corner vector (0, 0)
-    _flip_word(out / "rom" / mu_rom_filename(1, 1, 2), 0)
+    flip_mem_word(out / "rom" / mu_rom_filename(1, 1, 2), 0)
     rep = verify_vhdl(small_spec, out, n_vectors=40, axi_vectors=1)
     assert not rep.passed
     first = rep.first_mismatch
@@ -55,7 +47,7 @@ def test_corrupted_mf_rom_word_fails_at_stage_mu(ghdl, tmp_path: Path, small_spe
 def test_corrupted_consequent_fails_at_stage_n(ghdl, tmp_path: Path, small_spec):
     out = tmp_path / "vhdl"
     emit_vhdl(small_spec, out)
-    _flip_word(out / "rom" / c_rom_filename(0), 4)  # rule 4 of core 0
+    flip_mem_word(out / "rom" / c_rom_filename(0), 4)  # rule 4 of core 0
     rep = verify_vhdl(small_spec, out, n_vectors=40, axi_vectors=1)
     assert not rep.passed
     assert rep.first_mismatch["stage"] == "N" and rep.first_mismatch["core"] == 0
