@@ -11,9 +11,10 @@ import contextlib
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
-from typing import IO, Any, Iterator
+from typing import IO, Any, Iterable, Iterator
 
 
 @contextlib.contextmanager
@@ -77,3 +78,101 @@ def sha256_file(path: str | os.PathLike[str]) -> str:
 def sha256_bytes(data: bytes) -> str:
     """Hex SHA-256 of *data*."""
     return hashlib.sha256(data).hexdigest()
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_writable(path: str | os.PathLike[str], *, folder: bool = False, what: str = "output") -> None:
+    """Refuse, before any long work, an output *path* that cannot be written.
+
+    The nearest existing ancestor must be a folder in which a file can be created (tried for
+    real: permission bits alone say nothing for root or on read-only mounts); an existing
+    *path* must be a file (a folder when *folder*).
+
+    Raises:
+        DsgenError: naming the path and the reason.
+    """
+    from dsgen.errors import DsgenError
+
+    target = Path(path)
+    if target.exists():
+        if folder and not target.is_dir():
+            raise DsgenError(f"{what} folder {target} is an existing file")
+        if not folder and target.is_dir():
+            raise DsgenError(f"{what} file {target} is an existing folder")
+    base = target if (folder and target.is_dir()) else _nearest_existing(target.parent)
+    if not base.is_dir():
+        raise DsgenError(f"cannot write {what} {target}: {base} is a file, not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".dsgen-probe-", dir=base)
+    except OSError as exc:
+        raise DsgenError(f"cannot write {what} {target}: {exc.strerror or exc} ({base})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def check_not_input(output: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str] | None], *,
+                    folder: bool = False, option: str = "--out") -> None:
+    """Refuse an output that is one of the *inputs* (or, for a *folder* that is replaced whole,
+    one that holds an input)."""
+    from dsgen.errors import DsgenError
+
+    out = Path(output).resolve()
+    for item in inputs:
+        if item is None:
+            continue
+        inp = Path(item).resolve()
+        if inp == out or (folder and out in inp.parents):
+            how = "is" if inp == out else "holds"
+            raise DsgenError(f"{option} {output} {how} the input {item}: choose another output")
+
+
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = False) -> Iterator[Path]:
+    """Build a folder in a temporary sibling and put it in place of *path* whole, or not at all.
+
+    The body writes into the yielded temporary folder. On success an existing *path* is
+    replaced as a whole (no stale file of an earlier run survives beside the new ones); on
+    any exception, Ctrl-C included, the temporary folder is removed and *path* is untouched.
+    An existing non-empty *path* without the file *marker* (so not written by dsgen) is
+    refused unless *force*.
+
+    Raises:
+        DsgenError: *path* is a file, or a foreign non-empty folder without *force*.
+    """
+    from dsgen.errors import DsgenError
+
+    target = Path(path).resolve()
+    if target.exists():
+        if not target.is_dir():
+            raise DsgenError(f"{path} is a file, not a folder")
+        if any(target.iterdir()) and not (target / marker).is_file() and not force:
+            raise DsgenError(f"{path} is not empty and was not written by dsgen (no {marker}); "
+                             "choose an empty or new folder, or pass --force to replace it")
+    check_writable(target.parent, folder=True)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())
+        yield tmp
+        old = None
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+            os.rmdir(old)
+            os.rename(target, old)
+        try:
+            os.rename(tmp, target)
+        except BaseException:
+            if old is not None:
+                os.rename(old, target)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

@@ -27,9 +27,9 @@ from pathlib import Path
 
 from dsgen.emit.banner import banner, banner_lines
 from dsgen.emit.c_decls import LOWER, PREFIX, CAppOptions, c_declarations
-from dsgen.emit.manifest import write_manifest
+from dsgen.emit.manifest import MANIFEST_NAME, manifest_of
 from dsgen.errors import DsgenError
-from dsgen.io_util import atomic_write_json, atomic_write_text
+from dsgen.io_util import atomic_folder, dumps_json
 from dsgen.model_file import TrainedModel
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
@@ -150,30 +150,51 @@ def render_c(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions 
     return out
 
 
+def emitted_files(spec: DesignSpec, model: TrainedModel | None,
+                  options: CAppOptions = CAppOptions()) -> dict[str, str]:
+    """Every file :func:`emit_c` writes: :func:`render_c`, then :data:`EMIT_INFO` and the manifest."""
+    files = render_c(spec, model, options)
+    files[EMIT_INFO] = dumps_json({"banner": banner_lines(spec), "spec_hash": spec.spec_hash,
+                                   "model_sha256": model.file_sha256 if model else None,
+                                   "with_app": model is not None, "options": asdict(options)})
+    files[MANIFEST_NAME] = manifest_of(spec, files, kind="c")
+    return files
+
+
 def emit_c(spec: DesignSpec, model: TrainedModel | None, out_dir: str | os.PathLike[str], *,
-           options: CAppOptions = CAppOptions(), progress: ProgressFn = silent) -> list[Path]:
+           options: CAppOptions = CAppOptions(), progress: ProgressFn = silent, force: bool = False) -> list[Path]:
     """Write the C application for *spec* and *model* into *out_dir*; return the written paths.
 
-    *model* ``None`` writes only the accelerator part (see :func:`render_c`).
+    *model* ``None`` writes only the accelerator part (see :func:`render_c`). The folder is
+    written whole or not at all and replaces an earlier emission whole (its ``build/`` too);
+    a foreign non-empty folder is refused unless *force* (:func:`dsgen.io_util.atomic_folder`).
 
     Raises:
         SpecError: the spec does not fit the 64-bit C model.
         DsgenError: the model does not belong to the spec, or an option is invalid.
     """
     root = Path(out_dir).resolve()
-    texts = render_c(spec, model, options)
-    paths = []
-    for rel, text in texts.items():
-        p = root / rel
-        atomic_write_text(p, text)
-        paths.append(p)
-    info = root / EMIT_INFO
-    atomic_write_json(info, {"banner": banner_lines(spec), "spec_hash": spec.spec_hash, "model_sha256": model.file_sha256 if model else None,
-                             "with_app": model is not None, "options": asdict(options)})
-    paths.append(info)
-    paths.append(write_manifest(spec, root, paths, kind="c"))
+    files = emitted_files(spec, model, options)
+    with atomic_folder(root, marker=MANIFEST_NAME, force=force) as tmp:
+        for rel, text in files.items():
+            p = tmp / rel
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_text(text, encoding="utf-8", newline="\n")
+    paths = [root / rel for rel in files]
     progress(f"emit-c: wrote {len(paths)} files to {root}")
     return paths
+
+
+def options_from_info(info: dict) -> CAppOptions:
+    """The :class:`CAppOptions` recorded in an emitted folder's :data:`EMIT_INFO`."""
+    from dsgen.emit.c_decls import BoardOptions
+
+    try:
+        opts = dict(info["options"])
+        opts["board"] = BoardOptions(**opts["board"])
+        return CAppOptions(**opts)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DsgenError(f"{EMIT_INFO}: unreadable options ({exc}); emit the folder again") from None
 
 
 def read_emit_info(c_dir: str | os.PathLike[str]) -> dict:

@@ -9,18 +9,19 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Mapping
 
 from dsgen.emit.banner import banner
 from dsgen.errors import DataError
-from dsgen.io_util import atomic_write_text, sha256_file
+from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file
 from dsgen.spec.design import DesignSpec
 
 MANIFEST_NAME: str = "MANIFEST.sha256"
 
 
 def manifest_text(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
-                  files: Iterable[str | os.PathLike[str]], *, kind: str = "") -> str:
+                  files: Iterable[str | os.PathLike[str]], *, kind: str = "",
+                  meta: Mapping[str, str] | None = None) -> str:
     """The manifest text for *files* (absolute or relative to *out_dir*), sorted by path."""
     root = Path(out_dir).resolve()
     rows: dict[str, str] = {}
@@ -34,10 +35,34 @@ def manifest_text(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
         if rel == MANIFEST_NAME:
             continue
         rows[rel] = sha256_file(p)
+    return _manifest(spec, rows, kind, meta)
+
+
+def manifest_of(spec: DesignSpec | None, files: Mapping[str, str], *, kind: str = "",
+                meta: Mapping[str, str] | None = None) -> str:
+    """The manifest text of in-memory *files* (``{relative POSIX path: text}``, UTF-8)."""
+    rows = {rel: sha256_bytes(text.encode("utf-8")) for rel, text in files.items() if rel != MANIFEST_NAME}
+    return _manifest(spec, rows, kind, meta)
+
+
+def _manifest(spec: DesignSpec | None, rows: Mapping[str, str], kind: str, meta: Mapping[str, str] | None) -> str:
     head = banner(spec, comment="#") if spec is not None else "# dsgen manifest - generated file - DO NOT EDIT\n"
     if kind:
         head += f"# kind {kind}\n"
+    for key, value in (meta or {}).items():
+        head += f"# {key} {value}\n"
     return head + "".join(f"{rows[r]}  {r}\n" for r in sorted(rows))
+
+
+def read_meta(path: str | os.PathLike[str], key: str) -> str | None:
+    """The value of the ``# <key> <value>`` banner line of a manifest (None if absent)."""
+    for line in Path(path).read_text(encoding="utf-8", errors="replace").splitlines():
+        if not line.startswith("#"):
+            break
+        parts = line[1:].split(None, 1)
+        if len(parts) == 2 and parts[0] == key:
+            return parts[1].strip()
+    return None
 
 
 def write_manifest(spec: DesignSpec | None, out_dir: str | os.PathLike[str],

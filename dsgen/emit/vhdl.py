@@ -28,8 +28,8 @@ from typing import Any, Callable, Iterable, Sequence
 from dsgen.emit import banner as banner_mod
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom as rom_mod
-from dsgen.errors import SpecError
-from dsgen.io_util import atomic_write_text
+from dsgen.errors import DsgenError, SpecError
+from dsgen.io_util import atomic_folder
 from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, initiation_interval, stream_div_stages,
                               stream_sop_lengths)
 from dsgen.spec.design import DesignSpec
@@ -512,23 +512,49 @@ def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
     return files
 
 
-def emit_vhdl(spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DESIGN) -> list[Path]:
+def emitted_files(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, str]:
+    """Every file :func:`emit_vhdl` writes, manifest (last) included: ``{relative path: text}``.
+
+    The manifest records the design name (``# design <name>``), so verification can render
+    the folder again and compare every byte.
+    """
+    files = render_design(spec, design)
+    files[manifest_mod.MANIFEST_NAME] = manifest_mod.manifest_of(spec, files, kind="vhdl",
+                                                                 meta={"design": _vhdl_id(design)})
+    return files
+
+
+def emit_vhdl(spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DESIGN,
+              force: bool = False) -> list[Path]:
     """Write the VHDL of *spec* into *out_dir*; return every written path (manifest last).
 
     Files: ``<design>_pkg.vhd`` and one ``<entity>.vhd`` per entity (compile order in
     ``sources.f``, top ``anfis_axi``), ``tb/*.vhd`` (``tb_sources.f``), ``rom/*`` (ROM init
     files read by textio at elaboration, and ``.coe`` copies) and the manifest listing every
-    file with its SHA-256. The same spec gives byte-identical files. Writes are atomic.
+    file with its SHA-256. The same spec gives byte-identical files.
+
+    The folder is written whole or not at all (:func:`dsgen.io_util.atomic_folder`): an
+    earlier emission in *out_dir* is replaced as a whole, a foreign non-empty folder is
+    refused unless *force*.
     """
     out = Path(out_dir).resolve()
-    files = render_design(spec, design)
-    written: list[Path] = []
-    for rel, text in files.items():
-        path = out / rel
-        atomic_write_text(path, text)
-        written.append(path)
-    written.append(manifest_mod.write_manifest(spec, out, written, kind="vhdl"))
-    return written
+    files = emitted_files(spec, design)
+    with atomic_folder(out, marker=manifest_mod.MANIFEST_NAME, force=force) as tmp:
+        for rel, text in files.items():
+            path = tmp / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8", newline="\n")
+    return [out / rel for rel in files]
+
+
+def emitted_design(vhdl_dir: str | Path) -> str:
+    """The design name recorded in an emitted folder's manifest (DsgenError if there is none)."""
+    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
+    name = manifest_mod.read_meta(path, "design") if path.is_file() else None
+    if not name:
+        raise DsgenError(f"{path}: no '# design' line; is {vhdl_dir} a folder written by this 'dsgen emit-vhdl'? "
+                         "Emit it again")
+    return name
 
 
 def sources_in(vhdl_dir: str | Path, list_name: str = SOURCES_LIST) -> list[Path]:

@@ -33,14 +33,16 @@ import numpy as np
 from dsgen import reference
 from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
 from dsgen.data.schema import Trips
-from dsgen.emit.c import TARGET_ELF, host_program, read_emit_info
+from dsgen.emit.c import TARGET_ELF, emitted_files, host_program, options_from_info, read_emit_info
 from dsgen.emit.c_decls import DIGEST, LOWER, XSTATUS
+from dsgen.emit.manifest import check_manifest
 from dsgen.errors import DsgenError, ToolError, VerificationError
 from dsgen.io_util import atomic_write_bytes
 from dsgen.model_file import TrainedModel
 from dsgen.personalize import compare_logs, personalize, premises_of
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
+from dsgen.verify.integrity import Finding, check_c_tables, compare_with_render
 
 #: Largest exhaustive sweep (input bits), as the fidelity sweep.
 MAX_SWEEP_BITS: int = 24
@@ -392,10 +394,20 @@ def check_emitted_from(c_dir: str | os.PathLike[str], spec: DesignSpec, model: T
 
 
 # ---------------------------------------------------------------------------- faults
-def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray) -> dict[str, bool]:
-    """The documented fault behaviour, each ``True`` when it holds:
+def _init_refused(exe: str, flag: str, text: str, status: str) -> bool:
+    p = _run([exe, flag], stdin=text)
+    return p.returncode == 1 and f"status {XSTATUS[status]}" in p.stderr and not p.stdout.strip()
 
-    * ``spec_hash``: with a SPEC_HASH of another spec, init fails with XST_INVALID_VERSION (exit 1);
+
+def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray) -> dict[str, bool]:
+    """Every check of the driver, provoked through the mock's fault knobs; ``True`` where it fires:
+
+    * ``id``: an ID register of another device: init fails with XST_DEVICE_NOT_FOUND (exit 1);
+    * ``config``: a CONFIG register of another shape: XST_INVALID_VERSION;
+    * ``spec_hash``: a SPEC_HASH of another spec: XST_INVALID_VERSION;
+    * ``code_range``: a code above CODE_MAX (one input at a time, and 2**32 - 1) is refused
+      with XST_INVALID_PARAM before any bus write, while the valid vectors around it classify
+      as the reference does;
     * ``stuck_busy``: a busy bit that never clears gives XST_TIMEOUT for every vector after the
       poll limit, and the program still ends;
     * ``d_zero``: forced D = 0 on core 0 gives y = 0, dz bit 0, and the class of the others.
@@ -403,18 +415,33 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
     codes = np.asarray(codes, dtype=np.int64)[:16]
     exe = str(host_program(c_dir, f"{LOWER}_vectors"))
     text = "".join(" ".join(str(int(v)) for v in row) + "\n" for row in codes)
-    p = _run([exe, "--fault-spec-hash"], stdin=text)
-    spec_ok = p.returncode == 1 and f"status {XSTATUS['XST_INVALID_VERSION']}" in p.stderr
+    out = {"id": _init_refused(exe, "--fault-id", text, "XST_DEVICE_NOT_FOUND"),
+           "config": _init_refused(exe, "--fault-config", text, "XST_INVALID_VERSION"),
+           "spec_hash": _init_refused(exe, "--fault-spec-hash", text, "XST_INVALID_VERSION")}
+    # valid vectors interleaved with ones that carry an out-of-range code in one input
+    bad_rows = []
+    for i in range(spec.n_inputs):
+        for v in (spec.code_max + 1, 0xFFFFFFFF):
+            row = codes[0].copy()
+            row[i] = v
+            bad_rows.append(row)
+    mixed = np.array([r for k, bad in enumerate(bad_rows) for r in (codes[k % len(codes)], bad)], dtype=np.int64)
+    valid = np.arange(len(mixed)) % 2 == 0
+    rng = run_vectors(c_dir, spec, mixed, faults=["--unchecked-codes"])
+    exp = reference.accelerator(spec, mixed[valid])
+    out["code_range"] = bool(np.all(rng.status[~valid] == XSTATUS["XST_INVALID_PARAM"])
+                             and np.all(rng.polls[~valid] == 0) and np.all(rng.status[valid] == 0)
+                             and np.array_equal(rng.y[valid], exp.y) and np.array_equal(rng.cls[valid], exp.cls))
     stuck = run_vectors(c_dir, spec, codes, faults=["--fault-stuck-busy"])
-    stuck_ok = bool(np.all(stuck.status == XSTATUS["XST_TIMEOUT"]) and np.all(stuck.polls == stuck.polls.max())
-                    and stuck.polls.max() > 0)
+    out["stuck_busy"] = bool(np.all(stuck.status == XSTATUS["XST_TIMEOUT"]) and np.all(stuck.polls == stuck.polls.max())
+                             and stuck.polls.max() > 0)
     dzr = run_vectors(c_dir, spec, codes, faults=["--fault-dz", "1"])
     exp = reference.accelerator(spec, codes)
     y = exp.y.copy()
     y[:, 0] = 0
-    dz_ok = bool(np.all(dzr.status == 0) and np.all(dzr.y == y) and np.all(dzr.dz & 1)
-                 and np.array_equal(dzr.cls, reference.argmax(y)))
-    return {"spec_hash": spec_ok, "stuck_busy": stuck_ok, "d_zero": dz_ok}
+    out["d_zero"] = bool(np.all(dzr.status == 0) and np.all(dzr.y == y) and np.all(dzr.dz & 1)
+                         and np.array_equal(dzr.cls, reference.argmax(y)))
+    return out
 
 
 # ---------------------------------------------------------------------------- the report section
@@ -444,9 +471,15 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
     from dsgen.verify.vectors import make_vectors
 
     say = progress or silent
-    check_emitted_from(c_dir, spec, model)
+    info = check_emitted_from(c_dir, spec, model)
+    findings, table_entries = integrity_findings(c_dir, spec, model, info)
+    modified = check_manifest(c_dir)
+    say(f"integrity: every emitted file against the spec's rendering, {table_entries} C table entries against the "
+        "spec: " + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical"))
     host = gcc.build_host(c_dir, progress=say)
-    report: dict[str, Any] = {"host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings}}
+    report: dict[str, Any] = {"host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings},
+                              "integrity": [f.to_dict() for f in findings], "table_entries_checked": table_entries,
+                              "modified_files": modified}
     if build_board:
         tgt = gcc.build_target(c_dir, progress=say)
         report["target_build"] = {"seconds": round(tgt.seconds, 3), "warnings": tgt.warnings,
@@ -475,25 +508,52 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
                   trip_pipeline=rep["pipeline"])
     report["faults"] = fault_checks(c_dir, spec, vs.codes)
     ex = report["exhaustive"]
-    report["ok"] = bool(report["mismatches"] == 0 and (ex is None or ex["mismatches"] == 0)
-                        and report["trip_mismatches"] == 0 and all(report["faults"].values()))
+    report["checks"] = {
+        "manifest": "FAIL" if modified else "pass",
+        "files_vs_spec": "FAIL" if any(f.check == "files" for f in findings) else "pass",
+        "c_tables": "FAIL" if any(f.check == "c_tables" for f in findings) else "pass",
+        "driver_vectors": "FAIL" if report["mismatches"] else "pass",
+        "exhaustive": ("FAIL" if ex["mismatches"] else "pass") if ex is not None
+        else f"not run ({report['exhaustive_skipped']})",
+        "trip_replay": "FAIL" if report["trip_mismatches"] else "pass",
+        "driver_checks": "FAIL" if not all(report["faults"].values()) else "pass",
+        "board_build": "pass" if build_board else "not run (disabled)",
+    }
+    report["ok"] = all(not v.startswith("FAIL") for v in report["checks"].values())
     return report
+
+
+def integrity_findings(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None,
+                       info: dict[str, Any]) -> tuple[list[Finding], int]:
+    """Every file of *c_dir* against what the spec, model and recorded options render, and
+    the C model's tables against the spec's: (findings, table entries compared)."""
+    files = emitted_files(spec, model if info.get("with_app") else None, options_from_info(info))
+    findings = compare_with_render(c_dir, files)
+    tables, entries = check_c_tables(spec, c_dir)
+    return findings + tables, entries
 
 
 def summary(report: dict[str, Any]) -> str:
     """A few lines of text for the ``c`` section of a verify report."""
+    integ = report.get("integrity", [])
+    lines = [f"C integrity: every file against the spec, {report.get('table_entries_checked', 0)} C table entries: "
+             + (f"{len(integ)} differences" if integ else "identical")]
+    lines += [f"C differs: {f['path']}: {f['message']}" for f in integ[:5]]
+    if report.get("modified_files"):
+        lines.append(f"C modified since emission (manifest): {', '.join(report['modified_files'])}")
     ex = report.get("exhaustive")
     ex_txt = (f"exhaustive {ex['codes']} code vectors: {ex['mismatches']} mismatches (digest {ex['digest']})"
               if ex else f"exhaustive sweep skipped ({report.get('exhaustive_skipped')})")
     tb = report.get("target_build")
     faults = ", ".join(f"{k} {'ok' if v else 'FAILED'}" for k, v in report.get("faults", {}).items())
-    return "\n".join([
+    return "\n".join(lines + [
         f"C: host build clean ({report['host_build']['warnings']} warnings); board ELF "
         + (f"built, bare metal ({tb['warnings']} warnings)" if tb else "not built"),
         f"C driver path: {report['vectors']} vectors, {report['mismatches']} mismatches (max {report['max_polls']} polls)",
         f"C model: {ex_txt}",
         f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
         + (" (log byte-identical)" if report.get("trip_identical") else ""),
-        f"C faults: {faults}",
+        f"C driver checks: {faults}",
+        "C checks: " + ", ".join(f"{k} {v}" for k, v in report.get("checks", {}).items()),
     ])
 

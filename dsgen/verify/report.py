@@ -9,6 +9,7 @@ from typing import Any
 
 from dsgen.errors import DsgenError, VerificationError
 from dsgen.io_util import atomic_write_json
+from dsgen.verify.integrity import Finding
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,10 @@ class VhdlReport:
         axi_operations, axi_failures: bus operations of the AXI testbench and how many failed.
         axi_first_failure: the first failed AXI operation's message ("" if none).
         modified_files: emitted files whose SHA-256 no longer matches the manifest.
+        integrity: differences between the folder and what the spec generates, found before
+            any simulation (:mod:`dsgen.verify.integrity`: every file byte for byte, every ROM
+            word of every ``.mem`` and ``.coe`` image against the spec's tables).
+        rom_words_checked: ROM words compared by that check.
         simulator: GHDL backend and version.
         seconds: wall-clock time of the simulations (``sim_seconds``) and in total.
         spec_hash: the verified spec.
@@ -57,12 +62,31 @@ class VhdlReport:
     spec_hash: str
     first_mismatch_text: str = field(default="")
     stream: dict[str, Any] | None = field(default=None)
+    integrity: tuple[Finding, ...] = field(default=())
+    rom_words_checked: int = field(default=0)
 
     @property
     def passed(self) -> bool:
         """True when every stage of every vector, the latency and the AXI checks agree."""
         return (self.mismatches == 0 and self.axi_failures == 0 and not self.modified_files
-                and self.latency_cycles == self.latency_expected)
+                and not self.integrity and self.latency_cycles == self.latency_expected)
+
+    @property
+    def checks(self) -> dict[str, str]:
+        """Every check of the run: ``{name: "pass" | "FAIL" | "not run (why)"}``."""
+        out = {
+            "manifest": "FAIL" if self.modified_files else "pass",
+            "files_vs_spec": "FAIL" if any(f.check == "files" for f in self.integrity) else "pass",
+            "rom_words": "FAIL" if any(f.check == "rom" for f in self.integrity) else "pass",
+            "simulation": "FAIL" if self.mismatches - self.stage_mismatches.get("stream", 0)
+            or self.latency_cycles != self.latency_expected else "pass",
+            "axi4_lite": "FAIL" if self.axi_failures else "pass",
+        }
+        if self.stream is not None:
+            out["streaming"] = "FAIL" if self.stage_mismatches.get("stream", 0) else "pass"
+        out["fidelity"] = ("measured (no pass criterion)" if self.max_abs_error_vs_float is not None
+                           else "not run (--no-fidelity)")
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON report's ``vhdl`` section (timings excluded: the section is reproducible)."""
@@ -84,6 +108,9 @@ class VhdlReport:
             "simulator": self.simulator,
             "spec_hash": self.spec_hash,
             "stream": self.stream,
+            "integrity": [f.to_dict() for f in self.integrity],
+            "rom_words_checked": self.rom_words_checked,
+            "checks": self.checks,
         }
 
     def to_text(self) -> str:
@@ -108,8 +135,15 @@ class VhdlReport:
             lines.append(f"  first mismatch: {self.first_mismatch_text}")
         if self.axi_first_failure:
             lines.append(f"  first AXI failure: {self.axi_first_failure}")
+        lines.insert(1, f"  integrity    every file against the spec, {self.rom_words_checked} ROM words (.mem, .coe): "
+                        + (f"{len(self.integrity)} differences" if self.integrity else "identical"))
+        for f in self.integrity[:5]:
+            lines.append(f"  differs: {f.describe()}")
+        if len(self.integrity) > 5:
+            lines.append(f"  ... and {len(self.integrity) - 5} more files differ")
         if self.modified_files:
             lines.append(f"  modified since emission (manifest): {', '.join(self.modified_files)}")
+        lines.append("  checks       " + ", ".join(f"{k} {v}" for k, v in self.checks.items()))
         lines.append(f"  time         {self.sim_seconds:.1f} s simulation, {self.seconds:.1f} s total")
         return "\n".join(lines)
 
@@ -117,15 +151,25 @@ class VhdlReport:
         """Raise :class:`VerificationError` (exit code 1) unless :attr:`passed`."""
         if self.passed:
             return
+        reasons = []
+        rom = [f for f in self.integrity if f.check == "rom"]
+        if rom:
+            reasons.append(f"ROM image {rom[0].describe()}")
+        other = [f for f in self.integrity if f.check != "rom"]
+        if other:
+            reasons.append(f"{len(other)} files differ from what the spec generates; first: {other[0].describe()}")
         if self.first_mismatch_text:
             why = f"{self.mismatches} of {self.vectors} vectors differ; first: {self.first_mismatch_text}"
         elif self.latency_cycles != self.latency_expected:
             why = f"latency {self.latency_cycles} cycles, the spec says {self.latency_expected}"
         elif self.axi_failures:
             why = f"{self.axi_failures} AXI4-Lite operations failed; first: {self.axi_first_failure}"
-        else:
+        elif self.modified_files:
             why = f"files changed since emission: {', '.join(self.modified_files)}"
-        raise VerificationError(f"VHDL verification failed: {why}")
+        else:
+            why = ""
+        reasons += [why] if why else []
+        raise VerificationError("VHDL verification failed: " + "; ".join(reasons))
 
 
 def write_json_section(path: str | Path, section: str, data: dict[str, Any]) -> Path:

@@ -23,12 +23,14 @@ import numpy as np
 
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit import manifest as manifest_mod
-from dsgen.emit.vhdl import SOURCES_LIST, TB_SOURCES_LIST, arch_templates, sources_in
+from dsgen.emit.vhdl import (ROM_SUBDIR, SOURCES_LIST, TB_SOURCES_LIST, arch_templates, emitted_design, emitted_files,
+                             sources_in)
 from dsgen.errors import DsgenError, ToolError
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
 from dsgen.verify import compare as cmp
 from dsgen.verify import ghdl as gh
+from dsgen.verify import integrity
 from dsgen.verify.report import VhdlReport
 from dsgen.verify.vectors import VectorSet, axi_script, make_vectors, vectors_text
 
@@ -66,6 +68,12 @@ def emitted_arch(vhdl_dir: str | Path) -> str | None:
         return None
     m = _ARCH_LINE.search(path.read_text(encoding="utf-8", errors="replace"))
     return m.group(1) if m else None
+
+
+def integrity_findings(spec: DesignSpec, vhdl_dir: str | Path) -> list[integrity.Finding]:
+    """Every file of *vhdl_dir* against what *spec* renders for the folder's design name."""
+    files = emitted_files(spec, emitted_design(vhdl_dir))
+    return integrity.compare_with_render(vhdl_dir, files)
 
 
 def default_jobs(n_vectors: int) -> int:
@@ -309,7 +317,13 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
                          "re-run 'dsgen emit-vhdl' with the same model and options")
     modified = tuple(manifest_mod.check_manifest(vdir))
     if modified:
-        progress(f"warning: files changed since emission: {', '.join(modified)}")
+        progress(f"files changed since emission (manifest): {', '.join(modified)}")
+    findings = integrity_findings(spec, vdir)
+    rom_findings, rom_words = integrity.check_rom_files(spec, vdir / ROM_SUBDIR, rel_prefix=f"{ROM_SUBDIR}/")
+    findings += rom_findings
+    progress(f"integrity: every emitted file against the spec's rendering, {rom_words} ROM words of "
+             f"{len(integrity.rom_tables(spec)) * 2} .mem/.coe files against the spec's tables: "
+             + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical"))
     ghdl = gh.find_ghdl()
     progress(f"vectors: generating {n_vectors} (seed {seed}) and their reference values")
     vectors = make_vectors(spec, n_vectors, seed=seed)
@@ -362,6 +376,7 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         first_mismatch=comp.first.to_dict() if comp.first else None,
         stage_mismatches=stage_mismatches, vector_kinds=vectors.counts(),
         axi_operations=ops, axi_failures=bad, axi_first_failure=first_axi, modified_files=modified,
+        integrity=tuple(findings), rom_words_checked=rom_words,
         simulator=f"{ghdl.backend}: {ghdl.version}", sim_seconds=sim_s + axi_s,
         seconds=time.monotonic() - t_start, spec_hash=spec.spec_hash,
         first_mismatch_text=comp.first.describe() if comp.first else "",
