@@ -7,11 +7,12 @@ used, so ``dsgen --help`` stays fast and a missing optional piece cannot break t
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 import click
 
-from dsgen import __version__
+from dsgen import __version__, interrupt
 from dsgen.errors import DsgenError
 
 #: command name -> "module:attribute" of its click command, in help order.
@@ -46,10 +47,31 @@ class _Group(click.Group):
 
     def invoke(self, ctx: click.Context):  # type: ignore[override]
         try:
-            return super().invoke(ctx)
+            result = super().invoke(ctx)
+            interrupt.check()  # a signal whose exception native code swallowed
+            return result
         except DsgenError as exc:
             click.echo(f"error: {exc}", err=True)
             ctx.exit(exc.exit_code)
+        except OSError as exc:
+            click.echo(f"error: {os_error_text(exc)}", err=True)
+            ctx.exit(OS_ERROR_EXIT)
+        except (KeyboardInterrupt, interrupt.Terminated):
+            code = interrupt.exit_code()
+            what = "interrupted (Ctrl-C)" if code == 130 else "terminated (SIGTERM)"
+            click.echo(f"error: {what}; no output of this run was left half-written", err=True)
+            ctx.exit(code)
+
+
+#: Exit status of an operating-system error (a file that cannot be read or written).
+OS_ERROR_EXIT: int = 2
+
+
+def os_error_text(exc: OSError) -> str:
+    """One line for an :class:`OSError`: the path(s) and the system's reason."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    paths = [str(p) for p in (exc.filename, exc.filename2) if p is not None]
+    return f"{' -> '.join(paths)}: {reason}" if paths else reason
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -63,8 +85,20 @@ def cli() -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
-    cli(prog_name="dsgen")
+    """Console-script entry point.
+
+    An interrupted run leaves through ``os._exit`` once its clean-up has run: the interpreter's
+    own shutdown can crash while XLA threads are still busy (seen as a segfault, exit 139).
+    """
+    interrupt.install()
+    try:
+        cli(prog_name="dsgen")
+    except SystemExit as exc:
+        if interrupt.received() is not None:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(exc.code if isinstance(exc.code, int) and exc.code else interrupt.exit_code())
+        raise
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,8 +21,11 @@ from typing import IO, Any, Iterable, Iterator
 def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary sibling of *path*; rename it onto *path* on success, remove it on error."""
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise _write_error(target, exc) from None
     os.close(fd)
     try:
         if "b" not in mode:
@@ -32,10 +35,19 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
             yield fh
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise _write_error(target, exc) from None
         raise
+
+
+def _write_error(target: Path, exc: OSError) -> Exception:
+    """A :class:`~dsgen.errors.DsgenError` naming the output *target* and the system's reason."""
+    from dsgen.errors import DsgenError
+
+    return DsgenError(f"cannot write {target}: {exc.strerror or exc}")
 
 
 def _umask() -> int:
@@ -154,9 +166,12 @@ def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = Fa
         if any(target.iterdir()) and not (target / marker).is_file() and not force:
             raise DsgenError(f"{path} is not empty and was not written by dsgen (no {marker}); "
                              "choose an empty or new folder, or pass --force to replace it")
-    check_writable(target.parent, folder=True)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    check_writable(target, folder=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    except OSError as exc:
+        raise _write_error(target, exc) from None
     try:
         os.chmod(tmp, 0o777 & ~_umask())
         yield tmp
@@ -173,6 +188,9 @@ def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = Fa
             raise
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(exc, OSError):
+            err = _write_error(target, exc)
+            raise type(err)(f"{err}; {path} was left as it was") from None
         raise

@@ -36,5 +36,8 @@ def input_format_from(column_specs: tuple[str, ...], unit_specs: tuple[str, ...]
 
 
 def echo_progress(message: str) -> None:
-    """Progress lines go to stderr so stdout stays parseable."""
+    """Progress lines go to stderr so stdout stays parseable; a pending Ctrl-C stops here."""
+    from dsgen import interrupt
+
+    interrupt.check()
     click.echo(message, err=True)

@@ -11,21 +11,10 @@ import click
 
 from dsgen.commands.common import echo_progress
 
-_SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the model with the default options."
-
-
-def _spec_for(model, spec_json: Path | None, arch: str | None = None):
-    from dsgen.errors import DsgenError
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.design import load_spec
-    from dsgen.spec.options import SpecOptions
-
-    if spec_json is not None:
-        spec = load_spec(spec_json)
-        if arch is not None and spec.arch != arch:
-            raise DsgenError(f"--arch {arch} given, but the spec is for arch {spec.arch}", source=str(spec_json))
-        return spec
-    return spec_from_model(model, SpecOptions(arch=arch or "paper"))
+_SPEC_HELP = ("A saved design spec (JSON, from 'dsgen spec' of this model) to use instead of building one from the "
+              "model with the default options; a spec of another model is refused.")
+_FORCE_OPTION = click.option("--force", is_flag=True,
+                             help="Replace --out even when it is a non-empty folder that dsgen did not write.")
 
 
 @click.command("emit-vhdl")
@@ -37,14 +26,21 @@ def _spec_for(model, spec_json: Path | None, arch: str | None = None):
 @click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
               help="Architecture when no --spec is given: paper (default, the paper's core) or stream "
                    "(fully pipelined, one vector per cycle).")
-def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None) -> None:
+@_FORCE_OPTION
+def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None,
+                  force: bool) -> None:
     """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
-    testbenches and a SHA-256 manifest. Compile order: sources.f (then tb_sources.f)."""
-    from dsgen.emit.vhdl import emit_vhdl
-    from dsgen.model_file import load_model
+    testbenches and a SHA-256 manifest. Compile order: sources.f (then tb_sources.f).
 
-    spec = _spec_for(load_model(model_json), spec_json, arch)
-    paths = emit_vhdl(spec, out, design=design)
+    The folder is written whole or not at all; an earlier emission there is replaced whole."""
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.io_util import check_not_input
+    from dsgen.model_file import load_model
+    from dsgen.spec.resolve import spec_for_model
+
+    check_not_input(out, (model_json, spec_json), folder=True)
+    spec = spec_for_model(load_model(model_json), spec_json, model_source=str(model_json), arch=arch)
+    paths = emit_vhdl(spec, out, design=design, force=force)
     click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, arch {spec.arch}, top anfis_axi, "
                f"latency {spec.latency_cycles} cycles)")
 
@@ -87,18 +83,26 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
 
     if vhdl_dir is None and c_dir is None:
         raise DsgenError("nothing to verify: give --vhdl DIR (from emit-vhdl) and/or --c DIR (from emit-c)")
+    from dsgen.io_util import check_writable
+    from dsgen.spec.resolve import spec_for_model
+
+    if json_path is not None:
+        check_writable(json_path, what="--json report")
+    if wave is not None:
+        check_writable(wave, what="--wave file")
     model = load_model(model_json)
     if arch is None and spec_json is None and vhdl_dir is not None:
         from dsgen.verify.run import emitted_arch
 
         arch = emitted_arch(vhdl_dir)
-    spec = _spec_for(model, spec_json, arch)
+    spec = spec_for_model(model, spec_json, model_source=str(model_json), arch=arch)
+    origin = f"the spec {spec_json}" if spec_json is not None else f"the model {model_json}"
     failed: list[str] = []
     if vhdl_dir is not None:
         from dsgen.verify.run import verify_vhdl
 
         report = verify_vhdl(spec, vhdl_dir, n_vectors=n_vectors, seed=seed, wave=wave, progress=echo_progress,
-                             cores=None if no_fidelity else model.anfis, jobs=jobs)
+                             cores=None if no_fidelity else model.anfis, jobs=jobs, spec_origin=origin)
         click.echo(report.to_text())
         if json_path is not None:
             write_json_section(json_path, "vhdl", report.to_dict())

@@ -148,20 +148,23 @@ def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: 
             proc = subprocess.Popen(cmd, cwd=work_dir, stdout=out, stderr=err, text=True)
         except OSError as exc:
             raise ToolError(f"yosys ({name}) could not start: {exc}") from exc
-        while True:
-            left = None if timeout is None else timeout - (time.monotonic() - t0)
-            if left is not None and left <= 0:
+        try:
+            while True:
+                left = None if timeout is None else timeout - (time.monotonic() - t0)
+                if left is not None and left <= 0:
+                    raise ToolError(f"yosys ({name}) timed out after {timeout:.0f} s: {' '.join(cmd)}")
+                try:
+                    proc.wait(timeout=heartbeat_s if left is None else min(heartbeat_s, left))
+                    break
+                except subprocess.TimeoutExpired:
+                    if progress is not None:
+                        at = last_pass(log)
+                        progress(f"synth: {name}: Yosys running for {time.monotonic() - t0:.0f} s"
+                                 + (f", in {at}" if at else ""))
+        finally:  # never leave Yosys behind (timeout, Ctrl-C, SIGTERM)
+            if proc.poll() is None:
                 proc.kill()
                 proc.wait()
-                raise ToolError(f"yosys ({name}) timed out after {timeout:.0f} s: {' '.join(cmd)}")
-            try:
-                proc.wait(timeout=heartbeat_s if left is None else min(heartbeat_s, left))
-                break
-            except subprocess.TimeoutExpired:
-                if progress is not None:
-                    at = last_pass(log)
-                    progress(f"synth: {name}: Yosys running for {time.monotonic() - t0:.0f} s"
-                             + (f", in {at}" if at else ""))
         seconds = time.monotonic() - t0
         out.seek(0)
         err.seek(0)

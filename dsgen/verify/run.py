@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import re
+import subprocess
 import tempfile
 import time
 from dataclasses import dataclass
@@ -194,10 +195,12 @@ def _run_tb(ghdl: gh.Ghdl, tb: str, vhdl_dir: Path, work: Path, input_generic: s
                      run_dir=work, log=log)
     try:
         p.wait(timeout=timeout)
-    except Exception:
-        p.kill()
-        p.wait()
+    except subprocess.TimeoutExpired:
         raise ToolError(f"the testbench {tb} timed out") from None
+    finally:  # never leave a simulator behind (timeout, Ctrl-C, SIGTERM)
+        if p.poll() is None:
+            p.kill()
+            p.wait()
     seconds = time.monotonic() - t0
     lines = res.read_text(encoding="utf-8").splitlines() if res.is_file() else []
     if not lines or not lines[-1].startswith("end ") or (n_lines is not None and len(lines) != n_lines):
@@ -283,7 +286,8 @@ def compile_testbenches(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: P
 def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 10000, seed: int = 0,
                 wave: str | Path | None = None, progress: ProgressFn | None = None,
                 cores: Sequence[AnfisParams] | None = None, jobs: int | None = None,
-                work_dir: str | Path | None = None, axi_vectors: int = AXI_VECTORS) -> VhdlReport:
+                work_dir: str | Path | None = None, axi_vectors: int = AXI_VECTORS,
+                spec_origin: str = "the spec") -> VhdlReport:
     """Verify the VHDL in *vhdl_dir* (written by :func:`dsgen.emit.vhdl.emit_vhdl` for *spec*).
 
     Args:
@@ -299,6 +303,7 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         jobs: simulator processes (default :func:`default_jobs`).
         work_dir: keep the simulator's files there (default: a temporary folder, removed).
         axi_vectors: inferences run through the AXI4-Lite testbench.
+        spec_origin: where *spec* came from, for the message when the folder is of another spec.
 
     Returns:
         The report; call :meth:`VhdlReport.raise_for_failure` to turn a failure into a
@@ -313,8 +318,8 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
     vdir = Path(vhdl_dir)
     got = emitted_spec_hash(vdir)
     if got != spec.spec_hash:
-        raise DsgenError(f"{vdir} was emitted for spec {got[:16]}..., the model gives spec {spec.spec_hash[:16]}...; "
-                         "re-run 'dsgen emit-vhdl' with the same model and options")
+        raise DsgenError(f"{vdir} was emitted for spec {got[:16]}..., {spec_origin} gives spec "
+                         f"{spec.spec_hash[:16]}...; re-run 'dsgen emit-vhdl' with the same model and options")
     modified = tuple(manifest_mod.check_manifest(vdir))
     if modified:
         progress(f"files changed since emission (manifest): {', '.join(modified)}")

@@ -1,0 +1,63 @@
+"""Ctrl-C and SIGTERM: every command stops promptly, cleans up, and exits 130 (143) with one line.
+
+:func:`install` (called once by the CLI) replaces the handlers of SIGINT and SIGTERM. Both
+record the signal and raise in the main thread (:class:`KeyboardInterrupt` for SIGINT,
+:class:`Terminated` for SIGTERM), so ``finally`` blocks and context managers remove temporary
+files and folders on the way out. Native code (XLA, a C extension) can swallow such an
+exception; the recorded signal is then honoured at the next :func:`check` (every progress
+line calls it) and when the command returns.
+"""
+
+from __future__ import annotations
+
+import gc
+import signal
+from types import FrameType
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when SIGTERM arrives (a :class:`BaseException`, like
+    :class:`KeyboardInterrupt`, so ``except Exception`` does not swallow it)."""
+
+
+_received: list[int] = []
+
+
+def _in_gc_callback(frame: FrameType | None) -> bool:
+    """True when *frame* runs inside a garbage-collector callback (JAX registers one): an
+    exception raised there is printed as 'Exception ignored' and lost."""
+    codes = {getattr(cb, "__code__", None) for cb in gc.callbacks} - {None}
+    while frame is not None and codes:
+        if frame.f_code in codes:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    _received.append(signum)
+    if _in_gc_callback(frame):
+        return  # raised by the next check(): every progress line, and the CLI when the command returns
+    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+
+
+def install() -> None:
+    """Route SIGINT and SIGTERM through :func:`_handler` (main thread only)."""
+    signal.signal(signal.SIGINT, _handler)
+    signal.signal(signal.SIGTERM, _handler)
+
+
+def received() -> int | None:
+    """The first signal received since :func:`install`, or None."""
+    return _received[0] if _received else None
+
+
+def exit_code(signum: int | None = None) -> int:
+    """The shell's exit status for a run ended by *signum* (128 + signal number)."""
+    return 128 + int(signum if signum is not None else (received() or signal.SIGINT))
+
+
+def check() -> None:
+    """Raise again if a signal arrived whose exception native code swallowed."""
+    if _received:
+        raise KeyboardInterrupt if _received[0] == signal.SIGINT else Terminated()
