@@ -14,7 +14,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import IO, Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator, Mapping
 
 
 @contextlib.contextmanager
@@ -194,3 +194,60 @@ def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = Fa
             err = _write_error(target, exc)
             raise type(err)(f"{err}; {path} was left as it was") from None
         raise
+
+
+@contextlib.contextmanager
+def staged_files(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Write a set of files into folder *path* all together, or none of them.
+
+    The body writes into the yielded temporary folder (a sibling of *path*, same file
+    system); on success each file is renamed into *path* (created if missing), where other
+    files stay untouched; on any exception, Ctrl-C included, the temporary folder is removed
+    and *path* keeps what it had. For report and plot folders, which may be a user's own
+    folder; an emitted design folder is replaced whole instead (:func:`atomic_folder`).
+    """
+    target = Path(path).resolve()
+    check_writable(target, folder=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    except OSError as exc:
+        raise _write_error(target, exc) from None
+    try:
+        yield tmp
+        target.mkdir(exist_ok=True)
+        for item in sorted(tmp.rglob("*")):
+            if item.is_file():
+                dest = target / item.relative_to(tmp)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.chmod(item, 0o666 & ~_umask())
+                os.replace(item, dest)
+    except OSError as exc:
+        raise _write_error(target, exc) from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def check_outputs(inputs: Iterable[str | os.PathLike[str] | None], *,
+                  files: Mapping[str, str | os.PathLike[str] | None] = {},
+                  folders: Mapping[str, str | os.PathLike[str] | None] = {}) -> None:
+    """Before any work: every output (``{option: path}``, None skipped) is writable, none is an
+    input (a folder output holds none), and no two outputs are the same path.
+
+    Raises:
+        DsgenError: naming the option, the path and the reason.
+    """
+    from dsgen.errors import DsgenError
+
+    seen: dict[Path, str] = {}
+    ins = [p for p in inputs if p is not None]
+    for kind, table in (("file", files), ("folder", folders)):
+        for option, path in table.items():
+            if path is None:
+                continue
+            check_not_input(path, ins, folder=kind == "folder", option=option)
+            check_writable(path, folder=kind == "folder", what=option)
+            key = Path(path).resolve()
+            if key in seen:
+                raise DsgenError(f"{option} and {seen[key]} are the same path {path}: give each its own")
+            seen[key] = option

@@ -22,7 +22,7 @@ from dsgen.data.csv_io import InputFormat, read_trips_csv, snap_to_csv_grid, tri
 from dsgen.data.schema import Trips
 from dsgen.data.synth import DEFAULT_SEED, synthesize
 from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
-from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file
+from dsgen.io_util import atomic_write_text, staged_files, sha256_bytes, sha256_file
 from dsgen.model_file import SCHEMA, SCHEMA_VERSION, TrainedModel, model_from_dict
 from dsgen.progress import ProgressFn, silent
 
@@ -190,13 +190,26 @@ def result_summary(result: TrainResult) -> str:
             f"the paper: 95.45 %)\nper cluster: {per}\n{confusion_table(result.confusion)}")
 
 
+#: The text file of a training report folder.
+REPORT_FILE: str = "report.md"
+
+
 def write_report(result: TrainResult, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write the training report: ``report.md`` (Table 2, accuracy, clusters) and the PNG plots."""
+    """Write the training report: ``report.md`` (Table 2, accuracy, clusters) and the PNG plots.
+
+    All files or none (:func:`dsgen.io_util.staged_files`): an interrupted or failed run
+    leaves no partial report beside an earlier one.
+    """
+    final = Path(out_dir).resolve()
+    with staged_files(final) as tmp:
+        written = _write_report_files(result, tmp)
+    return [final / p.name for p in written]
+
+
+def _write_report_files(result: TrainResult, out: Path) -> list[Path]:
     from dsgen.plots import clusters as cplots
     from dsgen.plots import training as tplots
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     x = result.table.norm
     labels = result.clustering.labels
@@ -221,6 +234,6 @@ def write_report(result: TrainResult, out_dir: str | os.PathLike[str]) -> list[P
         lines.append(f"| {i + 1} | {st['count']} | {st['thw_rms_mean']:.3f} | {st['thw_rms_sd']:.3f} |")
     lines += ["", f"k-means stability (adjusted Rand index across seeds): {c['stability_ari']:.3f}", "",
               "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in written]
-    report = out / "report.md"
+    report = out / REPORT_FILE
     atomic_write_text(report, "\n".join(lines) + "\n")
     return [report, *written]

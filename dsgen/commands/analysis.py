@@ -19,7 +19,7 @@ from dsgen.commands.common import input_format_from, input_format_options
 from dsgen.data.csv_io import InputFormat, read_trips_csv
 from dsgen.features import (FeatureTable, Premises, extract_features, format_summary, is_features_csv,
                             read_features_csv, summary, write_features_csv)
-from dsgen.io_util import atomic_write_json
+from dsgen.io_util import atomic_write_json, check_outputs, staged_files
 
 
 def features_from_trips_file(trips_path: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -75,10 +75,10 @@ def cluster_file(path: str | os.PathLike[str], seed: int = 0, n_clusters: int = 
         from dsgen.plots.clusters import plot_cluster_histograms, plot_clusters_3d
 
         d = Path(plots_dir)
-        d.mkdir(parents=True, exist_ok=True)
-        for name, fn in (("clusters_3d.png", plot_clusters_3d), ("cluster_histograms.png", plot_cluster_histograms)):
-            fn(table, clustering, d / name)
-            written.append(d / name)
+        with staged_files(d) as tmp:  # both plots or neither
+            for name, fn in (("clusters_3d.png", plot_clusters_3d), ("cluster_histograms.png", plot_cluster_histograms)):
+                fn(table, clustering, tmp / name)
+                written.append(d / name)
     if json_path is not None:
         atomic_write_json(json_path, {**clustering.to_dict(), "stability_ari": ari,
                                       "labels": clustering.labels.tolist()})
@@ -95,6 +95,7 @@ def cluster_file(path: str | os.PathLike[str], seed: int = 0, n_clusters: int = 
 def features_cmd(trips: Path, out: Path, json_path: Path | None, column_specs, unit_specs, range_rate_sign,
                  delimiter) -> None:
     """Steady car-following segments of a trip CSV and their THW_RMS, TETH, TITH."""
+    check_outputs([trips], files={"--out": out, "--json": json_path})
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
     _, summ = features_from_trips_file(trips, out, json_path, fmt)
     click.echo(format_summary(summ))
@@ -113,6 +114,7 @@ def features_cmd(trips: Path, out: Path, json_path: Path | None, column_specs, u
 def cluster_cmd(features_or_trips: Path, seed: int, n_clusters: int, plots_dir: Path | None, json_path: Path | None,
                 column_specs, unit_specs, range_rate_sign, delimiter) -> None:
     """k-means driving styles (1 aggressive, 2 least aggressive, 3 medium) of a features or trip CSV."""
+    check_outputs([features_or_trips], files={"--json": json_path}, folders={"--plots": plots_dir})
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
     run = cluster_file(features_or_trips, seed, n_clusters, plots_dir, json_path, fmt)
     click.echo(f"{run.table.n_segments} segments")
