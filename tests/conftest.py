@@ -24,6 +24,44 @@ def write_small_model(path: Path) -> Path:
     return path
 
 
+def flip_mem_word(path: Path, address: int) -> int:
+    """Flip the last bit of word *address* of a ``.mem`` ROM file (its '//' banner lines are not
+    words); return the 1-based line number of that word."""
+    lines = path.read_text().splitlines()
+    words = [i for i, ln in enumerate(lines) if not ln.startswith("//")]
+    assert words and words[0] > 0  # the banner is there
+    k = words[address]
+    lines[k] = lines[k][:-1] + ("0" if lines[k][-1] == "1" else "1")
+    path.write_text("\n".join(lines) + "\n")
+    return k + 1
+
+
+def flip_coe_word(path: Path, address: int) -> int:
+    """Flip the lowest bit of word *address* of a ``.coe`` ROM file; return its 1-based line number."""
+    lines = path.read_text().splitlines()
+    k = lines.index("memory_initialization_vector=") + 1 + address
+    tok, end = lines[k][:-1], lines[k][-1]
+    assert end in ",;"
+    lines[k] = tok[:-1] + format(int(tok[-1], 16) ^ 1, "X") + end
+    path.write_text("\n".join(lines) + "\n")
+    return k + 1
+
+
+def reseal_manifest(folder: Path) -> None:
+    """Recompute the digests of ``folder/MANIFEST.sha256`` (banner kept), as an editor might."""
+    import hashlib
+
+    path = folder / "MANIFEST.sha256"
+    out = []
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            out.append(line)
+            continue
+        _, rel = line.split("  ", 1)
+        out.append(f"{hashlib.sha256((folder / rel).read_bytes()).hexdigest()}  {rel}")
+    path.write_text("\n".join(out) + "\n")
+
+
 @pytest.fixture
 def small_model() -> Callable[[Path], Path]:
     """``small_model(path)`` writes :func:`write_small_model` there and returns the path."""

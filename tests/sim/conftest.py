@@ -48,11 +48,3 @@ def random_cores(rng: np.random.Generator, n: int, m: int, k: int, cscale: float
     return cores
 
 
-def flip_mem_word(path: Path, address: int) -> None:
-    """Flip the last bit of word *address* of a ``.mem`` ROM file (its '//' banner lines are not words)."""
-    lines = path.read_text().splitlines()
-    words = [i for i, ln in enumerate(lines) if not ln.startswith("//")]
-    assert words and words[0] > 0  # the banner is there
-    k = words[address]
-    lines[k] = lines[k][:-1] + ("0" if lines[k][-1] == "1" else "1")
-    path.write_text("\n".join(lines) + "\n")

@@ -10,7 +10,7 @@ from click.testing import CliRunner
 
 from dsgen.cli import cli
 
-from .conftest import flip_mem_word
+from conftest import flip_mem_word
 
 pytestmark = pytest.mark.ghdl
 

@@ -18,7 +18,7 @@ from dsgen.verify import compare as cmp
 from dsgen.verify.run import compile_testbenches, run_accelerator_tb, verify_vhdl
 from dsgen.verify.vectors import VectorSet, make_vectors
 
-from .conftest import flip_mem_word
+from conftest import flip_mem_word
 
 pytestmark = pytest.mark.ghdl
 
