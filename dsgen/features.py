@@ -10,7 +10,14 @@ Premises
         |TTCi| = |range_rate_mps / range_m| <= max_abs_ttci       (0.05 1/s)
 
     The TTCi test is the literal division in float64; a range of 0 never qualifies (the
-    quotient is inf or NaN).
+    quotient is inf or NaN), nor does a range so small that the quotient overflows.
+
+Sample period
+    Durations, TETH and TITH count samples of ``sample_period_s``, so the trips must be sampled
+    at that period: :func:`extract_features` refuses a trip whose measured period (the median
+    time step) is off by more than 1 %, or that is sampled irregularly
+    (:func:`dsgen.data.sampling.check_sample_period`; the trip reader resamples other rates on
+    request).
 
 Stretches
     A stretch is a maximal run of consecutive qualifying samples of one trip. A time step
@@ -57,7 +64,8 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from dsgen.data.schema import SAMPLE_PERIOD_S, Trips
+from dsgen.data.sampling import check_sample_period
+from dsgen.data.schema import GAP_PERIODS, PLAUSIBLE_MAX, SAMPLE_PERIOD_S, Trips, printable
 from dsgen.errors import DataError, DsgenError, NoSegmentsError
 from dsgen.io_util import atomic_write_text
 
@@ -142,7 +150,7 @@ class Premises:
     @property
     def max_gap_s(self) -> float:
         """A larger time step between neighbouring samples breaks a stretch (1.5 sample periods)."""
-        return 1.5 * self.sample_period_s
+        return GAP_PERIODS * self.sample_period_s
 
     def to_dict(self) -> dict[str, float]:
         """The premises as a JSON-ready dict (field name -> value)."""
@@ -185,7 +193,8 @@ class Segment:
 def qualifying_mask(trips: Trips, premises: Premises = Premises()) -> np.ndarray:
     """Bool per sample: all four premises hold (see the module docstring)."""
     rng = trips.range_m
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # inf (range 0 or tiny) and NaN (no target) quotients fail the test below, as documented.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         ttci = np.abs(trips.range_rate_mps / rng)
     q = np.asarray(trips.target_valid, dtype=bool).copy()
     q &= rng <= premises.max_range_m
@@ -267,12 +276,16 @@ def segment_features(trips: Trips, segments: np.ndarray, premises: Premises = Pr
     seg = np.asarray(segments, dtype=np.int64)
     if len(seg) == 0:
         return np.zeros((0, 3), dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # THW of every sample, and its square; only samples of segments are summed, and there the
+    # premises bound it (range <= max_range_m, speed >= min_speed_mps), so inf or NaN elsewhere
+    # (no target, standstill, a tiny speed) never reaches a feature.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         thw = trips.range_m / trips.speed_mps
+        thw2 = thw * thw
     star = premises.thw_star_s
     below = (thw >= 0.0) & (thw <= star)
     cols = np.stack([
-        thw * thw,
+        thw2,
         below.astype(np.float64),
         np.where(below, star - thw, 0.0),
     ], axis=1)
@@ -350,8 +363,10 @@ def extract_features(trips: Trips, premises: Premises = Premises()) -> FeatureTa
     """Stretches, split, drop, features and normalization of all trips (vectorized).
 
     Raises:
+        DataError: a trip is not sampled every ``premises.sample_period_s`` (see the module docstring).
         NoSegmentsError: no segment qualifies (no stretch, or all pieces dropped).
     """
+    check_sample_period(trips, premises.sample_period_s)
     stretches = find_stretches(trips, premises)
     pieces = split_stretches(stretches, premises)
     raw_all = segment_features(trips, pieces, premises)
@@ -464,21 +479,71 @@ def is_features_csv(path: str | os.PathLike[str]) -> bool:
     return [c.strip() for c in next(csv.reader([first]), [])] == list(FEATURE_CSV_COLUMNS)
 
 
-def read_features_csv(path: str | os.PathLike[str]) -> FeatureTable:
+#: Unit of each number of the features CSV, for messages.
+_FEATURE_CSV_UNITS: dict[str, str] = {"start_s": " s", "duration_s": " s", "thw_rms_s": " s", "teth_s": " s",
+                                      "tith_s2": " s^2"}
+
+
+def feature_csv_bounds(premises: Premises = Premises()) -> dict[str, tuple[float, float]]:
+    """``column -> (lo, hi)``: the values a features CSV of *premises* can hold.
+
+    A segment lasts at most ``max_piece_s``, so TETH is at most that and TITH at most ``THW*``
+    times it; kept segments have ``THW_RMS <= max_thw_rms_s``; normalized features of the file's
+    own segments lie in [0, 1]; start times are bounded as trip times
+    (:data:`~dsgen.data.schema.PLAUSIBLE_MAX`).
+    """
+    t_max = PLAUSIBLE_MAX["time_s"]
+    longest = premises.max_piece_s
+    return {
+        "start_s": (-t_max, t_max),
+        "duration_s": (0.0, longest),
+        "thw_rms_s": (0.0, premises.max_thw_rms_s),
+        "teth_s": (0.0, longest),
+        "tith_s2": (0.0, premises.thw_star_s * longest),
+        **{c: (0.0, 1.0) for c in _NORM_COLUMNS},
+    }
+
+
+def _feature_value(text: str, name: str, bound: tuple[float, float], src: str, line: int) -> float:
+    """One number of a features CSV, checked against its *bound* (widened by the file's rounding)."""
+    shown = printable(text.strip())
+    try:
+        v = float(text)
+    except ValueError:
+        raise DataError(f"'{printable(text)}' is not a number", source=src, line=line, column=name) from None
+    if not math.isfinite(v):
+        raise DataError(f"is '{shown}', expected a finite number", source=src, line=line, column=name)
+    if name == "duration_s" and v <= 0:
+        raise DataError(f"is {shown}, expected a duration > 0", source=src, line=line, column=name)
+    if name in _RAW_COLUMNS and v < 0:
+        raise DataError(f"is {shown}, expected a feature >= 0", source=src, line=line, column=name)
+    lo, hi = bound
+    rounding = 0.5 * 10.0 ** -(_TIME_DECIMALS if name in ("start_s", "duration_s") else _FEATURE_DECIMALS)
+    if not lo - rounding <= v <= hi + rounding:
+        unit = _FEATURE_CSV_UNITS.get(name, "")
+        what = ("a normalized feature between 0 and 1" if name in _NORM_COLUMNS else
+                f"between {lo:g} and {hi:g}{unit}" if lo < 0 else f"<= {hi:g}{unit}")
+        raise DataError(f"is {shown}, not plausible: expected {what}", source=src, line=line, column=name)
+    return v
+
+
+def read_features_csv(path: str | os.PathLike[str], premises: Premises = Premises()) -> FeatureTable:
     """Read a features CSV written by :func:`write_features_csv`.
 
     Raw and normalized features are taken as written; ``norm_lo``/``norm_hi`` are the column
     min/max of the raw features (as :func:`norm_range`); ``segments`` and the extraction
-    counts are ``None``.
+    counts are ``None``. Every value must be within :func:`feature_csv_bounds` of *premises*.
 
     Raises:
         DataError: naming file, line and column: missing file, wrong header, wrong number of
-            fields, an empty id, a value that is not a finite number, a negative feature or a
-            duration that is not positive; or no data rows.
+            fields, an empty id, a value that is not a finite number, a negative feature, a
+            duration that is not positive, or a value out of its bounds; or no data rows.
+            Field values are shown escaped (:func:`~dsgen.data.schema.printable`).
     """
     from dsgen.data.csv_io import read_text_file
 
     src = str(path)
+    bounds = feature_csv_bounds(premises)
     reader = csv.reader(io.StringIO(read_text_file(path)))
     try:
         header = [h.strip() for h in next(reader)]
@@ -487,7 +552,7 @@ def read_features_csv(path: str | os.PathLike[str]) -> FeatureTable:
     except csv.Error as exc:
         raise DataError(f"malformed CSV: {exc}", source=src, line=1) from None
     if header != list(FEATURE_CSV_COLUMNS):
-        raise DataError(f"not a features file: the header is '{','.join(header)}', expected "
+        raise DataError(f"not a features file: the header is '{printable(','.join(header))}', expected "
                         f"'{','.join(FEATURE_CSV_COLUMNS)}'", source=src, line=1)
     trips: list[str] = []
     drivers: list[str] = []
@@ -500,20 +565,8 @@ def read_features_csv(path: str | os.PathLike[str]) -> FeatureTable:
             for k in (0, 1):
                 if row[k].strip() == "":
                     raise DataError("empty identifier", source=src, line=line, column=FEATURE_CSV_COLUMNS[k])
-            vals: list[float] = []
-            for k in range(2, len(FEATURE_CSV_COLUMNS)):
-                name = FEATURE_CSV_COLUMNS[k]
-                try:
-                    v = float(row[k])
-                except ValueError:
-                    raise DataError(f"'{row[k]}' is not a number", source=src, line=line, column=name) from None
-                if not math.isfinite(v):
-                    raise DataError(f"is '{row[k]}', expected a finite number", source=src, line=line, column=name)
-                if name == "duration_s" and v <= 0:
-                    raise DataError(f"is {row[k]}, expected a duration > 0", source=src, line=line, column=name)
-                if name in _RAW_COLUMNS and v < 0:
-                    raise DataError(f"is {row[k]}, expected a feature >= 0", source=src, line=line, column=name)
-                vals.append(v)
+            vals = [_feature_value(row[k], name, bounds[name], src, line)
+                    for k, name in enumerate(FEATURE_CSV_COLUMNS) if k >= 2]
             trips.append(row[0].strip())
             drivers.append(row[1].strip())
             nums.append(vals)

@@ -205,11 +205,13 @@ def stream_segments(trips: Trips, premises: Premises) -> tuple[np.ndarray, np.nd
     """
     pieces = split_stretches(find_stretches(trips, premises), premises)
     big_p = premises.piece_samples
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # inf or NaN (no target, standstill, a tiny speed) only outside pieces, zeroed below
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         thw = trips.range_m / trips.speed_mps
+        thw2 = thw * thw
     star = premises.thw_star_s
     below = (thw >= 0.0) & (thw <= star)
-    terms = np.stack([thw * thw, below.astype(np.float64), np.where(below, star - thw, 0.0)], axis=1)
+    terms = np.stack([thw2, below.astype(np.float64), np.where(below, star - thw, 0.0)], axis=1)
     terms = np.where(np.isfinite(terms), terms, 0.0)  # samples outside pieces only
     start, stop = pieces[:, 1], pieces[:, 2]
     head = _sequential_sums(terms, start, np.minimum(stop - start, big_p), big_p)

@@ -7,10 +7,45 @@ from typing import Any, Callable
 import click
 
 from dsgen.data.csv_io import InputFormat
+from dsgen.data.sampling import MAX_UPSAMPLING, PERIOD_TOLERANCE
+from dsgen.data.schema import PLAUSIBLE_MAX, SAMPLE_PERIOD_S
+
+#: Where the trip-data options without a parameter of their own are kept for the command:
+#: ``ctx.meta[_DATA_OPTIONS]`` maps ``sample_period_s``, ``resample`` and ``limit_specs`` to
+#: their values, which :func:`input_format_from` reads. Every command that reads trips thus
+#: gets these options through :func:`input_format_options` without a parameter for each.
+_DATA_OPTIONS = "dsgen.input_format"
+
+
+def _keep(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    ctx.meta.setdefault(_DATA_OPTIONS, {})[param.name] = value
+    return value
 
 
 def input_format_options(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Add ``--column``, ``--units``, ``--range-rate-sign`` and ``--delimiter`` to a command."""
+    """Add ``--column``, ``--units``, ``--range-rate-sign``, ``--delimiter``, ``--sample-period``,
+    ``--resample`` and ``--limit`` to a command; read them with :func:`input_format_from`."""
+    limits = ", ".join(f"{q}={PLAUSIBLE_MAX[c]:g}" for q, c in (("time", "time_s"), ("speed", "speed_mps"),
+                                                                ("range", "range_m"),
+                                                                ("range_rate", "range_rate_mps")))
+    func = click.option(
+        "--limit", "limit_specs", multiple=True, metavar="QTY=MAX[,...]", expose_value=False, callback=_keep,
+        help=f"Largest plausible value in SI units (s, m/s, m; magnitude for time and range_rate); larger "
+             f"values are refused. Defaults: {limits}.",
+    )(func)
+    func = click.option(
+        "--resample", is_flag=True, expose_value=False, callback=_keep,
+        help=f"Resample every trip from its own measured period onto the {SAMPLE_PERIOD_S:g} s grid "
+             f"(linear interpolation, no interpolation across radar dropouts or time gaps).",
+    )(func)
+    func = click.option(
+        "--sample-period", "sample_period_s", type=float, default=None, metavar="SECONDS", expose_value=False,
+        callback=_keep,
+        help=f"Sample period of the file (default {SAMPLE_PERIOD_S:g} s = {1 / SAMPLE_PERIOD_S:g} Hz); every "
+             f"trip's measured period (median time step) must match it within {100 * PERIOD_TOLERANCE:g} %, and "
+             f"another period is resampled onto the {SAMPLE_PERIOD_S:g} s grid (at most "
+             f"{MAX_UPSAMPLING * SAMPLE_PERIOD_S:g} s). Example: --sample-period 0.01 for 100 Hz.",
+    )(func)
     func = click.option("--delimiter", default=",", show_default=True, help="Field separator of the trip CSV.")(func)
     func = click.option(
         "--range-rate-sign", type=click.Choice(["+1", "-1"]), default="+1", show_default=True,
@@ -31,8 +66,17 @@ def input_format_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def input_format_from(column_specs: tuple[str, ...], unit_specs: tuple[str, ...], range_rate_sign: str,
                       delimiter: str) -> InputFormat:
-    """The :class:`InputFormat` the options of :func:`input_format_options` describe."""
-    return InputFormat.from_options(column_specs, unit_specs, int(range_rate_sign), delimiter)
+    """The :class:`InputFormat` the options of :func:`input_format_options` describe.
+
+    ``--sample-period``, ``--resample`` and ``--limit`` come from the current click context
+    (outside a command: their defaults).
+    """
+    ctx = click.get_current_context(silent=True)
+    extra = dict(ctx.meta.get(_DATA_OPTIONS, {})) if ctx is not None else {}
+    return InputFormat.from_options(column_specs, unit_specs, int(range_rate_sign), delimiter,
+                                    sample_period_s=extra.get("sample_period_s"),
+                                    resample=bool(extra.get("resample", False)),
+                                    limit_specs=extra.get("limit_specs", ()))
 
 
 def echo_progress(message: str) -> None:

@@ -1,8 +1,14 @@
 """Trip CSV ingest (with validation, other column names and units) and the canonical writer.
 
 Reading names the file, line and column of every problem it finds, and raises
-:class:`dsgen.errors.DataError`. Radar gaps (``target_valid`` 0) with empty or NaN range and
-range rate are normal data, not errors.
+:class:`dsgen.errors.DataError`; field values are shown through :func:`printable`, so a NUL
+or an escape sequence in a file is printed escaped. Radar gaps (``target_valid`` 0) with empty
+or NaN range and range rate are normal data, not errors.
+
+Besides the schema the reader checks that the data is what it claims: values within plausible
+bounds (:data:`~dsgen.data.schema.PLAUSIBLE_MAX`, overridable), no duplicate column, and
+every trip sampled at the configured period (:mod:`dsgen.data.sampling`), or resampled onto its
+grid when :attr:`InputFormat.sample_period_s` or :attr:`InputFormat.resample` asks for it.
 
 Real data rarely arrives in the canonical form, so :class:`InputFormat` maps other column
 names and units onto it, for example feet and ft/s::
@@ -16,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -23,7 +30,8 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from dsgen.data.schema import CANONICAL_COLUMNS, Trips
+from dsgen.data import sampling
+from dsgen.data.schema import CANONICAL_COLUMNS, PLAUSIBLE_MAX, SAMPLE_PERIOD_S, Trips, printable
 from dsgen.errors import DataError
 from dsgen.io_util import atomic_write_bytes
 
@@ -49,6 +57,43 @@ QUANTITIES: dict[str, tuple[str, dict[str, float]]] = {
 
 _NUMERIC = ("time_s", "speed_mps", "range_m", "range_rate_mps", "target_valid")
 _RADAR = ("range_m", "range_rate_mps")
+#: Columns whose plausible bound is on the magnitude (they may be negative).
+_SIGNED = ("time_s", "range_rate_mps")
+#: The largest bound ``--limit`` accepts: float64 time stamps beyond it no longer resolve a
+#: sample period (their spacing passes 0.1 ms), and differences and grid indices stay finite.
+MAX_LIMIT: float = 1e12
+
+__all__ = ["InputFormat", "QUANTITIES", "parse_trips_csv", "printable", "read_text_file", "read_trips_csv",
+           "snap_to_csv_grid", "trips_to_csv_bytes", "write_trips_csv"]
+
+
+def _quantity_of(canonical: str) -> str | None:
+    return next((q for q, (col, _) in QUANTITIES.items() if col == canonical), None)
+
+
+def _and(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _shown(value: str) -> str:
+    return printable(value) if value else "''"
+
+
+def _pairs(specs: Iterable[str], option: str, form: str, example: str, split: bool) -> dict[str, str]:
+    """``key=value`` CLI strings (comma-separated lists when *split*) as a dict; a key given twice
+    (in one option or in two) is an error naming it and both values."""
+    out: dict[str, str] = {}
+    for spec in specs:
+        for part in (spec.split(",") if split else [spec]):
+            key, sep, value = part.partition("=")
+            if not sep:
+                raise DataError(f"{option} '{printable(part)}' is not of the form {form}, e.g. {option} {example}")
+            key, value = key.strip(), value.strip()
+            if key in out:
+                raise DataError(f"'{printable(key)}' is given twice in {option} ({_shown(out[key])} and "
+                                f"{_shown(value)}); give it once")
+            out[key] = value
+    return out
 
 
 @dataclass(frozen=True)
@@ -64,26 +109,53 @@ class InputFormat:
         range_rate_sign: ``+1`` when the file's range rate is lead minus host speed (the
             canonical convention, positive while the gap opens), ``-1`` when it is host minus lead.
         delimiter: the field separator.
+        sample_period_s: the file's sample period in seconds; ``None`` means the canonical
+            :data:`~dsgen.data.schema.SAMPLE_PERIOD_S`. Every trip's measured period must match
+            it (within 1 %); trips of another period are resampled onto the canonical grid.
+        resample: resample every trip onto the canonical grid from its own measured period
+            (no period check; irregular time stamps are interpolated).
+        limits: quantity -> largest plausible magnitude in SI units, overriding
+            :data:`~dsgen.data.schema.PLAUSIBLE_MAX` (``speed`` and ``range`` are also ``>= 0``).
     """
 
     columns: Mapping[str, str] = field(default_factory=dict)
     units: Mapping[str, str] = field(default_factory=dict)
     range_rate_sign: int = 1
     delimiter: str = ","
+    sample_period_s: float | None = None
+    resample: bool = False
+    limits: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for canon in self.columns:
             if canon not in CANONICAL_COLUMNS:
                 raise DataError(
-                    f"unknown canonical column '{canon}' in the column mapping "
+                    f"unknown canonical column '{printable(canon)}' in the column mapping "
                     f"(expected one of {', '.join(CANONICAL_COLUMNS)})"
                 )
+        sources: dict[str, str] = {}
+        for canon in _NUMERIC:
+            name = self.source_name(canon)
+            if name and name in sources:
+                raise DataError(f"'{sources[name]}' and '{canon}' both map to the column '{printable(name)}'; "
+                                f"each numeric column needs its own")
+            sources[name] = canon
         for qty, unit in self.units.items():
             if qty not in QUANTITIES:
-                raise DataError(f"unknown quantity '{qty}' in the units (expected one of {', '.join(QUANTITIES)})")
+                raise DataError(f"unknown quantity '{printable(qty)}' in the units "
+                                f"(expected one of {', '.join(QUANTITIES)})")
             table = QUANTITIES[qty][1]
             if unit not in table:
-                raise DataError(f"unknown unit '{unit}' for {qty} (expected one of {', '.join(table)})")
+                raise DataError(f"unknown unit '{printable(unit)}' for {qty} (expected one of {', '.join(table)})")
+        for qty, value in self.limits.items():
+            if qty not in QUANTITIES:
+                raise DataError(f"unknown quantity '{printable(qty)}' in the limits "
+                                f"(expected one of {', '.join(QUANTITIES)})")
+            if not _positive_finite(value) or value > MAX_LIMIT:
+                raise DataError(f"the limit of {qty} is {value!r}, expected a finite number > 0 and at most "
+                                f"{MAX_LIMIT:g}")
+        if self.sample_period_s is not None and not _positive_finite(self.sample_period_s):
+            raise DataError(f"the sample period is {self.sample_period_s!r}, expected a finite number > 0 (seconds)")
         if self.range_rate_sign not in (1, -1):
             raise DataError("range_rate_sign must be +1 or -1")
         if len(self.delimiter) != 1:
@@ -92,30 +164,52 @@ class InputFormat:
     def source_name(self, canonical: str) -> str:
         return self.columns.get(canonical, canonical)
 
+    def unit(self, canonical: str) -> tuple[str, str]:
+        """``(unit of the file, SI unit)`` of a numeric column (``("", "")`` for target_valid)."""
+        qty = _quantity_of(canonical)
+        if qty is None:
+            return "", ""
+        si = next(iter(QUANTITIES[qty][1]))
+        return self.units.get(qty, si), si
+
     def scale(self, canonical: str) -> float:
-        for qty, (col, table) in QUANTITIES.items():
-            if col == canonical:
-                return table[self.units.get(qty, next(iter(table)))]
-        return 1.0
+        """Factor from the file's unit of *canonical* to SI."""
+        qty = _quantity_of(canonical)
+        return 1.0 if qty is None else QUANTITIES[qty][1][self.unit(canonical)[0]]
+
+    def limit(self, canonical: str) -> float:
+        """Largest plausible magnitude of *canonical* (SI units)."""
+        qty = _quantity_of(canonical)
+        return float(self.limits.get(qty, PLAUSIBLE_MAX[canonical])) if qty else math.inf
+
+    @property
+    def resamples(self) -> bool:
+        """True when the trips are resampled onto the canonical grid."""
+        return self.resample or (self.sample_period_s is not None and self.sample_period_s != SAMPLE_PERIOD_S)
 
     @classmethod
     def from_options(cls, column_specs: Iterable[str] = (), unit_specs: Iterable[str] = (),
-                     range_rate_sign: int = 1, delimiter: str = ",") -> "InputFormat":
-        """Build from CLI-style ``canonical=source`` and ``quantity=unit`` strings."""
-        columns: dict[str, str] = {}
-        for spec in column_specs:
-            canon, sep, src = spec.partition("=")
-            if not sep:
-                raise DataError(f"column mapping '{spec}' is not of the form canonical=source, e.g. speed_mps=Speed")
-            columns[canon.strip()] = src.strip()
-        units: dict[str, str] = {}
-        for spec in unit_specs:
-            for part in spec.split(","):
-                qty, sep, unit = part.partition("=")
-                if not sep:
-                    raise DataError(f"unit '{part}' is not of the form quantity=unit, e.g. speed=mph")
-                units[qty.strip()] = unit.strip()
-        return cls(columns=columns, units=units, range_rate_sign=range_rate_sign, delimiter=delimiter)
+                     range_rate_sign: int = 1, delimiter: str = ",", sample_period_s: float | None = None,
+                     resample: bool = False, limit_specs: Iterable[str] = ()) -> "InputFormat":
+        """Build from CLI-style ``canonical=source``, ``quantity=unit`` and ``quantity=MAX`` strings.
+
+        A column, quantity or limit given twice (in one option or in two) is an error.
+        """
+        columns = _pairs(column_specs, "--column", "canonical=source", "speed_mps=Speed", split=False)
+        units = _pairs(unit_specs, "--units", "quantity=unit", "speed=mph", split=True)
+        limits: dict[str, float] = {}
+        for qty, text in _pairs(limit_specs, "--limit", "quantity=MAX", "speed=120", split=True).items():
+            try:
+                limits[qty] = float(text)
+            except ValueError:
+                raise DataError(f"--limit {printable(qty)}: '{printable(text)}' is not a number") from None
+        return cls(columns=columns, units=units, range_rate_sign=range_rate_sign, delimiter=delimiter,
+                   sample_period_s=sample_period_s, resample=resample, limits=limits)
+
+
+def _positive_finite(value: object) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            and value > 0)
 
 
 def _parse_floats(values: list[str], column: str, source: str, first_line: int,
@@ -129,7 +223,7 @@ def _parse_floats(values: list[str], column: str, source: str, first_line: int,
             try:
                 float(v)
             except ValueError:
-                raise DataError(f"'{values[i]}' is not a number", source=source, line=first_line + i,
+                raise DataError(f"'{printable(values[i])}' is not a number", source=source, line=first_line + i,
                                 column=column) from None
         raise  # pragma: no cover - numpy and float() disagree
     bad = ~np.isfinite(arr)
@@ -137,7 +231,7 @@ def _parse_floats(values: list[str], column: str, source: str, first_line: int,
         bad &= ~(allow_nan & np.isnan(arr))
     if bad.any():
         i = int(np.argmax(bad))
-        what = "is empty" if values[i].strip() == "" else f"is '{values[i]}'"
+        what = "is empty" if values[i].strip() == "" else f"is '{printable(values[i])}'"
         extra = " (missing range and range rate are only allowed where target_valid is 0)" if allow_nan is not None else ""
         raise DataError(f"value {what}, expected a finite number{extra}", source=source,
                         line=first_line + i, column=column)
@@ -162,10 +256,17 @@ def read_trips_csv(path: str | os.PathLike[str], fmt: InputFormat | None = None)
     Rows of one trip need not be contiguous in the file; they are grouped per trip in order of
     first appearance, and within a trip the time must strictly increase in file order.
 
+    Every trip's sample period (the median of its time steps) must be the canonical 0.1 s, or
+    ``fmt.sample_period_s``, within 1 %, with no step shorter than half a period; steps longer
+    than 1.5 periods are gaps and allowed (:mod:`dsgen.data.sampling`). Trips of another period,
+    or all trips with ``fmt.resample``, are resampled onto the canonical grid.
+
     Raises:
-        DataError: naming file, line and column for a missing file or column, an empty file,
-            a non-numeric, NaN or negative value, a non-increasing or duplicate time stamp, a
-            trip with mixed drivers, or a ``target_valid`` other than 0/1.
+        DataError: naming file, line and column for a missing file or column, a column that
+            appears twice in the header, an empty file, a non-numeric, NaN, negative or
+            implausible value (:meth:`InputFormat.limit`), a non-increasing or duplicate time
+            stamp, a trip with mixed drivers, a ``target_valid`` other than 0/1, or a trip
+            sampled at another period than the expected one.
     """
     fmt = fmt or InputFormat()
     return parse_trips_csv(read_text_file(path), fmt, source=str(path))
@@ -191,8 +292,14 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         if name not in header:
             hint = f" (mapped from '{canon}')" if name != canon else ""
             raise DataError(
-                f"missing column '{name}'{hint}; the header has: {', '.join(header) or '(nothing)'}",
+                f"missing column '{printable(name)}'{hint}; the header has: "
+                f"{', '.join(printable(h) for h in header) or '(nothing)'}",
                 source=source, line=1)
+        fields_of = [str(k + 1) for k, h in enumerate(header) if h == name]
+        if len(fields_of) > 1:
+            raise DataError(f"appears {len(fields_of)} times in the header (fields {_and(fields_of)}); "
+                            f"which one holds the data is ambiguous", source=source, line=1,
+                            column=printable(name))
         index[canon] = header.index(name)
     width = len(header)
     rows: list[list[str]] = []
@@ -215,7 +322,7 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     for name, vals in (("trip_id", trip_raw), ("driver_id", driver_raw)):
         if "" in vals:
             raise DataError("empty identifier", source=source, line=first + vals.index(""),
-                            column=fmt.source_name(name))
+                            column=printable(fmt.source_name(name)))
 
     def col(canon: str) -> list[str]:
         return list(cols[index[canon]])
@@ -226,8 +333,8 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         bad = (tv != 0) & (tv != 1)
         if bad.any():
             i = int(np.argmax(bad))
-            raise DataError(f"is '{tv_vals[i]}', expected 0 or 1", source=source, line=first + i,
-                            column=fmt.source_name("target_valid"))
+            raise DataError(f"is '{printable(tv_vals[i])}', expected 0 or 1", source=source, line=first + i,
+                            column=printable(fmt.source_name("target_valid")))
         valid = tv == 1
     else:
         valid = np.array([v.strip() not in ("", "nan", "NaN") for v in col("range_m")])
@@ -235,14 +342,18 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     for canon in ("time_s", "speed_mps", "range_m", "range_rate_mps"):
         allow = ~valid if canon in _RADAR else None
         arr = _parse_floats(col(canon), fmt.source_name(canon), source, first, allow)
-        arrays[canon] = arr * fmt.scale(canon)
+        # A unit conversion can overflow to inf only for absurd values, which _check_plausible reports.
+        with np.errstate(over="ignore"):
+            arrays[canon] = arr * fmt.scale(canon)
     arrays["range_rate_mps"] = arrays["range_rate_mps"] * fmt.range_rate_sign
     for canon in ("speed_mps", "range_m"):
         neg = arrays[canon] < 0
         if neg.any():
             i = int(np.argmax(neg))
-            raise DataError(f"negative value {col(canon)[i].strip()}, expected >= 0", source=source,
-                            line=first + i, column=fmt.source_name(canon))
+            raise DataError(f"negative value {printable(col(canon)[i].strip())}, expected >= 0", source=source,
+                            line=first + i, column=printable(fmt.source_name(canon)))
+    for canon, arr in arrays.items():
+        _check_plausible(arr, col(canon), canon, fmt, valid if canon in _RADAR else None, source, first)
     # Invalid radar samples carry no range information, whatever the file says.
     for canon in _RADAR:
         arrays[canon] = np.where(valid, arrays[canon], np.nan)
@@ -265,8 +376,9 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         j = int(np.argmax(mixed)) + 1
         trip = trip_names[trip_code[perm][j]]
         raise DataError(
-            f"trip '{trip}' has mixed drivers ('{drivers[j - 1]}' and '{drivers[j]}'); a trip belongs to one driver",
-            source=source, line=first + int(perm[j]), column=fmt.source_name("driver_id"))
+            f"trip '{printable(trip)}' has mixed drivers ('{printable(drivers[j - 1])}' and "
+            f"'{printable(drivers[j])}'); a trip belongs to one driver",
+            source=source, line=first + int(perm[j]), column=printable(fmt.source_name("driver_id")))
     t = arrays["time_s"][perm]
     dt = np.diff(t)
     not_inc = same_trip & (dt <= 0)
@@ -275,10 +387,10 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         trip = trip_names[trip_code[perm][j]]
         what = "duplicate time stamp" if dt[j - 1] == 0 else "time goes backwards"
         raise DataError(
-            f"{what} in trip '{trip}': {t[j]:g} s after {t[j - 1]:g} s (time must strictly increase within a trip)",
-            source=source, line=first + int(perm[j]), column=fmt.source_name("time_s"))
+            f"{what} in trip '{printable(trip)}': {t[j]:g} s after {t[j - 1]:g} s (time must strictly increase "
+            f"within a trip)", source=source, line=first + int(perm[j]), column=printable(fmt.source_name("time_s")))
     driver_of_trip = tuple(str(drivers[starts[k]]) for k in range(len(trip_names)))
-    return Trips(
+    trips = Trips(
         trip_names=trip_names,
         driver_of_trip=driver_of_trip,
         trip_starts=starts,
@@ -289,6 +401,37 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         target_valid=valid[perm],
         source=source,
     )
+    return _onto_the_grid(trips, fmt, first + perm, printable(fmt.source_name("time_s")))
+
+
+def _check_plausible(arr: np.ndarray, text: list[str], canon: str, fmt: InputFormat, where: np.ndarray | None,
+                     source: str, first_line: int) -> None:
+    """Values of *canon* (SI) beyond :meth:`InputFormat.limit` (only *where* given) are a DataError."""
+    bound = fmt.limit(canon)
+    bad = np.abs(arr) > bound
+    if where is not None:
+        bad &= where
+    if not bad.any():
+        return
+    i = int(np.argmax(bad))
+    unit, si = fmt.unit(canon)
+    value = f"'{printable(text[i].strip())}' {unit}" + (f" = {arr[i]:g} {si}" if unit != si else "")
+    allowed = f"between {-bound:g} and {bound:g} {si}" if canon in _SIGNED else f"<= {bound:g} {si}"
+    raise DataError(f"{value} is not plausible, expected {allowed} (another bound: --limit "
+                    f"{_quantity_of(canon)}=MAX, in {si})", source=source, line=first_line + i,
+                    column=printable(fmt.source_name(canon)))
+
+
+def _onto_the_grid(trips: Trips, fmt: InputFormat, lines: np.ndarray, column: str) -> Trips:
+    """Check every trip's sample period, and resample onto the canonical grid if *fmt* asks for it."""
+    if fmt.sample_period_s is not None or not fmt.resample:
+        sampling.check_sample_period(
+            trips, SAMPLE_PERIOD_S if fmt.sample_period_s is None else fmt.sample_period_s,
+            strict=not fmt.resamples, lines=lines, column=column,
+            rate_hint=sampling.CLI_RATE_HINT, irregular_hint=sampling.CLI_IRREGULAR_HINT)
+    if not fmt.resamples:
+        return trips
+    return sampling.resample(trips, SAMPLE_PERIOD_S, fmt.sample_period_s, lines=lines, column=column)
 
 
 #: Decimals of each float column in the canonical CSV.

@@ -1,6 +1,6 @@
 """The canonical trip table.
 
-One row per sample at 10 Hz::
+One row per sample at 10 Hz (:data:`SAMPLE_PERIOD_S`)::
 
     trip_id,driver_id,time_s,speed_mps,range_m,range_rate_mps,target_valid
 
@@ -32,6 +32,21 @@ CANONICAL_COLUMNS: tuple[str, ...] = (
 
 #: Nominal sampling period of the trip data (SHRP2 and the synthetic generator: 10 Hz).
 SAMPLE_PERIOD_S: float = 0.1
+
+#: A time step longer than this many sample periods is a gap (samples missing), not one step.
+GAP_PERIODS: float = 1.5
+
+#: Largest plausible magnitude of each numeric column, in SI units: ``|time_s|``, ``speed_mps``,
+#: ``range_m`` and ``|range_rate_mps|``. Speed and range are also ``>= 0``. The defaults leave
+#: room for any road vehicle (100 m/s = 360 km/h), any automotive radar (1 km) and Unix time
+#: stamps in seconds (1e10 s is year 2286), and catch unit mistakes such as km/h read as m/s.
+#: Override them with :attr:`dsgen.data.csv_io.InputFormat.limits` (``--limit``).
+PLAUSIBLE_MAX: dict[str, float] = {
+    "time_s": 1e10,
+    "speed_mps": 100.0,
+    "range_m": 1000.0,
+    "range_rate_mps": 100.0,
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,3 +104,14 @@ class Trips:
     def drivers(self) -> tuple[str, ...]:
         """Distinct drivers in order of first appearance."""
         return tuple(dict.fromkeys(self.driver_of_trip))
+
+
+def printable(value: str) -> str:
+    """*value* as it is shown in a message: control, format and other non-printable characters
+    (NUL, ESC, tab, line breaks, bidirectional overrides) and the backslash are escaped as in a
+    Python literal (``\\x00``, ``\\x1b``, ``\\t``, ``\\u202e``, ``\\\\``); everything else, accented
+    letters included, is kept. A field of a file can then never garble a terminal or a log."""
+    if value.isprintable() and "\\" not in value:
+        return value
+    return "".join(ch if ch.isprintable() and ch != "\\" else ch.encode("unicode_escape").decode("ascii")
+                   for ch in value)

@@ -424,10 +424,14 @@ def synthesize(seed: int = DEFAULT_SEED, n_trips: int = 48, n_drivers: int = 40,
     The same arguments always give an identical :class:`Trips` (hence identical CSV bytes).
 
     Raises:
-        DsgenError: *n_trips* or *n_drivers* is not positive, or *seed* is negative.
+        DsgenError: *n_trips* or *n_drivers* is not positive, there are more drivers than trips
+            (a driver without a trip is not in the data), or *seed* is negative.
     """
     if n_trips < 1 or n_drivers < 1:
         raise DsgenError(f"need at least one trip and one driver (got trips={n_trips}, drivers={n_drivers})")
+    if n_drivers > n_trips:
+        raise DsgenError(f"{n_drivers} drivers need at least {n_drivers} trips (every driver drives at least one), "
+                         f"got {n_trips} trips; give fewer drivers or more trips")
     if seed < 0:
         raise DsgenError(f"the seed must be >= 0 (got {seed})")
     progress = progress or silent

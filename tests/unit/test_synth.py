@@ -144,6 +144,9 @@ def test_bad_arguments():
         synthesize(seed=-1)
 
 
-def test_fewer_trips_than_drivers():
-    t = synthesize(seed=1, n_trips=3, n_drivers=10)
+def test_fewer_trips_than_drivers_is_refused():
+    # 3 trips cannot have 10 drivers: the generator used to return 3 drivers without a word.
+    with pytest.raises(DsgenError, match="10 drivers need at least 10 trips"):
+        synthesize(seed=1, n_trips=3, n_drivers=10)
+    t = synthesize(seed=1, n_trips=3, n_drivers=3)
     assert t.n_trips == 3 and len(t.drivers) == 3
