@@ -10,8 +10,11 @@ line calls it) and when the command returns.
 
 from __future__ import annotations
 
+import _thread
 import gc
 import signal
+import threading
+import time
 from types import FrameType
 
 
@@ -21,6 +24,8 @@ class Terminated(BaseException):
 
 
 _received: list[int] = []
+#: Seconds before a signal that arrived inside a garbage-collector callback is delivered again.
+REDELIVER_S: float = 0.05
 
 
 def _in_gc_callback(frame: FrameType | None) -> bool:
@@ -34,11 +39,20 @@ def _in_gc_callback(frame: FrameType | None) -> bool:
     return False
 
 
+def _redeliver(signum: int) -> None:
+    time.sleep(REDELIVER_S)
+    _thread.interrupt_main(signum)
+
+
 def _handler(signum: int, frame: FrameType | None) -> None:
-    _received.append(signum)
+    if not _received:
+        _received.append(signum)
     if _in_gc_callback(frame):
-        return  # raised by the next check(): every progress line, and the CLI when the command returns
-    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+        # an exception here would be lost: deliver the signal again shortly, outside the callback
+        # (and check() raises it at the next progress line or when the command returns)
+        threading.Thread(target=_redeliver, args=(signum,), daemon=True).start()
+        return
+    raise KeyboardInterrupt if _received[0] == signal.SIGINT else Terminated()
 
 
 def install() -> None:

@@ -29,12 +29,13 @@ def inputs(tmp_path_factory) -> dict[str, Path]:
     """A small model, a spec of it, and a short trip CSV of the synthetic generator."""
     d = tmp_path_factory.mktemp("inputs")
     model = write_small_model(d / "model.json")
+    app = write_small_model(d / "app_model.json", n_inputs=3)
     runner = CliRunner()
     r = runner.invoke(cli, ["spec", str(model), "--out", str(d / "spec.json")])
     assert r.exit_code == 0, r.output
     r = runner.invoke(cli, ["data", "synth", "--out", str(d / "trips.csv"), "--trips", "4", "--drivers", "4"])
     assert r.exit_code == 0, r.output
-    return {"model": model, "spec": d / "spec.json", "trips": d / "trips.csv", "dir": d}
+    return {"model": model, "app": app, "spec": d / "spec.json", "trips": d / "trips.csv", "dir": d}
 
 
 @pytest.fixture
@@ -59,7 +60,8 @@ def _writers(inp: dict[str, Path], out: Path) -> dict[str, list[str]]:
         "data synth": ["data", "synth", "--out", o, "--trips", "2", "--drivers", "2"],
         "spec": ["spec", m, "--out", o],
         "emit-vhdl": ["emit-vhdl", m, "--out", o],
-        "emit-c": ["emit-c", m, "--out", o, "--spec", str(inp["spec"])],
+        "emit-c": ["emit-c", str(inp["app"]), "--out", o],
+        "personalize --log": ["personalize", t, "--model", str(inp["app"]), "--log", o],
         "verify --json": ["verify", m, "--vhdl", str(inp["dir"]), "--json", o],
         "fidelity --json": ["fidelity", m, "--json", o],
         "cluster --plots": ["cluster", t, "--plots", o],
@@ -77,18 +79,16 @@ def _one_line_error(r, *needles: str) -> None:
         assert n in errors[0], r.output
 
 
-@pytest.mark.parametrize("name", list(_writers({"model": Path("m"), "trips": Path("t"), "spec": Path("s"),
-                                                 "dir": Path("d")}, Path("o"))))
+_NAMES = list(_writers(dict.fromkeys(("model", "app", "trips", "spec", "dir"), Path("x")), Path("o")))
+
+
+@pytest.mark.parametrize("name", _NAMES)
 def test_unwritable_output_is_one_line(inputs, unwritable: Path, name: str) -> None:
     r = CliRunner().invoke(cli, _writers(inputs, unwritable)[name])
-    if name == "emit-c":  # the small model has no application: the C of its accelerator only is refused first
-        assert r.exit_code != 0 and "Traceback" not in r.output
-        return
     _one_line_error(r, str(unwritable.parent))
 
 
-@pytest.mark.parametrize("name", ["features", "data validate", "spec", "emit-vhdl", "verify --json",
-                                  "fidelity --json", "cluster --plots"])
+@pytest.mark.parametrize("name", _NAMES)
 def test_output_below_a_file_is_one_line(inputs, tmp_path: Path, name: str) -> None:
     blocker = tmp_path / "afile"
     blocker.write_text("x")
@@ -255,4 +255,5 @@ def test_ctrl_c_stops_train_with_130_and_one_line(tmp_path: Path, delay: float) 
     assert time.monotonic() - t0 < 15
     assert "Traceback" not in err and "Exception ignored" not in err, err
     assert err.strip().splitlines()[-1].startswith("error: interrupted")
-    assert not out.exists() and _leftovers(tmp_path) == []
+    assert not out.exists(), err
+    assert _leftovers(tmp_path) == []
