@@ -27,7 +27,9 @@ def data_group() -> None:
 def synth_cmd(out: Path, seed: int | None, n_trips: int, n_drivers: int) -> None:
     """Simulate naturalistic trips at 10 Hz (the embedded default data set)."""
     from dsgen.data.synth import DEFAULT_SEED, synthesize
+    from dsgen.io_util import check_outputs
 
+    check_outputs([], files={"--out": out})
     trips = synthesize(seed=DEFAULT_SEED if seed is None else seed, n_trips=n_trips, n_drivers=n_drivers)
     write_trips_csv(trips, out)
     click.echo(f"wrote {out}: {trips.n_samples} samples, {trips.n_trips} trips, {len(trips.drivers)} drivers "
@@ -41,6 +43,9 @@ def synth_cmd(out: Path, seed: int | None, n_trips: int, n_drivers: int) -> None
               help="Also write the data as a canonical trip CSV (SI units, canonical names).")
 def validate_cmd(trips_csv: Path, column_specs, unit_specs, range_rate_sign, delimiter, out: Path | None) -> None:
     """Check a trip CSV against the schema; optionally convert it to the canonical form."""
+    from dsgen.io_util import check_outputs
+
+    check_outputs([trips_csv], files={"--out": out})
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
     trips = read_trips_csv(trips_csv, fmt)
     valid = int(trips.target_valid.sum())
