@@ -161,3 +161,33 @@ def test_verify_c_reports_an_edited_folder(tmp_path: Path, edit: str) -> None:
         assert "id FAILED" in r.output and "driver_checks FAIL" in r.output
     else:
         assert "driver_checks pass" in r.output
+
+
+# ------------------------------------------------------------------------------------------ signals
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_a_signal_during_verify_removes_its_temporaries(emitted, tmp_path: Path, sig: str, code: int) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    model, vhdl = emitted
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    p = subprocess.Popen([sys.executable, "-m", "dsgen.cli", "verify", str(model), "--vhdl", str(vhdl),
+                          "--vectors", "20000", "--no-fidelity"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env={**os.environ, "TMPDIR": str(tmp)})
+    deadline = time.monotonic() + 60
+    while not any(tmp.glob("dsgen-verify-*/results_*")) and time.monotonic() < deadline:  # simulating
+        time.sleep(0.1)
+    time.sleep(0.5)
+    assert p.poll() is None, p.communicate()
+    p.send_signal(getattr(signal, sig))
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("error: ")
+    assert list(tmp.iterdir()) == []
+    ps = subprocess.run(["ps", "-eo", "pid,ppid,args"], capture_output=True, text=True).stdout.splitlines()
+    assert [ln for ln in ps if "tb_accelerator" in ln and str(vhdl) in ln] == []
