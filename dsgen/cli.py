@@ -13,7 +13,7 @@ import sys
 import click
 
 from dsgen import __version__, interrupt
-from dsgen.errors import DsgenError
+from dsgen.errors import DsgenError, printable
 
 #: command name -> "module:attribute" of its click command, in help order.
 COMMANDS: dict[str, str] = {
@@ -70,7 +70,7 @@ OS_ERROR_EXIT: int = 2
 def os_error_text(exc: OSError) -> str:
     """One line for an :class:`OSError`: the path(s) and the system's reason."""
     reason = exc.strerror or str(exc) or type(exc).__name__
-    paths = [str(p) for p in (exc.filename, exc.filename2) if p is not None]
+    paths = [printable(str(p)) for p in (exc.filename, exc.filename2) if p is not None]
     return f"{' -> '.join(paths)}: {reason}" if paths else reason
 
 

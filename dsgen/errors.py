@@ -8,6 +8,17 @@ shows a traceback for it. Programming errors stay ordinary exceptions.
 from __future__ import annotations
 
 
+def printable(value: str) -> str:
+    """*value* as it is shown in a message: control, format and other non-printable characters
+    (NUL, ESC, tab, line breaks, bidirectional overrides) and the backslash are escaped as in a
+    Python literal (``\\x00``, ``\\x1b``, ``\\t``, ``\\u202e``, ``\\\\``); everything else, accented
+    letters included, is kept. A field of a file can then never garble a terminal or a log."""
+    if value.isprintable() and "\\" not in value:
+        return value
+    return "".join(ch if ch.isprintable() and ch != "\\" else ch.encode("unicode_escape").decode("ascii")
+                   for ch in value)
+
+
 class DsgenError(Exception):
     """An error caused by user input, reported as one clear line."""
 
@@ -18,11 +29,11 @@ class DsgenError(Exception):
         self.source = source
         self.line = line
         self.column = column
-        where = [str(source)] if source is not None else []
+        where = [printable(str(source))] if source is not None else []
         if line is not None:
             where.append(f"line {line}")
         if column is not None:
-            where.append(f"column '{column}'")
+            where.append(f"column '{printable(str(column))}'")
         self.bare_message = message
         super().__init__(f"{', '.join(where)}: {message}" if where else message)
 

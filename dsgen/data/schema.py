@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dsgen.errors import printable  # noqa: F401 - re-exported for the data modules
+
 CANONICAL_COLUMNS: tuple[str, ...] = (
     "trip_id",
     "driver_id",
@@ -104,14 +106,3 @@ class Trips:
     def drivers(self) -> tuple[str, ...]:
         """Distinct drivers in order of first appearance."""
         return tuple(dict.fromkeys(self.driver_of_trip))
-
-
-def printable(value: str) -> str:
-    """*value* as it is shown in a message: control, format and other non-printable characters
-    (NUL, ESC, tab, line breaks, bidirectional overrides) and the backslash are escaped as in a
-    Python literal (``\\x00``, ``\\x1b``, ``\\t``, ``\\u202e``, ``\\\\``); everything else, accented
-    letters included, is kept. A field of a file can then never garble a terminal or a log."""
-    if value.isprintable() and "\\" not in value:
-        return value
-    return "".join(ch if ch.isprintable() and ch != "\\" else ch.encode("unicode_escape").decode("ascii")
-                   for ch in value)

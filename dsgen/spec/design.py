@@ -320,6 +320,19 @@ def save_spec(spec: DesignSpec, path: str | os.PathLike[str]) -> None:
     atomic_write_text(path, spec.to_json())
 
 
+class _DuplicateKey(Exception):
+    pass
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
     """Read a spec written by :func:`save_spec`; a malformed or edited file raises SpecError."""
     try:
@@ -327,9 +340,12 @@ def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
     except OSError as exc:
         raise SpecError(f"cannot read design spec: {exc.strerror}", source=str(path)) from None
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise SpecError(f"not valid JSON: {exc.msg}", source=str(path), line=exc.lineno) from None
+    except _DuplicateKey as exc:
+        raise SpecError(f"key '{exc.args[0]}' appears twice in one object (which one was meant?)",
+                        source=str(path)) from None
     if not isinstance(data, dict):
         raise SpecError("expected a JSON object", source=str(path))
     return DesignSpec.from_dict(data, source=str(path))

@@ -257,3 +257,19 @@ def test_ctrl_c_stops_train_with_130_and_one_line(tmp_path: Path, delay: float) 
     assert err.strip().splitlines()[-1].startswith("error: interrupted")
     assert not out.exists(), err
     assert _leftovers(tmp_path) == []
+
+
+def test_control_characters_in_a_path_are_escaped(tmp_path: Path) -> None:
+    bad = tmp_path / "trips\x1b[31m\x00x.csv".replace("\x00", "")
+    r = CliRunner().invoke(cli, ["features", str(bad), "--out", str(tmp_path / "f.csv")])
+    _one_line_error(r, "trips\\x1b[31m")
+    assert "\x1b" not in r.output
+
+
+def test_a_spec_with_a_duplicate_key_is_refused(inputs, tmp_path: Path) -> None:
+    text = inputs["spec"].read_text()
+    dup = tmp_path / "dup.json"
+    dup.write_text(text.replace('{\n  "arch"', '{\n  "arch": "stream",\n  "arch"', 1))
+    assert dup.read_text() != text
+    r = CliRunner().invoke(cli, ["emit-vhdl", str(inputs["model"]), "--spec", str(dup), "--out", str(tmp_path / "v")])
+    _one_line_error(r, "dup.json", "'arch' appears twice")
