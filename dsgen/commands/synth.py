@@ -78,7 +78,7 @@ def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple
 
     from dsgen.hwsynth import synthesize_resources
     from dsgen.hwsynth.report import comparison_text
-    from dsgen.io_util import atomic_write_json
+    from dsgen.io_util import atomic_write_json, check_outputs
 
     if model_json is not None and vhdl_dirs:
         raise DsgenError("give VHDL_DIRS or --model, not both")
@@ -86,6 +86,10 @@ def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple
         raise DsgenError("nothing to synthesize: give VHDL_DIRS (from 'dsgen emit-vhdl') or --model model.json")
     if archs and model_json is None:
         raise DsgenError("--arch needs --model (an emitted folder already has its architecture)")
+    twice = sorted({a for a in archs if archs.count(a) > 1})
+    if twice:
+        raise DsgenError(f"--arch {twice[0]} given twice: name each architecture once")
+    check_outputs([model_json, *vhdl_dirs], files={"--json": json_path}, folders={"--work-dir": work_dir})
     with tempfile.TemporaryDirectory(prefix="dsgen-synth-cli-") as tmp:
         root = work_dir if work_dir is not None else Path(tmp)
         dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or ("paper", "stream"),

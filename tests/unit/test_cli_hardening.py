@@ -273,3 +273,14 @@ def test_a_spec_with_a_duplicate_key_is_refused(inputs, tmp_path: Path) -> None:
     assert dup.read_text() != text
     r = CliRunner().invoke(cli, ["emit-vhdl", str(inputs["model"]), "--spec", str(dup), "--out", str(tmp_path / "v")])
     _one_line_error(r, "dup.json", "'arch' appears twice")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--arch", "paper", "--arch", "paper"], "--arch paper given twice"),
+    (["--json", "/sys/dsgen-unwritable/r.json"], "--json"),
+])
+def test_synth_refuses_bad_outputs_and_repeats_before_any_run(inputs, args: list[str], needle: str) -> None:
+    if os.geteuid() != 0 and "/sys/" in args[-1]:
+        pytest.skip("the unwritable path is for root")
+    r = CliRunner().invoke(cli, ["synth", "--model", str(inputs["model"]), *args])
+    _one_line_error(r, needle)
