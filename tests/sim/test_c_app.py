@@ -141,7 +141,10 @@ def test_verify_c_report_section(setup: Setup) -> None:
         assert key in rep
     assert rep["vectors"] == 300 and rep["mismatches"] == 0 and rep["exhaustive"] is None
     assert rep["trip_segments"] == 5 and rep["trip_mismatches"] == 0
-    assert rep["faults"] == {"spec_hash": True, "stuck_busy": True, "d_zero": True}
+    assert rep["faults"] == {"id": True, "config": True, "spec_hash": True, "code_range": True,
+                             "stuck_busy": True, "d_zero": True}
+    assert rep["integrity"] == [] and rep["modified_files"] == [] and rep["table_entries_checked"] > 0
+    assert rep["checks"]["exhaustive"] == "not run (disabled)" and rep["checks"]["board_build"] == "not run (disabled)"
     assert rep["ok"] is True
     assert "0 mismatches" in c_run.summary(rep)
 
