@@ -23,6 +23,8 @@ from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_NAMES, FeatureTable
 
 _THW = FEATURE_NAMES.index("thw_rms")
+#: Accepted seeds: the ``random_state`` range of scikit-learn's k-means (the CLI's --seed too).
+SEED_RANGE: tuple[int, int] = (0, 2**32 - 1)
 
 
 def paper_order(thw_centres: np.ndarray) -> np.ndarray:
@@ -105,10 +107,14 @@ def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_
     """k-means on ``table.norm`` and the paper's renumbering (see the module docstring).
 
     Raises:
-        DsgenError: fewer segments than clusters, or ``n_clusters`` / ``n_init`` < 1.
+        DsgenError: fewer segments than clusters, ``n_clusters`` / ``n_init`` < 1, or a seed
+            outside :data:`SEED_RANGE`.
     """
     if n_clusters < 1 or n_init < 1:
         raise DsgenError(f"need n_clusters >= 1 and n_init >= 1 (got {n_clusters}, {n_init})")
+    lo, hi = SEED_RANGE
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not lo <= seed <= hi:
+        raise DsgenError(f"seed must be an integer in {lo}..{hi}, got {seed!r}")
     x = np.asarray(table.norm, dtype=np.float64)
     if len(x) < n_clusters:
         raise DsgenError(f"{len(x)} segments cannot form {n_clusters} clusters", source=table.source)

@@ -4,6 +4,14 @@ The file is canonical JSON (sorted keys, fixed indent), so the same data and see
 identical file. :func:`load_model` validates every field it relies on and rejects a malformed
 or incompatible file with a :class:`~dsgen.errors.ModelFileError` naming the field.
 
+Every number is checked against the range the pipeline can represent (:data:`BOUNDS`), so a
+model that loads goes through the spec, the emitters and the float evaluation without an
+overflow. What a command needs beyond a valid fuzzy inference system is one rule, in one
+place: a model is of kind :data:`DRIVING_STYLE` when its inputs are the application's three
+features in their order (:func:`driving_style_problem`); the commands that compute those
+features (``classify``, ``personalize``, ``emit-c``) call :func:`require_driving_style` before
+any work, the others (``spec``, ``fidelity``, ``emit-vhdl``, ``verify --vhdl``) take any model.
+
 Layout (schema version 1)::
 
     schema, schema_version, dsgen_version
@@ -30,11 +38,82 @@ import numpy as np
 
 from dsgen import __version__
 from dsgen.anfis.params import AnfisParams
-from dsgen.errors import ModelFileError
+from dsgen.errors import DsgenError, ModelFileError
+from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.io_util import atomic_write_text, dumps_json, sha256_bytes
 
 SCHEMA = "dsgen-model"
 SCHEMA_VERSION = 1
+
+#: Largest magnitude of a consequent, plane coefficient, MF centre or width, normalization
+#: bound and premise. Consequents are the reason: ``|y| <= max|c|`` (a weighted average), and
+#: with ``|c| <= 1e6 < 2**20`` the 32-bit output word keeps at least 11 fraction bits; trained
+#: consequents stay within a few units (ridge-regularized least squares), plane coefficients
+#: are seconds per second of headway, MF centres and widths live on the normalized [0, 1].
+MAX_ABS_VALUE: float = 1e6
+#: Smallest MF width ``|a|`` (the training guard's default, ``TrainOptions.min_width``).
+MIN_ABS_WIDTH: float = 1e-6
+#: MF slope ``b`` range: the training guard's default minimum (``TrainOptions.min_slope``) up to
+#: a bell so steep that it is a rectangle at any input resolution (``2 b`` stays a modest power).
+MIN_SLOPE: float = 1e-3
+MAX_SLOPE: float = 1e3
+#: Smallest normalization span ``norm_hi - norm_lo``: the features CSV has 6 decimals.
+MIN_NORM_SPAN: float = 1e-6
+#: Largest time headway a model may name (s), for THW* and the planes' floor ``min_thw_s``:
+#: more than twice the largest THW_RMS that still counts as following (4.5 s).
+MAX_THW_S: float = 10.0
+
+#: The kinds of model: every valid model is a fuzzy inference system (``generic``); a
+#: ``driving-style`` one also has the application's inputs (see :func:`driving_style_problem`).
+DRIVING_STYLE = "driving-style"
+GENERIC = "generic"
+#: The commands that accept a model of any kind (named in the refusal of the others).
+ANY_KIND_COMMANDS = "spec, fidelity, emit-vhdl and verify --vhdl"
+
+
+def _num(v: float) -> str:
+    """*v* for a message, short and exact: ``1e6``, ``-2e6``, ``0.001``, ``10.000001``, ``1e308``."""
+    v = float(v)
+    text = f"{v:g}" if float(f"{v:g}") == v else repr(v)
+    mant, sep, exp = text.partition("e")
+    return f"{mant}e{int(exp)}" if sep else text
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The accepted values of a model number: ``lo <= x <= hi`` (``lo < x`` when *lo_open*),
+    where ``x`` is the value, or its magnitude when *magnitude*; ``None``: no limit."""
+
+    lo: float | None = None
+    hi: float | None = None
+    magnitude: bool = False
+    lo_open: bool = False
+
+    def admits(self, value: float) -> bool:
+        x = abs(value) if self.magnitude else value
+        if self.lo is not None and (x <= self.lo if self.lo_open else x < self.lo):
+            return False
+        return self.hi is None or x <= self.hi
+
+    def __str__(self) -> str:
+        text = "|value|" if self.magnitude else "value"
+        if self.lo is not None:
+            text = f"{_num(self.lo)} {'<' if self.lo_open else '<='} {text}"
+        return text if self.hi is None else f"{text} <= {_num(self.hi)}"
+
+
+#: The range of every number of a model, by kind of field (the fields are listed in
+#: :func:`model_from_dict`).
+BOUNDS: dict[str, Bound] = {
+    "consequent": Bound(hi=MAX_ABS_VALUE, magnitude=True),
+    "mf_width": Bound(lo=MIN_ABS_WIDTH, hi=MAX_ABS_VALUE, magnitude=True),
+    "mf_slope": Bound(lo=MIN_SLOPE, hi=MAX_SLOPE),
+    "mf_centre": Bound(hi=MAX_ABS_VALUE, magnitude=True),
+    "norm_bound": Bound(hi=MAX_ABS_VALUE, magnitude=True),
+    "plane_coefficient": Bound(hi=MAX_ABS_VALUE, magnitude=True),
+    "headway_s": Bound(lo=0.0, hi=MAX_THW_S, lo_open=True),
+    "premise": Bound(lo=0.0, hi=MAX_ABS_VALUE, lo_open=True),
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +128,8 @@ class TrainedModel:
             ``THW_hat = max(min_thw_s, p0 + p1 * THW_RMS_mean + p2 * TITH_norm)``.
         data: the whole JSON document, for fields the typed attributes do not cover.
         file_sha256: SHA-256 of the file's bytes (empty for a model not read from a file).
+        source: where the model came from (the file name in messages).
+        kind: :data:`DRIVING_STYLE` or :data:`GENERIC` (a property, :func:`driving_style_problem`).
     """
 
     anfis: tuple[AnfisParams, ...]
@@ -57,6 +138,12 @@ class TrainedModel:
     planes: tuple[dict[str, Any], ...]
     data: dict[str, Any] = field(repr=False)
     file_sha256: str = ""
+    source: str = "<model>"
+
+    @property
+    def kind(self) -> str:
+        """:data:`DRIVING_STYLE` or :data:`GENERIC` (see :func:`driving_style_problem`)."""
+        return GENERIC if driving_style_problem(self) else DRIVING_STYLE
 
     @property
     def n_clusters(self) -> int:
@@ -106,26 +193,25 @@ class _Checker:
             raise self.fail(f"{path}.{key}" if path else key, "missing")
         return obj[key]
 
-    def number(self, value: Any, path: str, *, positive: bool = False, nonzero: bool = False) -> float:
+    def number(self, value: Any, path: str, bound: str) -> float:
+        """*value* as a float, refused unless it is a finite number within ``BOUNDS[bound]``."""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise self.fail(path, f"expected a finite number, got {json.dumps(value)[:40]}")
-        if positive and value <= 0:
-            raise self.fail(path, f"expected a number > 0, got {value}")
-        if nonzero and value == 0:
-            raise self.fail(path, "expected a non-zero number")
+        if not BOUNDS[bound].admits(value):
+            raise self.fail(path, f"expected {BOUNDS[bound]}, got {_num(value)}")
         return float(value)
 
-    def array(self, value: Any, path: str, shape: tuple[int, ...], **kw: bool) -> np.ndarray:
-        arr = self._nested(value, path, shape, **kw)
+    def array(self, value: Any, path: str, shape: tuple[int, ...], bound: str) -> np.ndarray:
+        arr = self._nested(value, path, shape, bound)
         return np.asarray(arr, dtype=np.float64).reshape(shape)
 
-    def _nested(self, value: Any, path: str, shape: tuple[int, ...], **kw: bool) -> list:
+    def _nested(self, value: Any, path: str, shape: tuple[int, ...], bound: str) -> list:
         if not shape:
-            return self.number(value, path, **kw)  # type: ignore[return-value]
+            return self.number(value, path, bound)  # type: ignore[return-value]
         if not isinstance(value, list) or len(value) != shape[0]:
             got = f"{len(value)} entries" if isinstance(value, list) else type(value).__name__
             raise self.fail(path, f"expected a list of {shape[0]} entries, got {got}")
-        return [self._nested(v, f"{path}[{i}]", shape[1:], **kw) for i, v in enumerate(value)]
+        return [self._nested(v, f"{path}[{i}]", shape[1:], bound) for i, v in enumerate(value)]
 
     def integer(self, value: Any, path: str, lo: int, hi: int) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
@@ -155,34 +241,96 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
     params = []
     for k, cl in enumerate(clusters):
         p = f"anfis.clusters[{k}]"
-        a = ck.array(ck.get(cl, "a", p), f"{p}.a", (n, m), nonzero=True)
-        b = ck.array(ck.get(cl, "b", p), f"{p}.b", (n, m), positive=True)
-        e = ck.array(ck.get(cl, "e", p), f"{p}.e", (n, m))
-        c = ck.array(ck.get(cl, "c", p), f"{p}.c", (m**n,))
+        a = ck.array(ck.get(cl, "a", p), f"{p}.a", (n, m), "mf_width")
+        b = ck.array(ck.get(cl, "b", p), f"{p}.b", (n, m), "mf_slope")
+        e = ck.array(ck.get(cl, "e", p), f"{p}.e", (n, m), "mf_centre")
+        c = ck.array(ck.get(cl, "c", p), f"{p}.c", (m**n,), "consequent")
         params.append(AnfisParams(a=a, b=b, e=e, c=c))
     feats = ck.get(data, "features", "")
     names = ck.get(feats, "names", "features")
     if not isinstance(names, list) or len(names) != n or not all(isinstance(s, str) for s in names):
         raise ck.fail("features.names", f"expected {n} feature names")
-    lo = ck.array(ck.get(feats, "norm_lo", "features"), "features.norm_lo", (n,))
-    hi = ck.array(ck.get(feats, "norm_hi", "features"), "features.norm_hi", (n,))
-    if np.any(hi <= lo):
-        raise ck.fail("features.norm_hi", "expected every norm_hi > norm_lo")
-    ck.number(ck.get(feats, "thw_star_s", "features"), "features.thw_star_s", positive=True)
-    premises = ck.get(feats, "premises", "features")
-    if not isinstance(premises, dict):
-        raise ck.fail("features.premises", "expected an object")
-    for key, val in premises.items():
-        ck.number(val, f"features.premises.{key}")
+    lo = ck.array(ck.get(feats, "norm_lo", "features"), "features.norm_lo", (n,), "norm_bound")
+    hi = ck.array(ck.get(feats, "norm_hi", "features"), "features.norm_hi", (n,), "norm_bound")
+    for i in range(n):
+        if not hi[i] - lo[i] >= MIN_NORM_SPAN:
+            raise ck.fail(f"features.norm_hi[{i}]", f"expected norm_hi - norm_lo >= {_num(MIN_NORM_SPAN)}, got norm_hi "
+                                                    f"{_num(hi[i])} with norm_lo {_num(lo[i])}")
+    _check_premises(ck, feats)
     planes = ck.get(data, "planes", "")
     if not isinstance(planes, list) or len(planes) != len(params):
         raise ck.fail("planes", f"expected one plane per cluster ({len(params)})")
     for k, pl in enumerate(planes):
         p = f"planes[{k}]"
-        ck.array(ck.get(pl, "coefficients", p), f"{p}.coefficients", (3,))
-        ck.number(ck.get(pl, "min_thw_s", p), f"{p}.min_thw_s", positive=True)
+        ck.array(ck.get(pl, "coefficients", p), f"{p}.coefficients", (3,), "plane_coefficient")
+        ck.number(ck.get(pl, "min_thw_s", p), f"{p}.min_thw_s", "headway_s")
     return TrainedModel(anfis=tuple(params), norm_lo=lo, norm_hi=hi, planes=tuple(planes), data=data,
-                        file_sha256=file_sha256)
+                        file_sha256=file_sha256, source=source)
+
+
+def _check_premises(ck: _Checker, feats: dict[str, Any]) -> None:
+    """``features.premises``: numbers in range that make valid :class:`Premises`, whose THW*
+    is ``features.thw_star_s``."""
+    thw_star = ck.number(ck.get(feats, "thw_star_s", "features"), "features.thw_star_s", "headway_s")
+    premises = ck.get(feats, "premises", "features")
+    if not isinstance(premises, dict):
+        raise ck.fail("features.premises", "expected an object")
+    for key, val in premises.items():
+        ck.number(val, f"features.premises.{key}", "premise")
+    try:
+        parsed = Premises.from_dict(premises)
+    except DsgenError as exc:
+        raise ck.fail("features.premises", exc.bare_message) from None
+    if thw_star != parsed.thw_star_s:
+        raise ck.fail("features.thw_star_s", f"expected the premises' thw_star_s {_num(parsed.thw_star_s)}, "
+                                             f"got {_num(thw_star)}")
+
+
+def feature_limits(premises: Premises) -> dict[str, tuple[float, str]]:
+    """The largest value (and unit) each feature of a segment can take under *premises*:
+    THW_RMS is dropped above ``max_thw_rms_s``; TETH counts at most a whole piece of
+    ``max_piece_s``, and TITH adds at most THW* per second of it."""
+    return {"thw_rms": (premises.max_thw_rms_s, "s"), "teth": (premises.max_piece_s, "s"),
+            "tith": (premises.thw_star_s * premises.max_piece_s, "s^2")}
+
+
+def driving_style_problem(model: TrainedModel) -> tuple[str, str] | None:
+    """Why *model* is not a driving-style model, as ``(field, what is expected)``; ``None`` if it is.
+
+    A driving-style model's inputs are the application's features :data:`FEATURE_NAMES`, in
+    this order (the C feature code, the features CSV, the planes and the personalization use
+    them by position), and each normalization range starts within the range the feature can
+    take under the model's premises (:func:`feature_limits`).
+    """
+    names = list(model.feature_names)
+    if names != list(FEATURE_NAMES):
+        return ("features.names", f"whose inputs are the features {list(FEATURE_NAMES)} in this order; got {names} "
+                                  f"({ANY_KIND_COMMANDS} accept any model)")
+    limits = feature_limits(Premises.from_dict(model.premises))
+    for i, name in enumerate(FEATURE_NAMES):
+        top, unit = limits[name]
+        lo = float(model.norm_lo[i])
+        if not 0.0 <= lo <= top:
+            return (f"features.norm_lo[{i}]", f"whose normalization starts within the feature's range: expected "
+                                              f"0 <= value <= {_num(top)} ({name} in {unit} under the model's "
+                                              f"premises), got {_num(lo)}")
+    return None
+
+
+def require_driving_style(model: TrainedModel, command: str) -> None:
+    """Refuse *model* for *command* unless it is a driving-style model (:func:`driving_style_problem`).
+
+    The one check of the commands that compute the application's features (``classify``,
+    ``personalize``, ``emit-c``), called before they do any work.
+
+    Raises:
+        ModelFileError: naming the model file, the field and what *command* needs.
+    """
+    problem = driving_style_problem(model)
+    if problem is not None:
+        field_path, expected = problem
+        raise ModelFileError(f"field '{field_path}': {command} needs a driving-style model, {expected}",
+                             source=model.source)
 
 
 def load_model(path: str | os.PathLike[str]) -> TrainedModel:

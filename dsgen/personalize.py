@@ -40,11 +40,13 @@ from dsgen.data.schema import Trips
 from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_CSV_COLUMNS, FEATURE_NAMES, Premises, find_stretches, split_stretches
 from dsgen.io_util import atomic_write_text
-from dsgen.model_file import TrainedModel
+from dsgen.model_file import TrainedModel, require_driving_style
 from dsgen.spec.design import DesignSpec
 
 #: Default number of valid classifications of a drive before the first THW is sent.
 DEFAULT_LEARNING_SEGMENTS: int = 3
+#: Accepted ``learning_segments`` (here, in the C application's options and on the CLI).
+LEARNING_SEGMENTS_RANGE: tuple[int, int] = (1, 1_000_000)
 #: printf/format spec of every float column of the log (17 significant digits round-trip).
 LOG_FLOAT_FORMAT: str = ".17g"
 #: The status of a successful classification (``XST_SUCCESS``).
@@ -243,17 +245,18 @@ def personalize(trips: Trips, model: TrainedModel, spec: DesignSpec | None = Non
         learning_segments: valid classifications of a drive before the first THW is sent.
 
     Raises:
-        DsgenError: a bad option, or a model the application cannot run (features, clusters).
+        DsgenError: a bad option, or a spec of another shape than the model.
+        ModelFileError: not a driving-style model (:func:`~dsgen.model_file.require_driving_style`).
     """
-    if isinstance(learning_segments, bool) or not isinstance(learning_segments, int) or learning_segments < 1:
-        raise DsgenError(f"learning_segments must be an integer >= 1, got {learning_segments!r}")
+    lo, hi = LEARNING_SEGMENTS_RANGE
+    if isinstance(learning_segments, bool) or not isinstance(learning_segments, int) \
+            or not lo <= learning_segments <= hi:
+        raise DsgenError(f"learning_segments must be an integer in {lo}..{hi}, got {learning_segments!r}")
+    require_driving_style(model, "personalize")
     if spec is None:
         from dsgen.spec.build import spec_from_model
 
         spec = spec_from_model(model)
-    if tuple(model.feature_names) != FEATURE_NAMES:
-        raise DsgenError(f"the application computes the features {FEATURE_NAMES}, the model has "
-                         f"{tuple(model.feature_names)}")
     if spec.n_cores != model.n_clusters or spec.n_inputs != model.n_inputs:
         raise DsgenError(f"the spec has {spec.n_inputs} inputs x {spec.n_cores} cores, the model "
                          f"{model.n_inputs} x {model.n_clusters}")

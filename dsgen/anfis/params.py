@@ -56,8 +56,9 @@ class AnfisParams:
     def membership(self, x: np.ndarray) -> np.ndarray:
         """``(N, n, m)`` membership degrees for inputs ``x`` of shape ``(N, n)`` (float64)."""
         x = np.asarray(x, dtype=np.float64)
-        z = np.abs((x[:, :, None] - self.e[None]) / self.a[None])
-        return 1.0 / (1.0 + z ** (2.0 * self.b[None]))
+        with np.errstate(over="ignore"):  # |z| or |z|**(2b) overflowing to inf is mu = 0, the exact limit
+            z = np.abs((x[:, :, None] - self.e[None]) / self.a[None])
+            return 1.0 / (1.0 + z ** (2.0 * self.b[None]))
 
     def rule_weights(self, x: np.ndarray) -> np.ndarray:
         """``(N, m**n)`` rule firing strengths (product AND)."""
@@ -69,9 +70,14 @@ class AnfisParams:
         return w
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
-        """Floating-point output ``y = N / D`` for inputs ``x`` of shape ``(N, n)``."""
+        """Floating-point output ``y = N / D`` for inputs ``x`` of shape ``(N, n)``.
+
+        ``D`` is 0 only where every rule weight underflows (an input far from every MF); ``y``
+        is 0 there, as the hardware divider's output for ``D = 0``.
+        """
         w = self.rule_weights(x)
-        return (w @ self.c) / w.sum(axis=1)
+        n_sum, d_sum = w @ self.c, w.sum(axis=1)
+        return np.divide(n_sum, d_sum, out=np.zeros_like(n_sum), where=d_sum > 0)
 
     def to_dict(self) -> dict[str, list]:
         return {k: np.asarray(getattr(self, k)).tolist() for k in ("a", "b", "e", "c")}

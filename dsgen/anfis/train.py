@@ -39,6 +39,7 @@ from dsgen.anfis.init import genfis1
 from dsgen.anfis.params import AnfisParams
 from dsgen.anfis.step_size import StepState, initial_state, update_step_size
 from dsgen.errors import DsgenError, ModelFileError
+from dsgen.model_file import MIN_ABS_WIDTH, MIN_SLOPE
 from dsgen.progress import ProgressFn
 
 #: Number of progress reports (and scan chunks) per training run.
@@ -68,8 +69,8 @@ class TrainOptions:
     decrease_rate: float = 0.9
     increase_rate: float = 1.1
     error_goal: float = 0.0
-    min_width: float = 1e-6
-    min_slope: float = 1e-3
+    min_width: float = MIN_ABS_WIDTH
+    min_slope: float = MIN_SLOPE
     lse_rcond: float = 1e-2
 
     def __post_init__(self) -> None:
@@ -81,8 +82,8 @@ class TrainOptions:
             "decrease_rate": (self.decrease_rate, lambda v: 0 < v < 1, "in (0, 1)"),
             "increase_rate": (self.increase_rate, lambda v: v > 1, "> 1"),
             "error_goal": (self.error_goal, lambda v: v >= 0, ">= 0"),
-            "min_width": (self.min_width, lambda v: v > 0, "> 0"),
-            "min_slope": (self.min_slope, lambda v: v > 0, "> 0"),
+            "min_width": (self.min_width, lambda v: v >= MIN_ABS_WIDTH, f">= {MIN_ABS_WIDTH:g} (the model file's limit)"),
+            "min_slope": (self.min_slope, lambda v: v >= MIN_SLOPE, f">= {MIN_SLOPE:g} (the model file's limit)"),
             "lse_rcond": (self.lse_rcond, lambda v: 0 < v < 1, "in (0, 1)"),
         }
         for name, (value, ok, expected) in checks.items():

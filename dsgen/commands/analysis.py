@@ -14,7 +14,7 @@ from typing import Any
 
 import click
 
-from dsgen.cluster import Clustering, cluster_segments, format_clustering, stability_ari
+from dsgen.cluster import SEED_RANGE, Clustering, cluster_segments, format_clustering, stability_ari
 from dsgen.commands.common import input_format_from, input_format_options
 from dsgen.data.csv_io import InputFormat, read_trips_csv
 from dsgen.features import (FeatureTable, Premises, extract_features, format_summary, is_features_csv,
@@ -104,7 +104,7 @@ def features_cmd(trips: Path, out: Path, json_path: Path | None, column_specs, u
 
 @click.command("cluster")
 @click.argument("features_or_trips", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--seed", type=int, default=0, show_default=True, help="k-means random_state.")
+@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True, help="k-means random_state.")
 @click.option("--clusters", "n_clusters", type=click.IntRange(1, 20), default=3, show_default=True)
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for clusters_3d.png and cluster_histograms.png.")

@@ -6,14 +6,18 @@ from pathlib import Path
 
 import click
 
+from dsgen.anfis.planes import MIN_SAFE_THW_S
+from dsgen.cluster import SEED_RANGE
 from dsgen.commands.common import echo_progress, input_format_from, input_format_options
+from dsgen.model_file import MAX_THW_S
 
 
 @click.command("train")
 @click.argument("trips_csv", required=False, type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("model.json"),
               show_default=True, help="Model file to write.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of k-means and the train/test split.")
+@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True,
+              help="Seed of k-means and the train/test split.")
 @click.option("--epochs", type=click.IntRange(1, 100000), default=None, help="Training epochs (default: TrainOptions).")
 @click.option("--step-size", type=click.FloatRange(min=0, min_open=True), default=None, help="Initial step size.")
 @click.option("--increase-rate", type=click.FloatRange(min=1.0, min_open=True), default=None,
@@ -22,7 +26,7 @@ from dsgen.commands.common import echo_progress, input_format_from, input_format
               default=None, help="Step-size decrease rate (in (0, 1)).")
 @click.option("--error-goal", type=click.FloatRange(min=0), default=None, help="Stop when the training RMSE reaches it.")
 @click.option("--mfs", "n_mfs", type=click.IntRange(2, 5), default=3, show_default=True, help="MFs per input.")
-@click.option("--min-thw", type=click.FloatRange(min=0, min_open=True), default=1.0, show_default=True,
+@click.option("--min-thw", type=click.FloatRange(0, MAX_THW_S, min_open=True), default=MIN_SAFE_THW_S, show_default=True,
               help="Minimum safe THW (s): lower saturation of the personalization planes.")
 @click.option("--degenerate-planes", type=click.Choice(["error", "lstsq"]), default="error", show_default=True,
               help="When a cluster's three plane points are collinear (e.g. all its TITH are 0): fail, or fit a "
@@ -65,15 +69,16 @@ def classify_cmd(model_json: Path, features_csv: Path) -> None:
     """Print the class and the ANFIS outputs (floating point) for every segment of FEATURES_CSV.
 
     FEATURES_CSV is a file written by `dsgen features`; its raw features are normalized with the
-    model's ranges.
+    model's ranges. The model must be a driving-style model (its inputs the three features).
     """
     import numpy as np
 
     from dsgen.anfis.classifier import classify
     from dsgen.features import normalize, read_features_csv
-    from dsgen.model_file import load_model
+    from dsgen.model_file import load_model, require_driving_style
 
     model = load_model(model_json)
+    require_driving_style(model, "classify")
     table = read_features_csv(features_csv)
     x = normalize(table.raw, model.norm_lo, model.norm_hi)
     classes, outputs = classify(model.anfis, x)

@@ -7,20 +7,30 @@ from pathlib import Path
 import click
 
 from dsgen.commands.common import echo_progress
+from dsgen.spec.options import ARCH_IDS, INT_RANGES, MU_NORMALIZE, SpecOptions
+
+_DEFAULTS = SpecOptions()
+
+
+def _int_option(name: str, help_text: str):
+    """The ``dsgen spec`` option of integer :class:`SpecOptions` field *name*: its range is
+    ``INT_RANGES[name]``, the validator's (click shows it in --help and in the refusal)."""
+    return click.option(f"--{name.replace('_', '-')}", type=click.IntRange(*INT_RANGES[name]), default=None,
+                        help=help_text)
 
 
 @click.command("spec")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Spec JSON to write.")
-@click.option("--arch", type=click.Choice(["paper", "stream"]), default="paper", show_default=True,
+@click.option("--arch", type=click.Choice(list(ARCH_IDS)), default=_DEFAULTS.arch, show_default=True,
               help="Hardware architecture: paper (the paper's core) or stream (fully pipelined, one vector per cycle).")
-@click.option("--input-bits", type=click.IntRange(2, 12), default=None, help="Width of the input codes (default 8).")
-@click.option("--mu-bits", type=click.IntRange(2, 24), default=None, help="Width of the MF ROM words (default: derived).")
-@click.option("--mu-normalize", type=click.Choice(["fit", "max", "none"]), default=None,
-              help="Scaling of the MF ROM words (default fit; none = the paper's literal tables).")
-@click.option("--prod-bits", type=click.IntRange(2, 48), default=None, help="Width of the rule-product stages.")
-@click.option("--c-bits", type=click.IntRange(2, 32), default=None, help="Width of the signed consequents (default 18).")
-@click.option("--y-bits", type=click.IntRange(8, 64), default=None, help="Width of the signed output y (default 32).")
+@_int_option("input_bits", f"Width of the input codes (default {_DEFAULTS.input_bits}).")
+@_int_option("mu_bits", "Width of the MF ROM words (default: derived).")
+@click.option("--mu-normalize", type=click.Choice(list(MU_NORMALIZE)), default=None,
+              help=f"Scaling of the MF ROM words (default {_DEFAULTS.mu_normalize}; none = the paper's literal tables).")
+@_int_option("prod_bits", "Width of the rule-product stages (default: derived).")
+@_int_option("c_bits", f"Width of the signed consequents (default {_DEFAULTS.c_bits}).")
+@_int_option("y_bits", f"Width of the signed output y (default {_DEFAULTS.y_bits}).")
 def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_normalize, prod_bits, c_bits,
              y_bits) -> None:
     """Quantize MODEL_JSON into an immutable, hashed design spec (formats, tables, register map).

@@ -10,13 +10,31 @@ from pathlib import Path
 import click
 
 from dsgen.commands.common import echo_progress, input_format_from, input_format_options
+from dsgen.emit.c_decls import POLL_LIMIT_PER_LATENCY_CYCLE, POLL_LIMIT_RANGE
+from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE
+from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, address_rule
 
 
-def _int_auto(value: str) -> int:
-    try:
-        return int(value, 0)
-    except ValueError:
-        raise click.BadParameter(f"{value!r} is not an integer (decimal or 0x hex)") from None
+class _BaseAddress(click.ParamType):
+    """An AXI4-Lite base address, decimal or 0x hex, checked by :class:`~dsgen.emit.c_decls.BoardOptions`."""
+
+    name = "ADDRESS"
+
+    def convert(self, value, param, ctx) -> int:
+        if isinstance(value, int):
+            return value
+        try:
+            address = int(value, 0)
+        except ValueError:
+            self.fail(f"{value!r} is not an integer (decimal or 0x hex)", param, ctx)
+        from dsgen.emit.c_decls import BoardOptions
+        from dsgen.errors import DsgenError
+
+        try:
+            BoardOptions(base_address=address)
+        except DsgenError as exc:
+            self.fail(str(exc), param, ctx)
+        return address
 
 
 def _spec_for(model, spec_json: Path | None):
@@ -34,23 +52,26 @@ _SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Folder to write the C application into (created if missing).")
 @click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
-@click.option("--learning-segments", type=click.IntRange(1, 1_000_000), default=None,
-              help="Valid classifications of a drive before the first THW is sent (default: 3).")
-@click.option("--poll-limit", type=click.IntRange(1, 0xFFFFFFFF), default=None,
-              help="STATUS reads before the driver times out (default: 16 x the latency in cycles).")
-@click.option("--base-address", type=str, default=None,
-              help="AXI4-Lite base address of the accelerator in xparameters.h (default 0x43C00000).")
+@click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
+              help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
+@click.option("--poll-limit", type=click.IntRange(*POLL_LIMIT_RANGE), default=None,
+              help=f"STATUS reads before the driver times out (default: {POLL_LIMIT_PER_LATENCY_CYCLE} x the latency "
+                   f"in cycles).")
+@click.option("--base-address", type=_BaseAddress(), default=None,
+              help=f"AXI4-Lite base address of the accelerator in xparameters.h, decimal or 0x hex: {address_rule()}, "
+                   f"outside the vehicle-bus mailbox's block and the DDR image (default 0x{DEFAULT_BASE_ADDRESS:08X}).")
 def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_segments: int | None,
-               poll_limit: int | None, base_address: str | None) -> None:
+               poll_limit: int | None, base_address: int | None) -> None:
     """Write the bare-metal C application for MODEL_JSON: AXI driver, vehicle-bus HAL, streaming
     features, THW planes, main loop, host mocks and a Makefile (make host / make target)."""
     from dataclasses import replace
 
     from dsgen.emit.c import emit_c
     from dsgen.emit.c_decls import BoardOptions, CAppOptions
-    from dsgen.model_file import load_model
+    from dsgen.model_file import load_model, require_driving_style
 
     model = load_model(model_json)
+    require_driving_style(model, "emit-c")
     spec = _spec_for(model, spec_json)
     opts = CAppOptions()
     if learning_segments is not None:
@@ -58,7 +79,7 @@ def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_seg
     if poll_limit is not None:
         opts = replace(opts, poll_limit=poll_limit)
     if base_address is not None:
-        opts = replace(opts, board=replace(BoardOptions(), base_address=_int_auto(base_address)))
+        opts = replace(opts, board=replace(BoardOptions(), base_address=base_address))
     paths = emit_c(spec, model, out, options=opts, progress=echo_progress)
     click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}); build with: make -C {out} host")
 
@@ -70,8 +91,8 @@ def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_seg
 @click.option("--log", "log_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the classification log (the C host program's format) to this CSV.")
 @click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
-@click.option("--learning-segments", type=click.IntRange(1, 1_000_000), default=None,
-              help="Valid classifications of a drive before the first THW is sent (default: 3).")
+@click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
+              help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
 @input_format_options
 def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | None, spec_json: Path | None,
                     learning_segments: int | None, column_specs, unit_specs, range_rate_sign, delimiter) -> None:
@@ -82,11 +103,12 @@ def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | N
     omitted: the embedded synthetic default. For a line-by-line comparison with the C host
     program, give both the same canonical trip CSV.
     """
-    from dsgen.model_file import load_model
-    from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, personalize, write_log
+    from dsgen.model_file import load_model, require_driving_style
+    from dsgen.personalize import personalize, write_log
     from dsgen.pipeline import load_trips
 
     model = load_model(model_json)
+    require_driving_style(model, "personalize")
     spec = _spec_for(model, spec_json)
     loaded = load_trips(trips_csv, input_format_from(column_specs, unit_specs, range_rate_sign, delimiter))
     result = personalize(loaded.trips, model, spec,

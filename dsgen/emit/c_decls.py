@@ -17,9 +17,11 @@ from typing import Any
 
 from dsgen.errors import DsgenError, SpecError
 from dsgen.features import FEATURE_NAMES, Premises
-from dsgen.model_file import TrainedModel
-from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LogColumn, log_columns, premises_of
+from dsgen.model_file import TrainedModel, require_driving_style
+from dsgen.personalize import (DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE, LogColumn, log_columns,
+                               premises_of)
 from dsgen.spec.design import DesignSpec
+from dsgen.spec.regmap import ADDRESS_BLOCK_BYTES, DEFAULT_BASE_ADDRESS, check_base_address
 from dsgen.data.schema import CANONICAL_COLUMNS
 
 #: Macro prefix of the register map and the C names (``DSGEN_ID_OFFSET``, ``dsgen_app_t``).
@@ -37,6 +39,9 @@ XSTATUS: dict[str, int] = {
 POLL_LIMIT_PER_LATENCY_CYCLE: int = 16
 #: Widest integer the C model computes with (u64 / s64).
 C_WORD_BITS: int = 64
+#: Accepted ``poll_limit`` (a u32 count of STATUS reads) and ``mock_cycles_per_access``.
+POLL_LIMIT_RANGE: tuple[int, int] = (1, 0xFFFFFFFF)
+MOCK_CYCLES_RANGE: tuple[int, int] = (1, 1_000_000)
 
 
 @dataclass(frozen=True)
@@ -72,11 +77,25 @@ class BoardOptions:
         stack_bytes: stack size of the bare-metal image.
     """
 
-    base_address: int = 0x43C00000
+    base_address: int = DEFAULT_BASE_ADDRESS
     vbus_address: int = 0x43C10000
     ddr_origin: int = 0x00100000
     ddr_length: int = 0x3FF00000
     stack_bytes: int = 0x10000
+
+    def __post_init__(self) -> None:
+        """Both AXI slaves start an address block of their own, outside the DDR image (:class:`SpecError`)."""
+        for name in ("base_address", "vbus_address"):
+            check_base_address(getattr(self, name), name)
+        if self.base_address == self.vbus_address:
+            raise SpecError(f"base_address 0x{self.base_address:08X} is the vehicle-bus mailbox's address block "
+                            f"(vbus_address)")
+        ddr_end = self.ddr_origin + self.ddr_length
+        for name in ("base_address", "vbus_address"):
+            start = getattr(self, name)
+            if start < ddr_end and self.ddr_origin < start + ADDRESS_BLOCK_BYTES:
+                raise SpecError(f"{name} 0x{start:08X} lies in the DDR region the image is linked to "
+                                f"(0x{self.ddr_origin:08X}..0x{ddr_end - 1:08X})")
 
 
 @dataclass(frozen=True)
@@ -98,13 +117,13 @@ class CAppOptions:
     board: BoardOptions = field(default_factory=BoardOptions)
 
     def __post_init__(self) -> None:
-        for name in ("learning_segments", "mock_cycles_per_access"):
+        for name, (lo, hi) in (("learning_segments", LEARNING_SEGMENTS_RANGE),
+                               ("mock_cycles_per_access", MOCK_CYCLES_RANGE), ("poll_limit", POLL_LIMIT_RANGE)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 1_000_000:
-                raise DsgenError(f"option {name}={v!r}: expected an integer in 1..1000000")
-        if self.poll_limit is not None and (isinstance(self.poll_limit, bool) or not isinstance(self.poll_limit, int)
-                                            or not 1 <= self.poll_limit <= 0xFFFFFFFF):
-            raise DsgenError(f"option poll_limit={self.poll_limit!r}: expected an integer in 1..2**32-1")
+            if name == "poll_limit" and v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise DsgenError(f"option {name}={v!r}: expected an integer in {lo}..{hi}")
 
 
 def c_double(value: float, what: str = "value") -> str:
@@ -212,9 +231,6 @@ def check_model_matches_spec(spec: DesignSpec, model: TrainedModel) -> None:
     if tuple(spec.norm_lo) != tuple(float(v) for v in model.norm_lo) or \
             tuple(spec.norm_hi) != tuple(float(v) for v in model.norm_hi):
         raise DsgenError("the spec's normalization ranges differ from the model's")
-    if tuple(model.feature_names) != FEATURE_NAMES:
-        raise DsgenError(f"the C application computes the features {FEATURE_NAMES}; the model's inputs are "
-                         f"{tuple(model.feature_names)}")
 
 
 def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()) -> dict[str, Any]:
@@ -227,7 +243,10 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
         SpecError: a spec the 64-bit C model cannot hold.
         DsgenError: a model that does not belong to the spec, or premises the streaming
             detector cannot implement.
+        ModelFileError: not a driving-style model (:func:`~dsgen.model_file.require_driving_style`).
     """
+    if model is not None:
+        require_driving_style(model, "emit-c")
     check_spec_for_c(spec)
     rm = spec.regmap
     n, K = spec.n_inputs, spec.n_cores
@@ -264,10 +283,7 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
     if model is None:
         return decls
     check_model_matches_spec(spec, model)
-    premises = premises_of(model)
-    if premises.thw_star_s != model.thw_star_s:
-        raise DsgenError(f"model features.thw_star_s = {model.thw_star_s} differs from its premises' "
-                         f"thw_star_s = {premises.thw_star_s}")
+    premises = premises_of(model)  # its thw_star_s is the model's (checked at load)
     planes = []
     for k, pl in enumerate(model.planes):
         p0, p1, p2 = (c_double(v, f"planes[{k}].coefficients") for v in pl["coefficients"])

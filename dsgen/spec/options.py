@@ -31,6 +31,25 @@ SATURATION_RULES: dict[str, str] = {
     "none_needed": "range analysis proves the value always fits; no logic",
 }
 
+#: Accepted range ``(lo, hi)`` of every integer option (of each entry of a tuple option): the
+#: one table that :class:`SpecOptions` validates with and the ``dsgen spec`` options are built
+#: from, so their help and their checks agree. Range analysis then refuses, within these, any
+#: value that can overflow or exceed a DSP port. ``y_bits`` <= 32: y is one AXI word.
+INT_RANGES: dict[str, tuple[int, int]] = {
+    "input_bits": (1, 16),
+    "mu_bits": (1, 64),
+    "mu_frac": (0, 64),
+    "mu_fit_candidates": (1, 1 << 20),
+    "prod_bits": (1, 64),
+    "prod_shifts": (0, 64),
+    "c_bits": (2, 64),
+    "c_int_bits": (-64, 64),
+    "y_bits": (2, 32),
+    "y_frac": (-64, 96),
+    "dsp_a_bits": (2, 64),
+    "dsp_b_bits": (2, 64),
+}
+
 
 @dataclass(frozen=True)
 class SpecOptions:
@@ -83,32 +102,19 @@ class SpecOptions:
             raise SpecError(f"option arch={self.arch!r}: expected one of {sorted(ARCH_IDS)}")
         if self.mu_normalize not in MU_NORMALIZE:
             raise SpecError(f"option mu_normalize={self.mu_normalize!r}: expected one of {list(MU_NORMALIZE)}")
-        _int_range("input_bits", self.input_bits, 1, 16)
-        _int_range("mu_fit_candidates", self.mu_fit_candidates, 1, 1 << 20)
-        _int_range("dsp_a_bits", self.dsp_a_bits, 2, 64)
-        _int_range("dsp_b_bits", self.dsp_b_bits, 2, 64)
-        _int_range("c_bits", self.c_bits, 2, 64)
-        _int_range("y_bits", self.y_bits, 2, 32)
-        if self.mu_bits is not None:
-            _int_range("mu_bits", self.mu_bits, 1, 64)
-        if self.mu_frac is not None:
-            _int_range("mu_frac", self.mu_frac, 0, 64)
         if isinstance(self.prod_bits, list):
             object.__setattr__(self, "prod_bits", tuple(self.prod_bits))
         if isinstance(self.prod_shifts, list):
             object.__setattr__(self, "prod_shifts", tuple(self.prod_shifts))
-        if isinstance(self.prod_bits, tuple):
-            for v in self.prod_bits:
-                _int_range("prod_bits", v, 1, 64)
-        elif self.prod_bits is not None:
-            _int_range("prod_bits", self.prod_bits, 1, 64)
-        if self.prod_shifts is not None:
-            for v in self.prod_shifts:
-                _int_range("prod_shifts", v, 0, 64)
-        if self.c_int_bits is not None:
-            _int_range("c_int_bits", self.c_int_bits, -64, 64)
-        if self.y_frac is not None:
-            _int_range("y_frac", self.y_frac, -64, 96)
+        if self.prod_shifts is not None and not isinstance(self.prod_shifts, tuple):
+            raise SpecError(f"option prod_shifts={self.prod_shifts!r}: expected a list of integers, one per stage")
+        optional = {f.name for f in fields(self) if f.default is None}
+        for name in INT_RANGES:
+            value = getattr(self, name)
+            if value is None and name in optional:
+                continue
+            for v in (value if isinstance(value, tuple) else (value,)):
+                _int_range(name, v)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (tuples as lists), for reports and JSON."""
@@ -125,8 +131,10 @@ class SpecOptions:
         return cls(**d)
 
 
-def _int_range(name: str, value: Any, lo: int, hi: int) -> None:
+def _int_range(name: str, value: Any) -> None:
+    """Refuse *value* of option *name* outside ``INT_RANGES[name]`` (:class:`SpecError`)."""
+    lo, hi = INT_RANGES[name]
     if isinstance(value, bool) or not isinstance(value, int):
-        raise SpecError(f"option {name}={value!r}: expected an integer")
+        raise SpecError(f"option {name}={value!r}: expected an integer in {lo}..{hi}")
     if not lo <= value <= hi:
         raise SpecError(f"option {name}={value}: expected {lo}..{hi}")

@@ -37,6 +37,40 @@ MAX_INPUTS: int = (OUTPUT_BASE - FEATURE_BASE) // 4
 MAX_CORES: int = 30
 ACCESS_MODES: tuple[str, ...] = ("RO", "RW", "WO")
 
+#: Size and alignment of the accelerator's AXI4-Lite address block: 4 KiB, the smallest range
+#: Vivado's address editor assigns to an AXI4-Lite slave (and the ARM MMU's page). The decoded
+#: window of any register map (at most ``OUTPUT_BASE + 4 * MAX_CORES`` bytes) lies inside it.
+ADDRESS_BLOCK_BYTES: int = 0x1000
+#: The highest base address: its block must end inside the 32-bit address space.
+MAX_BASE_ADDRESS: int = (1 << 32) - ADDRESS_BLOCK_BYTES
+#: The accelerator's default base address (the first M_AXI_GP0 slave in Vivado).
+DEFAULT_BASE_ADDRESS: int = 0x43C00000
+if OUTPUT_BASE + 4 * MAX_CORES > ADDRESS_BLOCK_BYTES:  # pragma: no cover - a guard on the constants above
+    raise AssertionError("the largest register map does not fit its address block")
+
+
+def address_rule() -> str:
+    """The rule of :func:`check_base_address` in words (for option help)."""
+    return (f"a multiple of {ADDRESS_BLOCK_BYTES // 1024} KiB (0x{ADDRESS_BLOCK_BYTES:X}) in "
+            f"0x0..0x{MAX_BASE_ADDRESS:X}")
+
+
+def check_base_address(address: int, name: str = "base_address") -> int:
+    """*address* if it starts an address block of the 32-bit space (:data:`ADDRESS_BLOCK_BYTES`).
+
+    Raises:
+        SpecError: not an integer, outside ``0 .. MAX_BASE_ADDRESS``, or not aligned.
+    """
+    if isinstance(address, bool) or not isinstance(address, int):
+        raise SpecError(f"{name} {address!r}: expected an integer address")
+    if not 0 <= address <= MAX_BASE_ADDRESS:
+        raise SpecError(f"{name} {address:#x}: expected 0x0..0x{MAX_BASE_ADDRESS:X} (a 32-bit address whose "
+                        f"0x{ADDRESS_BLOCK_BYTES:X}-byte block ends below 2**32)")
+    if address % ADDRESS_BLOCK_BYTES:
+        raise SpecError(f"{name} 0x{address:08X} is not aligned to the {ADDRESS_BLOCK_BYTES // 1024} KiB "
+                        f"(0x{ADDRESS_BLOCK_BYTES:X}) address block of the accelerator; expected {address_rule()}")
+    return address
+
 
 @dataclass(frozen=True)
 class Field:

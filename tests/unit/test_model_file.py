@@ -65,10 +65,10 @@ def _mutate(doc, path, value):
         (("anfis",), KeyError, "field 'anfis': missing"),
         (("anfis", "n_inputs"), 0, "field 'anfis.n_inputs': expected an integer"),
         (("anfis", "clusters", 1, "c"), [0.0] * 26, "field 'anfis.clusters[1].c': expected a list of 27 entries"),
-        (("anfis", "clusters", 0, "b"), [[1, 1, -1], [1, 1, 1], [1, 1, 1]], "anfis.clusters[0].b[0][2]': expected a number > 0"),
-        (("anfis", "clusters", 2, "a"), [[0, 1, 1], [1, 1, 1], [1, 1, 1]], "non-zero"),
+        (("anfis", "clusters", 0, "b"), [[1, 1, -1], [1, 1, 1], [1, 1, 1]], "anfis.clusters[0].b[0][2]': expected 0.001 <= value <= 1000, got -1"),
+        (("anfis", "clusters", 2, "a"), [[0, 1, 1], [1, 1, 1], [1, 1, 1]], "a[0][0]': expected 1e-6 <= |value| <= 1e6, got 0"),
         (("anfis", "clusters", 0, "e"), [[0, "x", 1], [1, 1, 1], [1, 1, 1]], "expected a finite number"),
-        (("features", "norm_hi"), [0.0, 1.0, 1.0], "norm_hi > norm_lo"),
+        (("features", "norm_hi"), [0.0, 1.0, 1.0], "norm_hi[0]': expected norm_hi - norm_lo >= 1e-6, got norm_hi 0 with norm_lo 0"),
         (("planes",), [], "one plane per cluster"),
     ],
 )
