@@ -21,8 +21,9 @@ from dsgen.cluster import Clustering, cluster_segments, stability_ari
 from dsgen.data.csv_io import InputFormat, read_trips_csv, snap_to_csv_grid, trips_to_csv_bytes
 from dsgen.data.schema import Trips
 from dsgen.data.synth import DEFAULT_SEED, synthesize
+from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
-from dsgen.io_util import atomic_write_text, staged_files, sha256_bytes, sha256_file
+from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file, staged_files
 from dsgen.model_file import SCHEMA, SCHEMA_VERSION, TrainedModel, model_from_dict
 from dsgen.progress import ProgressFn, silent
 
@@ -50,6 +51,14 @@ class TrainConfig:
     options: TrainOptions = field(default_factory=TrainOptions)
     premises: Premises = field(default_factory=Premises)
     degenerate_planes: str = "error"
+
+    def __post_init__(self) -> None:
+        from dsgen.model_file import BOUNDS
+
+        if not BOUNDS["headway_s"].admits(self.min_thw_s):  # refused before training, not at save
+            raise DsgenError(f"min_thw_s: expected {BOUNDS['headway_s']}, got {self.min_thw_s!r}")
+        if self.degenerate_planes not in ("error", "lstsq"):
+            raise DsgenError(f"degenerate_planes: expected 'error' or 'lstsq', got {self.degenerate_planes!r}")
 
 
 @dataclass(frozen=True, eq=False)

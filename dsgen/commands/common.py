@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, Callable
 
 import click
@@ -85,3 +86,19 @@ def echo_progress(message: str) -> None:
 
     interrupt.check()
     click.echo(message, err=True)
+
+
+#: Help of every command's ``--spec`` option.
+SPEC_HELP: str = ("A saved design spec (JSON, from 'dsgen spec' of this model) to use instead of building one from "
+                  "the model with the default options; a spec of another model is refused.")
+
+
+def spec_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Add ``--spec`` (parameter ``spec_json``); resolve it with :func:`dsgen.spec.resolve.spec_for_model`."""
+    return click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                        help=SPEC_HELP)(func)
+
+
+#: ``--force`` of the commands that write a whole folder.
+force_option = click.option("--force", is_flag=True,
+                            help="Replace --out even when it is a non-empty folder that dsgen did not write.")

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from dsgen.cluster import SEED_RANGE
+
 from dsgen.commands.common import input_format_from, input_format_options
 from dsgen.data.csv_io import InputFormat, read_trips_csv, write_trips_csv
 from dsgen.data.sampling import count_gaps
@@ -20,7 +22,8 @@ def data_group() -> None:
 @data_group.command("synth")
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Canonical trip CSV to write.")
-@click.option("--seed", type=int, default=None, help="Random seed (default: the embedded default's seed).")
+@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=None,
+              help="Random seed (default: the embedded default's seed).")
 @click.option("--trips", "n_trips", type=click.IntRange(1, 100000), default=48, show_default=True)
 @click.option("--drivers", "n_drivers", type=click.IntRange(1, 100000), default=40, show_default=True,
               help="Drivers; at most --trips (every driver drives at least one trip).")

@@ -9,24 +9,21 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import echo_progress
+from dsgen.cluster import SEED_RANGE
+from dsgen.commands.common import echo_progress, force_option, spec_option
 
-_SPEC_HELP = ("A saved design spec (JSON, from 'dsgen spec' of this model) to use instead of building one from the "
-              "model with the default options; a spec of another model is refused.")
-_FORCE_OPTION = click.option("--force", is_flag=True,
-                             help="Replace --out even when it is a non-empty folder that dsgen did not write.")
 
 
 @click.command("emit-vhdl")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Folder to write the VHDL into (created if missing).")
-@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@spec_option
 @click.option("--design", default="dsgen", show_default=True, help="Design name: the package is <design>_pkg.")
 @click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
               help="Architecture when no --spec is given: paper (default, the paper's core) or stream "
                    "(fully pipelined, one vector per cycle).")
-@_FORCE_OPTION
+@force_option
 def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None,
                   force: bool) -> None:
     """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
@@ -51,11 +48,12 @@ def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: s
               help="The folder written by 'dsgen emit-vhdl' for this model: simulate it with GHDL.")
 @click.option("--c", "c_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="The folder written by 'dsgen emit-c' for this model: build it with gcc and run it.")
-@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@spec_option
 @click.option("--vectors", "n_vectors", type=click.IntRange(1, 10_000_000), default=10000, show_default=True,
               help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random), "
                    "the same for GHDL and the C.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random vectors.")
+@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True,
+              help="Seed of the random vectors.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write (or update) the 'vhdl' and 'c' sections of this JSON report.")
 @click.option("--wave", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -83,14 +81,15 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
 
     if vhdl_dir is None and c_dir is None:
         raise DsgenError("nothing to verify: give --vhdl DIR (from emit-vhdl) and/or --c DIR (from emit-c)")
-    from dsgen.io_util import check_writable
+    from dsgen.io_util import check_outputs
     from dsgen.spec.resolve import spec_for_model
 
-    if json_path is not None:
-        check_writable(json_path, what="--json report")
-    if wave is not None:
-        check_writable(wave, what="--wave file")
+    check_outputs([model_json, spec_json, vhdl_dir, c_dir], files={"--json": json_path, "--wave": wave})
     model = load_model(model_json)
+    if c_dir is not None:
+        from dsgen.model_file import require_driving_style
+
+        require_driving_style(model, "verify --c")
     if arch is None and spec_json is None and vhdl_dir is not None:
         from dsgen.verify.run import emitted_arch
 

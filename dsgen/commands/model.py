@@ -44,8 +44,11 @@ def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, i
     from dataclasses import replace
 
     from dsgen.anfis.train import TrainOptions
+    from dsgen.io_util import check_outputs
     from dsgen.model_file import save_model
     from dsgen.pipeline import TrainConfig, load_trips, result_summary, train, write_report
+
+    check_outputs([trips_csv], files={"--out": out}, folders={"--report": report})
 
     overrides = {k: v for k, v in dict(epochs=epochs, step_size=step_size, increase_rate=increase_rate,
                                        decrease_rate=decrease_rate, error_goal=error_goal).items() if v is not None}

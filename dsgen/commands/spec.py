@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import echo_progress
+from dsgen.commands.common import echo_progress, spec_option
 from dsgen.spec.options import ARCH_IDS, INT_RANGES, MU_NORMALIZE, SpecOptions
 
 _DEFAULTS = SpecOptions()
@@ -40,6 +40,7 @@ def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_nor
     """
     from dataclasses import replace
 
+    from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model
     from dsgen.spec.build import spec_from_model
     from dsgen.spec.design import save_spec
@@ -48,6 +49,7 @@ def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_nor
     given = dict(arch=arch, input_bits=input_bits, mu_bits=mu_bits, mu_normalize=mu_normalize,
                  prod_bits=prod_bits, c_bits=c_bits, y_bits=y_bits)
     options = replace(SpecOptions(), **{k: v for k, v in given.items() if v is not None})
+    check_outputs([model_json], files={"--out": out})
     spec = spec_from_model(load_model(model_json), options)
     save_spec(spec, out)
     click.echo(spec.summary())
@@ -56,21 +58,20 @@ def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_nor
 
 @click.command("fidelity")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="A saved design spec (default: built from the model with the default options).")
+@spec_option
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the fidelity figures as JSON.")
 def fidelity_cmd(model_json: Path, spec_json: Path | None, json_path: Path | None) -> None:
     """Fixed point against floating point over every input code (2^24 for the default model)."""
     from dsgen.errors import VerificationError
     from dsgen.fidelity import TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, fidelity
-    from dsgen.io_util import atomic_write_json
+    from dsgen.io_util import atomic_write_json, check_outputs
     from dsgen.model_file import load_model
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.design import load_spec
+    from dsgen.spec.resolve import spec_for_model
 
+    check_outputs([model_json, spec_json], files={"--json": json_path})
     model = load_model(model_json)
-    spec = load_spec(spec_json) if spec_json is not None else spec_from_model(model)
+    spec = spec_for_model(model, spec_json, model_source=str(model_json))
     report = fidelity(spec, model.anfis, progress=echo_progress)
     click.echo(report.summary())
     ok = report.meets()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import echo_progress, input_format_from, input_format_options
+from dsgen.commands.common import echo_progress, force_option, input_format_from, input_format_options, spec_option
 from dsgen.emit.c_decls import POLL_LIMIT_PER_LATENCY_CYCLE, POLL_LIMIT_RANGE
 from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE
 from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, address_rule
@@ -37,21 +37,12 @@ class _BaseAddress(click.ParamType):
         return address
 
 
-def _spec_for(model, spec_json: Path | None):
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.design import load_spec
-
-    return load_spec(spec_json) if spec_json is not None else spec_from_model(model)
-
-
-_SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the model with the default options."
-
 
 @click.command("emit-c")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Folder to write the C application into (created if missing).")
-@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@spec_option
 @click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
               help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
 @click.option("--poll-limit", type=click.IntRange(*POLL_LIMIT_RANGE), default=None,
@@ -60,19 +51,25 @@ _SPEC_HELP = "A saved design spec (JSON) to use instead of building one from the
 @click.option("--base-address", type=_BaseAddress(), default=None,
               help=f"AXI4-Lite base address of the accelerator in xparameters.h, decimal or 0x hex: {address_rule()}, "
                    f"outside the vehicle-bus mailbox's block and the DDR image (default 0x{DEFAULT_BASE_ADDRESS:08X}).")
+@force_option
 def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_segments: int | None,
-               poll_limit: int | None, base_address: int | None) -> None:
+               poll_limit: int | None, base_address: int | None, force: bool) -> None:
     """Write the bare-metal C application for MODEL_JSON: AXI driver, vehicle-bus HAL, streaming
-    features, THW planes, main loop, host mocks and a Makefile (make host / make target)."""
+    features, THW planes, main loop, host mocks and a Makefile (make host / make target).
+
+    The folder is written whole or not at all; an earlier emission there is replaced whole."""
     from dataclasses import replace
 
     from dsgen.emit.c import emit_c
     from dsgen.emit.c_decls import BoardOptions, CAppOptions
+    from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model, require_driving_style
+    from dsgen.spec.resolve import spec_for_model
 
+    check_outputs([model_json, spec_json], folders={"--out": out})
     model = load_model(model_json)
     require_driving_style(model, "emit-c")
-    spec = _spec_for(model, spec_json)
+    spec = spec_for_model(model, spec_json, model_source=str(model_json))
     opts = CAppOptions()
     if learning_segments is not None:
         opts = replace(opts, learning_segments=learning_segments)
@@ -80,7 +77,7 @@ def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_seg
         opts = replace(opts, poll_limit=poll_limit)
     if base_address is not None:
         opts = replace(opts, board=replace(BoardOptions(), base_address=base_address))
-    paths = emit_c(spec, model, out, options=opts, progress=echo_progress)
+    paths = emit_c(spec, model, out, options=opts, progress=echo_progress, force=force)
     click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}); build with: make -C {out} host")
 
 
@@ -90,7 +87,7 @@ def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_seg
               help="The trained model (model.json).")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the classification log (the C host program's format) to this CSV.")
-@click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=_SPEC_HELP)
+@spec_option
 @click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
               help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
 @input_format_options
@@ -103,13 +100,16 @@ def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | N
     omitted: the embedded synthetic default. For a line-by-line comparison with the C host
     program, give both the same canonical trip CSV.
     """
+    from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model, require_driving_style
+    from dsgen.spec.resolve import spec_for_model
     from dsgen.personalize import personalize, write_log
     from dsgen.pipeline import load_trips
 
+    check_outputs([trips_csv, model_json, spec_json], files={"--log": log_path})
     model = load_model(model_json)
     require_driving_style(model, "personalize")
-    spec = _spec_for(model, spec_json)
+    spec = spec_for_model(model, spec_json, model_source=str(model_json))
     loaded = load_trips(trips_csv, input_format_from(column_specs, unit_specs, range_rate_sign, delimiter))
     result = personalize(loaded.trips, model, spec,
                          learning_segments=learning_segments or DEFAULT_LEARNING_SEGMENTS)

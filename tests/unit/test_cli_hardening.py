@@ -101,7 +101,7 @@ def test_verify_checks_its_json_path_before_any_simulation(inputs, unwritable: P
     t0 = time.monotonic()
     r = CliRunner().invoke(cli, ["verify", str(inputs["model"]), "--vhdl", str(inputs["dir"] / "none"),
                                  "--json", str(unwritable / "r.json")])
-    _one_line_error(r, "--json report")
+    _one_line_error(r, "--json")
     assert time.monotonic() - t0 < 5
 
 
@@ -284,3 +284,31 @@ def test_synth_refuses_bad_outputs_and_repeats_before_any_run(inputs, args: list
         pytest.skip("the unwritable path is for root")
     r = CliRunner().invoke(cli, ["synth", "--model", str(inputs["model"]), *args])
     _one_line_error(r, needle)
+
+
+def test_train_checks_its_outputs_before_training(inputs, unwritable: Path, tmp_path: Path) -> None:
+    t0 = time.monotonic()
+    for args, needle in ((["--out", str(unwritable / "m.json")], "--out"),
+                         (["--out", str(tmp_path / "m.json"), "--report", str(unwritable)], "--report"),
+                         (["--out", str(inputs["trips"])], "is the input")):
+        r = CliRunner().invoke(cli, ["train", str(inputs["trips"]), *args])
+        _one_line_error(r, needle)
+    assert time.monotonic() - t0 < 5  # refused before any training
+    assert not (tmp_path / "m.json").exists()
+
+
+@pytest.mark.slow
+def test_interrupted_report_leaves_no_partial_report(tmp_path: Path, monkeypatch) -> None:
+    import dsgen.plots.training as tp
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tp, "plot_planes", boom)  # the last plot: six report files would exist by then
+    report = tmp_path / "report"
+    report.mkdir()
+    (report / "notes.md").write_text("mine\n")
+    r = CliRunner().invoke(cli, ["train", "--out", str(tmp_path / "m.json"), "--report", str(report)])
+    assert r.exit_code == 130, r.output
+    assert sorted(p.name for p in report.iterdir()) == ["notes.md"]
+    assert _leftovers(tmp_path) == []
