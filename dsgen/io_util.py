@@ -144,6 +144,19 @@ def check_not_input(output: str | os.PathLike[str], inputs: Iterable[str | os.Pa
             raise DsgenError(f"{option} {output} {how} the input {item}: choose another output")
 
 
+def _sibling_folder(target: Path) -> Path:
+    """A new empty folder beside *target* (same file system, so a rename moves it), permissions
+    as ``mkdir`` under the umask would give; DsgenError when *target*'s place is not writable."""
+    check_writable(target, folder=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+        os.chmod(tmp, 0o777 & ~_umask())
+    except OSError as exc:
+        raise _write_error(target, exc) from None
+    return tmp
+
+
 @contextlib.contextmanager
 def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = False) -> Iterator[Path]:
     """Build a folder in a temporary sibling and put it in place of *path* whole, or not at all.
@@ -166,14 +179,8 @@ def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = Fa
         if any(target.iterdir()) and not (target / marker).is_file() and not force:
             raise DsgenError(f"{path} is not empty and was not written by dsgen (no {marker}); "
                              "choose an empty or new folder, or pass --force to replace it")
-    check_writable(target, folder=True)
+    tmp = _sibling_folder(target)
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    except OSError as exc:
-        raise _write_error(target, exc) from None
-    try:
-        os.chmod(tmp, 0o777 & ~_umask())
         yield tmp
         old = None
         if target.exists():
@@ -207,12 +214,7 @@ def staged_files(path: str | os.PathLike[str]) -> Iterator[Path]:
     folder; an emitted design folder is replaced whole instead (:func:`atomic_folder`).
     """
     target = Path(path).resolve()
-    check_writable(target, folder=True)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    except OSError as exc:
-        raise _write_error(target, exc) from None
+    tmp = _sibling_folder(target)
     try:
         yield tmp
         target.mkdir(exist_ok=True)
