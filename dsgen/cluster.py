@@ -20,11 +20,10 @@ from typing import Any, Iterable
 import numpy as np
 
 from dsgen.errors import DsgenError
+from dsgen.seeds import SEED_RANGE, check_seed  # noqa: F401 - SEED_RANGE re-exported
 from dsgen.features import FEATURE_NAMES, FeatureTable
 
 _THW = FEATURE_NAMES.index("thw_rms")
-#: Accepted seeds: the ``random_state`` range of scikit-learn's k-means (the CLI's --seed too).
-SEED_RANGE: tuple[int, int] = (0, 2**32 - 1)
 
 
 def paper_order(thw_centres: np.ndarray) -> np.ndarray:
@@ -112,9 +111,7 @@ def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_
     """
     if n_clusters < 1 or n_init < 1:
         raise DsgenError(f"need n_clusters >= 1 and n_init >= 1 (got {n_clusters}, {n_init})")
-    lo, hi = SEED_RANGE
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not lo <= seed <= hi:
-        raise DsgenError(f"seed must be an integer in {lo}..{hi}, got {seed!r}")
+    check_seed(seed)
     x = np.asarray(table.norm, dtype=np.float64)
     if len(x) < n_clusters:
         raise DsgenError(f"{len(x)} segments cannot form {n_clusters} clusters", source=table.source)

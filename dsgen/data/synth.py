@@ -34,6 +34,7 @@ import numpy as np
 
 from dsgen.data.schema import SAMPLE_PERIOD_S, Trips
 from dsgen.errors import DsgenError
+from dsgen.seeds import check_seed
 from dsgen.progress import ProgressFn, silent
 
 #: The seed of the embedded default data set.
@@ -425,15 +426,14 @@ def synthesize(seed: int = DEFAULT_SEED, n_trips: int = 48, n_drivers: int = 40,
 
     Raises:
         DsgenError: *n_trips* or *n_drivers* is not positive, there are more drivers than trips
-            (a driver without a trip is not in the data), or *seed* is negative.
+            (a driver without a trip is not in the data), or *seed* is outside :data:`dsgen.seeds.SEED_RANGE`.
     """
     if n_trips < 1 or n_drivers < 1:
         raise DsgenError(f"need at least one trip and one driver (got trips={n_trips}, drivers={n_drivers})")
     if n_drivers > n_trips:
         raise DsgenError(f"{n_drivers} drivers need at least {n_drivers} trips (every driver drives at least one), "
                          f"got {n_trips} trips; give fewer drivers or more trips")
-    if seed < 0:
-        raise DsgenError(f"the seed must be >= 0 (got {seed})")
+    check_seed(seed)
     progress = progress or silent
     rng = np.random.Generator(np.random.PCG64(seed))
     dparams = _driver_params(rng, config, n_drivers)

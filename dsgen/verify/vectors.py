@@ -26,6 +26,7 @@ import numpy as np
 from dsgen import reference
 from dsgen.errors import DsgenError
 from dsgen.io_util import atomic_write_text
+from dsgen.seeds import check_seed
 from dsgen.spec.design import DesignSpec
 
 #: Vector kinds, in the order they are generated.
@@ -88,7 +89,7 @@ def make_vectors(spec: DesignSpec, n_vectors: int = 10000, *, seed: int = 0) -> 
     """*n_vectors* code vectors (see the module doc) with their expected values."""
     if isinstance(n_vectors, bool) or not isinstance(n_vectors, (int, np.integer)) or n_vectors < 1:
         raise DsgenError(f"number of vectors must be a positive integer, got {n_vectors!r}")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     parts = [("corner", _corner_codes(spec)), ("min_d", _min_d_codes(spec)),
              ("mf_centre", _centre_codes(spec, rng))]
     seen: set[tuple[int, ...]] = set()

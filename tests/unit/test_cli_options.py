@@ -59,6 +59,20 @@ def _cluster(seed: int) -> Any:
     return cluster_segments(extract_features(default_trips().trips), seed=seed)
 
 
+def _synthesize(seed: int) -> Any:
+    from dsgen.data.synth import synthesize
+
+    return synthesize(seed=seed, n_trips=1, n_drivers=1)
+
+
+def _vectors(seed: int) -> Any:
+    from dsgen.fidelity import trained_like_cores
+    from dsgen.spec.build import build_spec
+    from dsgen.verify.vectors import make_vectors
+
+    return make_vectors(build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0, 0], [1, 1]), 4, seed=seed)
+
+
 def _ranges() -> dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any], Any]]]:
     """(command, option) -> ((lo, hi) of the validator's table, the API call that validates a value)."""
     from dsgen.cluster import SEED_RANGE
@@ -73,13 +87,15 @@ def _ranges() -> dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any]
     table[("emit-c", "--poll-limit")] = (POLL_LIMIT_RANGE, _c_app("poll_limit"))
     table[("personalize", "--learning-segments")] = (LEARNING_SEGMENTS_RANGE, _personalize)
     table[("train", "--seed")] = table[("cluster", "--seed")] = (SEED_RANGE, _cluster)
+    table[("verify", "--seed")] = (SEED_RANGE, _vectors)
+    table[("data synth", "--seed")] = (SEED_RANGE, _synthesize)
     return table
 
 
 #: The options checked against a validator's table (:func:`_ranges`).
 VALIDATED = sorted([*(("spec", o) for o in ("--input-bits", "--mu-bits", "--prod-bits", "--c-bits", "--y-bits")),
                     ("emit-c", "--learning-segments"), ("emit-c", "--poll-limit"), ("personalize", "--learning-segments"),
-                    ("train", "--seed"), ("cluster", "--seed")])
+                    ("train", "--seed"), ("cluster", "--seed"), ("verify", "--seed"), ("data synth", "--seed")])
 #: Range options whose only validator is the CLI's own click type (the Python API takes any
 #: value that makes sense there, e.g. more epochs); their help and their check are one object.
 CLI_ONLY = {("train", "--epochs"), ("train", "--step-size"), ("train", "--increase-rate"),
@@ -145,7 +161,9 @@ def _cli_args(command: str, tmp: Path, model: Path) -> list[str]:
             "cluster": ["cluster", str(tmp / "features.csv")],
             "spec": ["spec", str(model), "--out", str(tmp / "s.json")],
             "emit-c": ["emit-c", str(model), "--out", str(tmp / "c")],
-            "personalize": ["personalize", "--model", str(model)]}[command]
+            "personalize": ["personalize", "--model", str(model)],
+            "verify": ["verify", str(model), "--vhdl", str(tmp / "v")],
+            "data synth": ["data", "synth", "--out", str(tmp / "t.csv")]}[command]
 
 
 @pytest.mark.parametrize("key", VALIDATED, ids=lambda k: " ".join(k))
