@@ -212,7 +212,7 @@ def argmax(y: np.ndarray) -> np.ndarray:
 # ---- architectures -----------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ArchStages:
-    """The stage functions of one architecture (a new arch registers its own in :data:`ARCHS`)."""
+    """The stage functions of one architecture (its :class:`dsgen.archs.Architecture` returns them)."""
 
     mf_rom: Callable[[DesignSpec, int, np.ndarray], np.ndarray]
     rule_product_stages: Callable[[DesignSpec, np.ndarray], tuple[np.ndarray, ...]]
@@ -221,20 +221,11 @@ class ArchStages:
     argmax: Callable[[np.ndarray], np.ndarray]
 
 
-ARCHS: dict[str, ArchStages] = {
-    "paper": ArchStages(mf_rom, rule_product_stages, sum_of_products, divider, argmax),
-    # the same integers in every stage: exact N and D, and a divider resolving several
-    # quotient bits per register gives the radix-2 quotient (docs/datapath.md, `stream`)
-    "stream": ArchStages(mf_rom, rule_product_stages, sum_of_products, divider, argmax),
-}
-
-
 def arch_stages(spec: DesignSpec) -> ArchStages:
-    """The stage functions of ``spec.arch``."""
-    try:
-        return ARCHS[spec.arch]
-    except KeyError:
-        raise SpecError(f"the reference has no stage functions for arch {spec.arch!r}") from None
+    """The stage functions of ``spec.arch`` (its :mod:`dsgen.archs` entry's ``reference``)."""
+    from dsgen import archs
+
+    return archs.get(spec.arch).reference()
 
 
 # ---- whole core and accelerator ----------------------------------------------------------------

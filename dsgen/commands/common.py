@@ -102,3 +102,14 @@ def spec_option(func: Callable[..., Any]) -> Callable[..., Any]:
 #: ``--force`` of the commands that write a whole folder.
 force_option = click.option("--force", is_flag=True,
                             help="Replace --out even when it is a non-empty folder that dsgen did not write.")
+
+
+def arch_option(when: str, *, multiple: bool = False, default: str | None = None) -> Callable[..., Any]:
+    """``--arch`` with the registered architectures (:mod:`dsgen.archs`) as choices; *when*
+    says when it applies (the help lists every architecture's summary)."""
+    from dsgen import archs
+
+    listed = "; ".join(f"{n}: {archs.get(n).summary}" for n in archs.names())
+    kwargs: dict[str, Any] = {"multiple": True} if multiple else {"default": default, "show_default": default is not None}
+    return click.option("--arch", "archs" if multiple else "arch", type=click.Choice(list(archs.names())),
+                        help=f"{when} ({listed}).", **kwargs)

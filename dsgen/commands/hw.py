@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from dsgen.cluster import SEED_RANGE
-from dsgen.commands.common import echo_progress, force_option, spec_option
+from dsgen.commands.common import arch_option, echo_progress, force_option, spec_option
 
 
 
@@ -20,9 +20,7 @@ from dsgen.commands.common import echo_progress, force_option, spec_option
               help="Folder to write the VHDL into (created if missing).")
 @spec_option
 @click.option("--design", default="dsgen", show_default=True, help="Design name: the package is <design>_pkg.")
-@click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
-              help="Architecture when no --spec is given: paper (default, the paper's core) or stream "
-                   "(fully pipelined, one vector per cycle).")
+@arch_option("Architecture when no --spec is given (default paper)")
 @force_option
 def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None,
                   force: bool) -> None:
@@ -61,8 +59,7 @@ def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: s
 @click.option("--jobs", type=click.IntRange(1, 64), default=None,
               help="Simulator processes (default: one per CPU, at most 2).")
 @click.option("--no-fidelity", is_flag=True, help="Skip the fidelity sweep against the float model.")
-@click.option("--arch", type=click.Choice(["paper", "stream"]), default=None,
-              help="Architecture when no --spec is given (default: the one recorded in the --vhdl folder, else paper).")
+@arch_option("Architecture when no --spec is given (default: the one recorded in the --vhdl folder, else paper)")
 def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec_json: Path | None, n_vectors: int,
                seed: int, json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool,
                arch: str | None) -> None:

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import echo_progress, spec_option
-from dsgen.spec.options import ARCH_IDS, INT_RANGES, MU_NORMALIZE, SpecOptions
+from dsgen.commands.common import arch_option, echo_progress, spec_option
+from dsgen.spec.options import INT_RANGES, MU_NORMALIZE, SpecOptions
 
 _DEFAULTS = SpecOptions()
 
@@ -22,8 +22,7 @@ def _int_option(name: str, help_text: str):
 @click.command("spec")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Spec JSON to write.")
-@click.option("--arch", type=click.Choice(list(ARCH_IDS)), default=_DEFAULTS.arch, show_default=True,
-              help="Hardware architecture: paper (the paper's core) or stream (fully pipelined, one vector per cycle).")
+@arch_option("Hardware architecture", default=_DEFAULTS.arch)
 @_int_option("input_bits", f"Width of the input codes (default {_DEFAULTS.input_bits}).")
 @_int_option("mu_bits", "Width of the MF ROM words (default: derived).")
 @click.option("--mu-normalize", type=click.Choice(list(MU_NORMALIZE)), default=None,

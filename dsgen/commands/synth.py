@@ -11,7 +11,8 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import echo_progress
+from dsgen.archs import names as registered_archs
+from dsgen.commands.common import arch_option, echo_progress
 from dsgen.errors import DsgenError
 
 
@@ -48,8 +49,7 @@ def _emit_for_model(model_json: Path, archs: tuple[str, ...], root: Path) -> lis
 @click.argument("vhdl_dirs", nargs=-1, type=click.Path(file_okay=False, path_type=Path))
 @click.option("--model", "model_json", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
               help="Emit this model.json's VHDL for each --arch and synthesize it (instead of VHDL_DIRS).")
-@click.option("--arch", "archs", type=click.Choice(["paper", "stream"]), multiple=True,
-              help="With --model: the architectures to emit and compare (repeatable; default both).")
+@arch_option("With --model: the architectures to emit and compare (repeatable; default all)", multiple=True)
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the report as JSON (byte-stable: no timings; with several designs a list).")
 @click.option("--top", default=None, help="Top entity of the whole-design run (default: the architecture's top).")
@@ -92,7 +92,7 @@ def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple
     check_outputs([model_json, *vhdl_dirs], files={"--json": json_path}, folders={"--work-dir": work_dir})
     with tempfile.TemporaryDirectory(prefix="dsgen-synth-cli-") as tmp:
         root = work_dir if work_dir is not None else Path(tmp)
-        dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or ("paper", "stream"),
+        dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or registered_archs(),
                                                                            root)
         reports = []
         for i, d in enumerate(dirs):

@@ -6,12 +6,11 @@ In the manner of hls4ml, three things are kept apart:
   schedule cycle and register binding the templates need, prepared here from the
   :class:`~dsgen.spec.design.DesignSpec` (templates do no arithmetic);
 * the templates, ``templates/vhdl/*.vhd.j2`` (layout only);
-* the writer, :func:`emit_vhdl`, which renders the templates of ``spec.arch`` (a
-  :class:`ArchTemplates` entry of :data:`ARCH_TEMPLATES`), writes every file atomically
-  and lists them with their SHA-256 in a manifest.
+* the writer, :func:`emit_vhdl`, which renders the templates of ``spec.arch`` (its
+  :mod:`dsgen.archs` entry: templates, schedule, extra package constants), writes the
+  folder whole and lists every file with its SHA-256 in a manifest.
 
-A new architecture (``stream``) is a new :class:`ArchTemplates` entry (its own templates
-next to the shared ones) plus its schedule in :func:`build_design`; nothing is copied.
+A new architecture is a new :mod:`dsgen.archs` entry and its templates; nothing here changes.
 
 The generic entities (``mf_rom``, ``rule_product``, ``sum_of_products``, ``divider``,
 ``anfis_ctrl``, ``argmax``) depend only on their generics; ``anfis_core``,
@@ -30,8 +29,9 @@ from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom as rom_mod
 from dsgen.errors import DsgenError, SpecError
 from dsgen.io_util import atomic_folder
-from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, initiation_interval, stream_div_stages,
-                              stream_sop_lengths)
+from dsgen import archs
+from dsgen.archs import ConstantSpec, Schedule, TemplateSet
+from dsgen.archs.paper import halving_steps
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import Register
 from dsgen.templates import environment
@@ -56,20 +56,6 @@ GENERIC_ENTITIES: tuple[str, ...] = ("mf_rom", "rule_product", "sum_of_products"
 
 
 # ---- small helpers -------------------------------------------------------------------------------
-def halving_steps(k: int) -> tuple[int, ...]:
-    """Partner offsets of the halving accumulations of ``sum_of_products`` for *k* products.
-
-    ``half[s] = ceil(len_s / 2)``, ``len_0 = k``, ``len_{s+1} = half[s]``, until one register
-    is left: ``len(half) = ceil(log2 k)``.
-    """
-    out: list[int] = []
-    n = k
-    while n > 1:
-        n = (n + 1) // 2
-        out.append(n)
-    return tuple(out)
-
-
 def prefix_representatives(n_inputs: int, n_mfs: int) -> tuple[int, ...]:
     """``rep[s * R + r]``: the first rule sharing rule r's MF indices of inputs 0..s.
 
@@ -104,6 +90,13 @@ def _wrap_vector(values: Sequence[int], per_line: int = 16, indent: str = "     
     return "(\n" + ",\n".join(indent + c for c in chunks) + ")"
 
 
+def _vhdl_constant(c: ConstantSpec) -> "Constant":
+    """An architecture's neutral constant as a package constant."""
+    if isinstance(c.value, tuple):
+        return Constant(c.name, f"integer_vector(0 to {len(c.value) - 1})", int_vector_literal(c.value), c.comment)
+    return Constant(c.name, c.kind, str(c.value), c.comment)
+
+
 def render_generic_entity(name: str, banner: str = GENERIC_BANNER) -> str:
     """Render generic entity *name* (one of :data:`GENERIC_ENTITIES`) with *banner*."""
     if name not in GENERIC_ENTITIES:
@@ -129,18 +122,6 @@ class ConstantGroup:
 
 
 @dataclass(frozen=True)
-class Schedule:
-    """Cycle numbers of the controller's outputs (start accepted in cycle 0)."""
-
-    t_rst: int
-    t_mult: int
-    t_prod: int
-    n_ce: int
-    t_div: int
-    latency_core: int
-
-
-@dataclass(frozen=True)
 class VhdlDesign:
     """Everything the templates of one design read (see the module doc)."""
 
@@ -155,51 +136,6 @@ class VhdlDesign:
     @property
     def package_name(self) -> str:
         return self.package["name"]
-
-
-def paper_schedule(spec: DesignSpec) -> Schedule:
-    """The controller schedule of the ``paper`` core from the spec's stage latencies."""
-    lat = spec.latency
-    steps = halving_steps(spec.n_rules)
-    if lat.sum_of_products != len(steps) + 2:
-        raise SpecError(f"sum_of_products latency {lat.sum_of_products} != ceil(log2 R) + 2 = {len(steps) + 2}")
-    if lat.divider != spec.div_quotient_bits + 2:
-        raise SpecError(f"divider latency {lat.divider} != div_quotient_bits + 2")
-    if lat.rule_product != max(spec.n_inputs - 1, 1):
-        raise SpecError(f"rule_product latency {lat.rule_product} != max(n - 1, 1)")
-    t_mult = lat.mf_rom                      # mu valid
-    t_prod = t_mult + lat.rule_product       # w valid: products stored
-    t_div = t_prod + lat.sum_of_products     # N, D valid: the divider samples them
-    sched = Schedule(t_rst=0, t_mult=t_mult, t_prod=t_prod, n_ce=lat.sum_of_products, t_div=t_div,
-                     latency_core=t_div + lat.divider)
-    if sched.latency_core != lat.core:
-        raise SpecError(f"schedule gives {sched.latency_core} core cycles, the spec {lat.core}")
-    return sched
-
-
-def stream_schedule(spec: DesignSpec) -> Schedule:
-    """The pipeline schedule of the ``stream`` core: the cycle each stage's input is valid.
-
-    ``t_mult``: mu valid (first product stage), ``t_prod``: w valid (the sums' product
-    registers load), ``n_ce``: registers of the sums (products + adder-tree levels),
-    ``t_div``: N and D valid (the divider's input register loads).
-    """
-    lat = spec.latency
-    lens = stream_sop_lengths(spec.n_rules)
-    if lat.sum_of_products != len(lens):
-        raise SpecError(f"sum_of_products latency {lat.sum_of_products} != 1 + adder-tree levels = {len(lens)}")
-    if lat.divider != stream_div_stages(spec.div_quotient_bits) + 2:
-        raise SpecError(f"divider latency {lat.divider} != ceil(Q / {STREAM_DIV_BITS_PER_STAGE}) + 2")
-    if lat.rule_product != max(spec.n_inputs - 1, 1):
-        raise SpecError(f"rule_product latency {lat.rule_product} != max(n - 1, 1)")
-    t_mult = lat.mf_rom
-    t_prod = t_mult + lat.rule_product
-    t_div = t_prod + lat.sum_of_products
-    sched = Schedule(t_rst=0, t_mult=t_mult, t_prod=t_prod, n_ce=lat.sum_of_products, t_div=t_div,
-                     latency_core=t_div + lat.divider)
-    if sched.latency_core != lat.core:
-        raise SpecError(f"schedule gives {sched.latency_core} core cycles, the spec {lat.core}")
-    return sched
 
 
 def multiplier_count(spec: DesignSpec) -> dict[str, int]:
@@ -218,59 +154,9 @@ def multiplier_count(spec: DesignSpec) -> dict[str, int]:
             "total": per_core * spec.n_cores}
 
 
-@dataclass(frozen=True)
-class ArchTemplates:
-    """The templates of one architecture, in compile order, and its controller schedule.
-
-    ``package`` is rendered to ``<design>_pkg.vhd``; each ``entities`` item to
-    ``<name>.vhd``; each ``testbenches`` item to ``tb/<name>.vhd``. ``top`` is the
-    synthesis top entity. ``schedule`` gives the cycle numbers of the control signals from
-    the spec's stage latencies. Templates shared by several architectures are simply
-    listed by each (``mf_rom``, ``argmax``, the package, the AXI top, the testbenches).
-    """
-
-    package: str
-    entities: tuple[str, ...]
-    testbenches: tuple[str, ...]
-    top: str
-    schedule: Callable[[DesignSpec], Schedule]
-
-    @property
-    def testbench_entities(self) -> tuple[str, ...]:
-        """The testbench entity names (a template in a subfolder is named by its file)."""
-        return tuple(_out_name(t) for t in self.testbenches)
-
-
-ARCH_TEMPLATES: dict[str, ArchTemplates] = {
-    "paper": ArchTemplates(
-        package="package",
-        entities=("mf_rom", "rule_product", "sum_of_products", "divider", "anfis_ctrl", "argmax",
-                  "anfis_core", "accelerator", "anfis_axi"),
-        testbenches=("tb_accelerator", "tb_anfis_axi"),
-        top="anfis_axi",
-        schedule=paper_schedule,
-    ),
-    # fully pipelined (II = 1), docs/datapath.md section `stream`: shares mf_rom,
-    # rule_product (one product stage per cycle), argmax, the package, the AXI top and the
-    # testbenches; its own sums, divider, core and accelerator (entity `accelerator`, same
-    # ports) live in templates/vhdl/stream/
-    "stream": ArchTemplates(
-        package="package",
-        entities=("mf_rom", "rule_product", "argmax", "stream/stream_sop", "stream/stream_divider",
-                  "stream/stream_core", "stream/accelerator", "anfis_axi"),
-        testbenches=("tb_accelerator", "tb_anfis_axi", "stream/tb_stream"),
-        top="anfis_axi",
-        schedule=stream_schedule,
-    ),
-}
-
-
-def arch_templates(arch: str) -> ArchTemplates:
-    """The templates of architecture *arch*."""
-    try:
-        return ARCH_TEMPLATES[arch]
-    except KeyError:
-        raise SpecError(f"no VHDL templates for architecture {arch!r} (known: {sorted(ARCH_TEMPLATES)})") from None
+def arch_templates(arch: str) -> TemplateSet:
+    """The VHDL templates of architecture *arch* (its :mod:`dsgen.archs` entry)."""
+    return archs.get(arch).templates
 
 
 def _vhdl_id(name: str) -> str:
@@ -355,7 +241,7 @@ def _package_groups(spec: DesignSpec, sched: Schedule, design: str) -> list[Cons
             Constant("lat_argmax_c", pos, str(lat.argmax)),
             Constant("latency_core_c", pos, str(sched.latency_core), "start to a core's done"),
             Constant("latency_c", pos, str(spec.latency_cycles), "start to the accelerator's done (LATENCY)"),
-            Constant("initiation_interval_c", pos, str(initiation_interval(spec.arch, spec.latency_cycles)),
+            Constant("initiation_interval_c", pos, str(archs.get(spec.arch).initiation_interval(spec.latency_cycles)),
                      "cycles between accepted feature vectors"),
             Constant("t_rst_c", nat, str(sched.t_rst), "rst"),
             Constant("t_mult_c", pos, str(sched.t_mult), "first CE_mult"),
@@ -370,17 +256,10 @@ def _package_groups(spec: DesignSpec, sched: Schedule, design: str) -> list[Cons
             Constant("rom_dir_default_c", "string", f'"{ROM_SUBDIR}/"', "default folder of the ROM init files"),
         )),
     ]
-    if spec.arch == "stream":
-        lens = stream_sop_lengths(R)
-        groups.append(ConstantGroup("stream pipeline: sums through an adder tree, a multi-bit divider", (
-            Constant("stream_sop_fan_in_c", pos, str(STREAM_SOP_FAN_IN), "registers summed per tree register"),
-            Constant("stream_sop_levels_c", nat, str(len(lens) - 1), "adder-tree levels after the products"),
-            Constant("stream_sop_len_c", f"integer_vector(0 to {len(lens) - 1})", int_vector_literal(lens),
-                     "registers per level (level 0: the products)"),
-            Constant("stream_div_bits_c", pos, str(STREAM_DIV_BITS_PER_STAGE), "quotient bits per divider register"),
-            Constant("stream_div_stages_c", pos, str(stream_div_stages(spec.div_quotient_bits)),
-                     "divider quotient registers"),
-        )))
+    arch = archs.get(spec.arch)
+    if arch.constants is not None:
+        title, consts = arch.constants(spec)
+        groups.append(ConstantGroup(title, tuple(_vhdl_constant(c) for c in consts)))
     regs = [Constant("axi_addr_width_c", pos, str(spec.regmap.addr_bits), "byte-address bits of the register map")]
     for r in spec.regmap:
         regs.append(Constant(f"reg_{r.name.lower()}_offset_c", nat, f"16#{r.offset:02X}#", f"{r.access} {r.name}"))
@@ -457,11 +336,11 @@ def _register_binding(spec: DesignSpec, r: Register) -> dict[str, Any]:
 
 def build_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> VhdlDesign:
     """The IR of *spec* for the templates of ``spec.arch``."""
-    tpl = arch_templates(spec.arch)
+    arch = archs.get(spec.arch)
     if not spec.spec_hash:
         raise SpecError("the design spec has no spec_hash (build it with build_spec)")
     name = _vhdl_id(design)
-    sched = tpl.schedule(spec)
+    sched = arch.schedule(spec)
     K, n, m = spec.n_cores, spec.n_inputs, spec.n_mfs
     mu_files = [{"core": k, "inp": i, "mf": j, "name": mu_rom_name(k, i, j)}
                 for k in range(K) for i in range(n) for j in range(m)]

@@ -2,7 +2,7 @@
 
 Nothing here knows an architecture: the sources and their analysis order come from the
 folder's ``sources.f``, the architecture from the manifest banner (``# arch <name>: ...``)
-and its synthesis top from the emitter's :data:`dsgen.emit.vhdl.ARCH_TEMPLATES`. The entities
+and its synthesis top from its :mod:`dsgen.archs` entry. The entities
 are read from the sources: the *core* entity is the one with a ``core_g`` generic (one
 instance per cluster), the number of cores is the package constant ``n_cores_c`` (the
 latency and initiation interval, for the comparison table, ``latency_c`` and
@@ -16,6 +16,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from dsgen import archs
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import vhdl as vhdl_mod
 from dsgen.errors import DataError
@@ -107,8 +108,8 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
     if not entities:
         raise DataError(f"{d}: no VHDL entity in the sources of {vhdl_mod.SOURCES_LIST}")
     if top is None:
-        if arch is not None and arch in vhdl_mod.ARCH_TEMPLATES:
-            top = vhdl_mod.ARCH_TEMPLATES[arch].top
+        if arch is not None and arch in archs.names():
+            top = archs.get(arch).templates.top
         else:
             used = {i for e in entities.values() for i in e.instantiates}
             roots = sorted(n for n in entities if n not in used)

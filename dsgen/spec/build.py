@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from dsgen import __version__
+from dsgen import __version__, archs
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.spec import range_analysis as ra
@@ -19,51 +19,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from dsgen.model_file import TrainedModel
 
 _DEFAULT_OPTIONS = SpecOptions()
-
-
-#: ``stream`` architecture: registers summed per adder-tree register of the N and D sums.
-STREAM_SOP_FAN_IN: int = 4
-#: ``stream`` architecture: quotient bits resolved per divider pipeline register.
-STREAM_DIV_BITS_PER_STAGE: int = 4
-
-
-def stream_sop_lengths(n_rules: int, fan_in: int = STREAM_SOP_FAN_IN) -> tuple[int, ...]:
-    """Registers per level of the ``stream`` sum of products: ``R``, ``ceil(R / f)``, ..., 1."""
-    out = [n_rules]
-    while out[-1] > 1:
-        out.append(-(-out[-1] // fan_in))
-    return tuple(out)
-
-
-def stream_div_stages(div_quotient_bits: int, bits_per_stage: int = STREAM_DIV_BITS_PER_STAGE) -> int:
-    """Quotient registers of the ``stream`` divider: ``ceil(Q / bits_per_stage)``."""
-    return -(-div_quotient_bits // bits_per_stage)
-
-
-def stage_latency(arch: str, n_inputs: int, n_rules: int, div_quotient_bits: int) -> StageLatency:
-    """Cycles per stage of architecture *arch* (see ``docs/datapath.md``, Latency and ``stream``)."""
-    if arch == "paper":
-        return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
-                            sum_of_products=(n_rules - 1).bit_length() + 2,
-                            divider=div_quotient_bits + 2, argmax=1)
-    if arch == "stream":
-        return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
-                            sum_of_products=len(stream_sop_lengths(n_rules)),
-                            divider=stream_div_stages(div_quotient_bits) + 2, argmax=1)
-    raise SpecError(f"architecture {arch!r} has no latency model yet")
-
-
-def initiation_interval(arch: str, latency_cycles: int) -> int:
-    """Cycles between two feature vectors the accelerator of *arch* accepts.
-
-    ``paper``: one classification at a time (start, then done after ``latency_cycles``);
-    ``stream``: fully pipelined, a new vector every cycle.
-    """
-    if arch == "paper":
-        return latency_cycles
-    if arch == "stream":
-        return 1
-    raise SpecError(f"architecture {arch!r} has no initiation interval yet")
 
 
 def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
@@ -119,9 +74,13 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
     n_fmt, d_fmt = ra.sum_formats(plan.w_fmt, c_fmt, R)
     y_fmt, div_shift = ra.choose_y_format(int(np.max(np.abs(c_int))), c_fmt, o)
     q_bits = o.y_bits - 1
-    lat = stage_latency(o.arch, n, R, q_bits)
-    regmap = default_regmap(n_inputs=n, n_mfs=m, n_cores=K, input_bits=o.input_bits, arch=o.arch,
-                            latency_cycles=lat.total, version=__version__)
+    arch = archs.get(o.arch)
+    arch_params = arch.resolve_params(o.arch_params)
+    lat = arch.latency(n, R, q_bits, arch_params)
+    class_bits = max(1, K.bit_length())
+    regmap = default_regmap(n_inputs=n, n_mfs=m, n_cores=K, input_bits=o.input_bits, arch_id=arch.config_id,
+                            arch_ids=archs.builtin_ids(), class_bits=class_bits, latency_cycles=lat.total,
+                            version=__version__)
     spec = DesignSpec(
         schema_version=SPEC_SCHEMA_VERSION,
         dsgen_version=__version__,
@@ -141,7 +100,7 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
         div_dividend_bits=ra.dividend_bits(n_fmt, div_shift),
         div_remainder_bits=d_fmt.width + 1,
         div_rounding="trunc_zero", y_saturation="saturate",
-        class_bits=max(1, K.bit_length()),
+        class_bits=class_bits,
         latency=lat, latency_cycles=lat.total,
         mf_rom=tuple(tuple(tuple(tuple(int(v) for v in tables[k, i, j]) for j in range(m))
                            for i in range(n)) for k in range(K)),
@@ -150,6 +109,7 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
         d_min_bound=ra.d_min_bound(tables, plan, mu_fmt),
         dsp_a_bits=o.dsp_a_bits, dsp_b_bits=o.dsp_b_bits,
         regmap=regmap,
+        arch_params=arch_params,
     )
     return spec.with_hash()
 

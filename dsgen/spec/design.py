@@ -119,6 +119,8 @@ class DesignSpec:
             from the separable exact ``D`` minus the product truncation loss (0: D may be 0).
         dsp_a_bits, dsp_b_bits: DSP multiplier port widths the products were sized for.
         regmap: the AXI4-Lite register map (:mod:`dsgen.spec.regmap`).
+        arch_params: the architecture's own parameters (:mod:`dsgen.archs`, e.g. the
+            ``stream`` adder-tree fan-in); left out of the JSON (and the hash) when empty.
         spec_hash: SHA-256 hex of the canonical JSON of everything else (see module doc).
     """
 
@@ -165,10 +167,17 @@ class DesignSpec:
     dsp_a_bits: int
     dsp_b_bits: int
     regmap: RegisterMap
+    arch_params: dict[str, int] = field(default_factory=dict)
     spec_hash: str = ""
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        from dsgen import archs
+
+        arch = archs.get(self.arch)
+        if self.arch_params != arch.resolve_params(self.arch_params) or set(self.arch_params) != set(arch.params):
+            raise SpecError(f"arch_params {self.arch_params} are not the parameters of architecture {self.arch} "
+                            f"({sorted(arch.params)})")
         n, m, K = self.n_inputs, self.n_mfs, self.n_cores
         if self.n_rules != m**n:
             raise SpecError(f"n_rules {self.n_rules} != n_mfs**n_inputs = {m**n}")
@@ -185,6 +194,8 @@ class DesignSpec:
             raise SpecError("norm_lo and norm_hi need one value per input")
         if self.latency_cycles != self.latency.total:
             raise SpecError("latency_cycles must equal latency.total")
+        if self.latency != arch.latency(n, self.n_rules, self.div_quotient_bits, self.arch_params):
+            raise SpecError(f"the stage latencies {self.latency.to_dict()} are not those of architecture {self.arch}")
         if not self.mu_fmt.fits(self.mf_rom_array()) or not self.c_fmt.fits(self.c_rom_array()):
             raise SpecError("a ROM word does not fit its format (mu_fmt / c_fmt)")
         if self.spec_hash:
@@ -227,8 +238,10 @@ class DesignSpec:
 
     # ---- serialization --------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """Canonical plain-data form (lists, ints, floats, strings)."""
-        return {f.name: _plain(getattr(self, f.name)) for f in fields(self) if f.name != "_cache"}
+        """Canonical plain-data form (lists, ints, floats, strings); ``arch_params`` only when
+        the architecture has parameters (so specs of the ``paper`` architecture keep their hash)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)
+                if f.name != "_cache" and not (f.name == "arch_params" and not self.arch_params)}
 
     def to_json(self) -> str:
         """Canonical JSON text (sorted keys, byte-stable)."""
@@ -263,6 +276,12 @@ class DesignSpec:
             kw: dict[str, Any] = {}
             for f in fields(cls):
                 if f.name == "_cache":
+                    continue
+                if f.name == "arch_params":
+                    v = d.get(f.name, {})
+                    if not isinstance(v, dict):
+                        raise SpecError("arch_params: expected an object")
+                    kw[f.name] = dict(v)
                     continue
                 v = d[f.name]
                 if f.name.endswith("_fmt"):

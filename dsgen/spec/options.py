@@ -13,9 +13,6 @@ from typing import Any
 
 from dsgen.errors import SpecError
 
-#: Hardware architectures the spec knows, with the id that the CONFIG register reports.
-ARCH_IDS: dict[str, int] = {"paper": 0, "stream": 1}
-
 #: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.spec.range_analysis.mu_tables`.
 MU_NORMALIZE: tuple[str, ...] = ("fit", "max", "none")
 
@@ -56,7 +53,7 @@ class SpecOptions:
     """Options of :func:`dsgen.spec.build.build_spec`.
 
     Attributes:
-        arch: hardware architecture, a key of :data:`ARCH_IDS`: ``"paper"``, the paper's core
+        arch: hardware architecture, a name of the registry :mod:`dsgen.archs`: ``"paper"``, the paper's core
             (product pipeline + sum-of-products module + pipelined divider, one vector at a
             time), or ``"stream"``, fully pipelined (a new vector every clock, adder trees and
             a divider resolving several quotient bits per stage; the same integers per stage).
@@ -80,6 +77,8 @@ class SpecOptions:
         y_bits: width of the signed output ``y`` (32: one AXI word).
         y_frac: fractional bits of ``y``. ``None``: the most that keep ``|y| <= max|c|``.
         dsp_a_bits, dsp_b_bits: signed DSP multiplier port widths (DSP48E1: 25 x 18).
+        arch_params: values for the architecture's own parameters (``None``: its defaults;
+            e.g. ``{"sop_fan_in": 3}`` for ``stream``), see :class:`dsgen.archs.Architecture`.
     """
 
     arch: str = "paper"
@@ -96,10 +95,14 @@ class SpecOptions:
     y_frac: int | None = None
     dsp_a_bits: int = 25
     dsp_b_bits: int = 18
+    arch_params: dict[str, int] | None = None
 
     def __post_init__(self) -> None:
-        if self.arch not in ARCH_IDS:
-            raise SpecError(f"option arch={self.arch!r}: expected one of {sorted(ARCH_IDS)}")
+        from dsgen import archs
+
+        if self.arch not in archs.names():
+            raise SpecError(f"option arch={self.arch!r}: expected one of {list(archs.names())}")
+        archs.get(self.arch).resolve_params(self.arch_params)  # unknown or out-of-range parameters
         if self.mu_normalize not in MU_NORMALIZE:
             raise SpecError(f"option mu_normalize={self.mu_normalize!r}: expected one of {list(MU_NORMALIZE)}")
         if isinstance(self.prod_bits, list):

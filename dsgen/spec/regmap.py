@@ -22,10 +22,9 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 from dsgen.errors import SpecError
-from dsgen.spec.options import ARCH_IDS
 
 #: The ID register's value: ASCII 'DSGN'.
 ID_MAGIC: int = 0x4453474E
@@ -275,9 +274,15 @@ def pack_version(version: str) -> int:
     return (parts[0] << 16) | (parts[1] << 8) | parts[2]
 
 
-def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, arch: str,
-                   latency_cycles: int, version: str, spec_hash32: int = 0) -> RegisterMap:
-    """The register map of the accelerator for *n_inputs* and *n_cores* (see the module doc)."""
+def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, arch_id: int,
+                   arch_ids: Mapping[str, int], class_bits: int, latency_cycles: int, version: str,
+                   spec_hash32: int = 0) -> RegisterMap:
+    """The register map of the accelerator for *n_inputs* and *n_cores* (see the module doc).
+
+    *arch_id* is the CONFIG register's architecture field, *arch_ids* the ids its description
+    lists (the built-in architectures, :func:`dsgen.archs.builtin_ids`), *class_bits* the
+    width of the class number (the spec's ``class_bits``).
+    """
     if not 1 <= n_inputs <= MAX_INPUTS:
         raise SpecError(f"the register map holds 1..{MAX_INPUTS} inputs, got {n_inputs}")
     if not 1 <= n_cores <= MAX_CORES:
@@ -286,8 +291,7 @@ def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, 
         raise SpecError(f"CONFIG holds 1..15 MFs per input, got {n_mfs}")
     if latency_cycles > 0xFFFFFFFF:
         raise SpecError("latency does not fit the LATENCY register")
-    class_bits = max(1, n_cores.bit_length())
-    config = (n_inputs | (n_mfs << 4) | (n_cores << 8) | (input_bits << 16) | (ARCH_IDS[arch] << 24))
+    config = (n_inputs | (n_mfs << 4) | (n_cores << 8) | (input_bits << 16) | (arch_id << 24))
     regs = [
         Register("ID", 0x00, "RO", ID_MAGIC, (Field("id", 0, 32, "magic 'DSGN'"),),
                  "identification magic 0x4453474E ('DSGN')", constant=True),
@@ -299,7 +303,7 @@ def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, 
                  (Field("n_inputs", 0, 4, "number of inputs n"), Field("n_mfs", 4, 4, "MFs per input m"),
                   Field("n_cores", 8, 8, "number of ANFIS cores K"),
                   Field("input_bits", 16, 5, "input code width Wx"),
-                  Field("arch", 24, 4, f"architecture id {ARCH_IDS}")),
+                  Field("arch", 24, 4, f"architecture id {dict(arch_ids)}")),
                  "static configuration of the accelerator", constant=True),
         Register("SPEC_HASH", 0x0C, "RO", spec_hash32, (Field("hash", 0, 32, "spec_hash32"),),
                  "first 32 bits of the design spec SHA-256", constant=True),

@@ -22,6 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
+from dsgen import archs
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit.vhdl import (ROM_SUBDIR, SOURCES_LIST, TB_SOURCES_LIST, arch_templates, emitted_design, emitted_files,
@@ -43,7 +44,6 @@ AXI_VECTORS: int = 3
 SECONDS_PER_VECTOR: float = 0.1
 TB_ACCEL: str = "tb_accelerator"
 TB_AXI: str = "tb_anfis_axi"
-TB_STREAM: str = "tb_stream"
 
 _SPEC_LINE = re.compile(r"^#\s*spec_hash\s+([0-9a-f]{64})", re.MULTILINE)
 
@@ -253,7 +253,8 @@ class StreamResult:
 def run_stream_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet) -> StreamResult:
     """Run ``tb_stream`` (compiled in *work*) on *vectors*, one per cycle; ToolError if it did not finish."""
     lines, returncode, log, seconds = _run_tb(
-        ghdl, TB_STREAM, vhdl_dir, work, "vectors_g", "stream_vectors.txt", vectors_text(spec, vectors), "stream",
+        ghdl, archs.get(spec.arch).streaming_testbench, vhdl_dir, work, "vectors_g", "stream_vectors.txt",
+        vectors_text(spec, vectors), "stream",
         timeout=120 + SECONDS_PER_VECTOR * len(vectors), n_lines=3)
     res = work / "stream_results.txt"
     try:
@@ -348,7 +349,7 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         progress(f"ghdl ({ghdl.backend}): AXI4-Lite testbench, {axi_vectors} inferences")
         ops, bad, first_axi, axi_s = run_axi_tb(ghdl, spec, vdir, work, vectors.codes[:max(1, axi_vectors)])
         stream = None
-        if TB_STREAM in arch_templates(spec.arch).testbench_entities:
+        if archs.get(spec.arch).streaming_testbench:
             progress(f"ghdl ({ghdl.backend}): streaming testbench, {len(vectors)} vectors, one per cycle")
             stream = run_stream_tb(ghdl, spec, vdir, work, vectors)
             progress(f"  stream: latency {stream.latency_cycles} cycles, {stream.outputs} results in "

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dsgen.emit.vhdl import int_vector_literal, paper_schedule, render_generic_entity
+from dsgen.archs.paper import schedule as paper_schedule
+from dsgen.emit.vhdl import int_vector_literal, render_generic_entity
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.verify.ghdl import simulate

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from dsgen.emit import manifest as manifest_mod
-from dsgen.emit.vhdl import (ARCH_TEMPLATES, GENERIC_ENTITIES, build_design, emit_vhdl, halving_steps,
-                             int_vector_literal, paper_schedule, prefix_representatives, render_design,
+from dsgen import archs
+from dsgen.emit.vhdl import (GENERIC_ENTITIES, build_design, emit_vhdl, halving_steps,
+                             int_vector_literal, prefix_representatives, render_design,
                              sources_in)
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
@@ -106,7 +107,7 @@ def test_rom_files_hold_the_spec_tables(spec):
 
 
 def test_schedule_matches_the_stage_latencies(spec):
-    s = paper_schedule(spec)
+    s = archs.get("paper").schedule(spec)
     lat = spec.latency
     assert s.t_mult == lat.mf_rom
     assert s.t_prod == lat.mf_rom + lat.rule_product
@@ -167,7 +168,7 @@ def test_design_name_must_be_an_identifier(spec):
 
 def test_templates_follow_the_house_rules():
     vhdl = templates_dir() / "vhdl"
-    for arch in ARCH_TEMPLATES.values():
+    for arch in (archs.get(n).templates for n in archs.names()):
         for name in (arch.package, *arch.entities, *arch.testbenches):
             assert (vhdl / f"{name}.vhd.j2").is_file(), name
     for path in vhdl.glob("*.j2"):

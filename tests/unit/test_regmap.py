@@ -17,7 +17,10 @@ EXPECTED_OFFSETS = {
 
 
 def rm(n=3, K=3, **kw):
-    args = dict(n_inputs=n, n_mfs=3, n_cores=K, input_bits=8, arch="paper", latency_cycles=44, version="1.2.3")
+    from dsgen import archs
+
+    args = dict(n_inputs=n, n_mfs=3, n_cores=K, input_bits=8, arch_id=0, arch_ids=archs.builtin_ids(),
+                class_bits=max(1, K.bit_length()), latency_cycles=44, version="1.2.3")
     args.update(kw)
     return default_regmap(**args)
 

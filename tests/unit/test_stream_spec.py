@@ -11,12 +11,19 @@ import pytest
 from click.testing import CliRunner
 
 from dsgen.cli import cli
-from dsgen.emit.vhdl import ARCH_TEMPLATES, multiplier_count, render_design, stream_schedule
+from dsgen import archs
+from dsgen.archs.stream import div_stages as stream_div_stages
+from dsgen.archs.stream import sop_lengths as stream_sop_lengths
+from dsgen.emit.vhdl import multiplier_count, render_design
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
 from dsgen import reference as ref
-from dsgen.spec.build import (STREAM_DIV_BITS_PER_STAGE, STREAM_SOP_FAN_IN, build_spec, stage_latency,
-                              stream_div_stages, stream_sop_lengths)
+from dsgen.spec.build import build_spec
+
+STREAM = archs.get("stream")
+STREAM_SOP_FAN_IN = STREAM.params["sop_fan_in"]
+STREAM_DIV_BITS_PER_STAGE = STREAM.params["div_bits_per_stage"]
+stream_schedule = STREAM.schedule
 from dsgen.spec.options import SpecOptions
 
 
@@ -45,8 +52,8 @@ def test_stream_latency_of_the_default_model_meets_the_issue(specs):
     assert lat.core == 17 <= 20 and stream.latency_cycles == lat.total == 18
     assert paper.latency_cycles == 44  # the paper architecture is unchanged
     assert stream.regmap["LATENCY"].reset == 18 and stream.regmap["CONFIG"].reset >> 24 == 1
-    with pytest.raises(SpecError, match="no latency model"):
-        stage_latency("nope", 3, 27, 31)
+    with pytest.raises(SpecError, match="unknown architecture 'nope'"):
+        archs.get("nope")
 
 
 def test_same_integers_as_paper_except_the_timing(specs):
@@ -65,9 +72,8 @@ def test_stream_schedule_checks_the_spec(specs):
     s = stream_schedule(stream)
     assert (s.t_mult, s.t_prod, s.n_ce, s.t_div, s.latency_core) == (1, 3, 4, 7, 17)
     lat = replace(stream.latency, divider=33)
-    bad = replace(stream, latency=lat, latency_cycles=lat.total, spec_hash="")
-    with pytest.raises(SpecError, match="divider latency"):
-        stream_schedule(bad)
+    with pytest.raises(SpecError, match="stage latencies .* are not those of architecture stream"):
+        replace(stream, latency=lat, latency_cycles=lat.total, spec_hash="")
 
 
 def test_multiplier_count(specs):
@@ -95,7 +101,7 @@ def test_stream_files_and_package(specs):
     assert "constant stream_div_stages_c : positive := 8;" in pkg
     assert "constant latency_c : positive := 18;" in pkg
     assert "stream_" not in render_design(paper)["dsgen_pkg.vhd"]
-    assert ARCH_TEMPLATES["stream"].testbench_entities == ("tb_accelerator", "tb_anfis_axi", "tb_stream")
+    assert STREAM.templates.testbench_entities == ("tb_accelerator", "tb_anfis_axi", "tb_stream")
     assert render_design(stream) == files  # byte-stable
 
 

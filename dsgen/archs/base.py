@@ -1,0 +1,141 @@
+"""The parts of an architecture entry (:class:`Architecture`) and the checks they share."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable, Mapping, Union
+
+from dsgen.errors import SpecError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from dsgen.reference import ArchStages
+    from dsgen.spec.design import DesignSpec, StageLatency
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Cycle numbers of the controller's outputs (start accepted in cycle 0)."""
+
+    t_rst: int
+    t_mult: int
+    t_prod: int
+    n_ce: int
+    t_div: int
+    latency_core: int
+
+
+@dataclass(frozen=True)
+class TemplateSet:
+    """The VHDL templates of one architecture, in compile order, and its synthesis top.
+
+    ``package`` is rendered to ``<design>_pkg.vhd``; each ``entities`` item to
+    ``<name>.vhd``; each ``testbenches`` item to ``tb/<name>.vhd`` (a template in a subfolder
+    keeps only its file name). Templates shared by several architectures are simply listed by
+    each (``mf_rom``, ``argmax``, the package, the AXI top, the testbenches).
+    """
+
+    package: str
+    entities: tuple[str, ...]
+    testbenches: tuple[str, ...]
+    top: str
+
+    @property
+    def testbench_entities(self) -> tuple[str, ...]:
+        """The testbench entity names (a template in a subfolder is named by its file)."""
+        return tuple(t.rsplit("/", 1)[-1] for t in self.testbenches)
+
+
+#: A package constant's value: one integer or a vector of them.
+ConstantValue = Union[int, tuple[int, ...]]
+
+
+@dataclass(frozen=True)
+class ConstantSpec:
+    """An integer constant an architecture adds to the design package, language-neutral.
+
+    ``kind``: ``"positive"`` (>= 1), ``"natural"`` (>= 0), ``"integer"`` or ``"vector"`` (a
+    tuple of integers); the writers map it to their types.
+    """
+
+    name: str
+    kind: str
+    value: ConstantValue
+    comment: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("positive", "natural", "integer", "vector"):
+            raise SpecError(f"constant {self.name}: unknown kind {self.kind!r}")
+        if (self.kind == "vector") != isinstance(self.value, tuple):
+            raise SpecError(f"constant {self.name}: a vector needs a tuple value and only a vector has one")
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """Everything one hardware architecture decides.
+
+    Attributes:
+        name: the ``--arch`` value and ``spec.arch``.
+        config_id: the CONFIG register's ``arch`` field (0..15).
+        summary: one line for help texts.
+        params: the architecture's own parameters and their defaults (``spec.arch_params``
+            holds the values used, so they are hashed; options may override them).
+        latency: ``(n_inputs, n_rules, div_quotient_bits, params) -> StageLatency``.
+        initiation_interval: ``latency_cycles -> cycles between accepted vectors``.
+        schedule: ``spec -> Schedule`` of the controller (checks the spec's latencies).
+        templates: the VHDL templates and the synthesis top.
+        constants: ``spec -> (title, constants)`` the package gets beyond the shared ones
+            (None: none).
+        reference: ``() -> ArchStages``, the reference's stage functions (the integers of
+            every stage; architectures that compute the same integers share them).
+        streaming_testbench: the testbench (of ``templates.testbenches``) that feeds one
+            vector per cycle and measures the initiation interval ("" if none).
+        check_params: ``params -> None``, refuses values the templates cannot build.
+    """
+
+    name: str
+    config_id: int
+    summary: str
+    params: Mapping[str, int]
+    latency: Callable[[int, int, int, Mapping[str, int]], "StageLatency"]
+    initiation_interval: Callable[[int], int]
+    schedule: Callable[["DesignSpec"], Schedule]
+    templates: TemplateSet
+    reference: Callable[[], "ArchStages"]
+    constants: Callable[["DesignSpec"], tuple[str, tuple[ConstantSpec, ...]]] | None = None
+    streaming_testbench: str = ""
+    check_params: Callable[[Mapping[str, int]], None] = field(default=lambda params: None)
+
+    def resolve_params(self, overrides: Mapping[str, int] | None) -> dict[str, int]:
+        """The defaults with *overrides* applied; unknown names and non-integers refused."""
+        out = dict(self.params)
+        for key, value in (overrides or {}).items():
+            if key not in self.params:
+                known = ", ".join(sorted(self.params)) or "none"
+                raise SpecError(f"architecture {self.name} has no parameter {key!r} (its parameters: {known})")
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise SpecError(f"architecture {self.name}: parameter {key} must be an integer, got {value!r}")
+            out[key] = value
+        self.check_params(out)
+        return dict(sorted(out.items()))
+
+
+def check_schedule(spec: "DesignSpec", sched: Schedule) -> Schedule:
+    """The checks every schedule shares: the product stages take ``max(n - 1, 1)`` cycles and
+    the schedule ends where the spec's core latency does."""
+    lat = spec.latency
+    if lat.rule_product != max(spec.n_inputs - 1, 1):
+        raise SpecError(f"rule_product latency {lat.rule_product} != max(n - 1, 1)")
+    if sched.latency_core != lat.core:
+        raise SpecError(f"schedule gives {sched.latency_core} core cycles, the spec {lat.core}")
+    return sched
+
+
+def pipeline_schedule(spec: "DesignSpec") -> Schedule:
+    """The schedule of a core whose stages follow each other: mu valid after the ROM, w after
+    the products, N and D after the sums, y after the divider (``paper`` and ``stream``)."""
+    lat = spec.latency
+    t_mult = lat.mf_rom                      # mu valid
+    t_prod = t_mult + lat.rule_product       # w valid: products stored
+    t_div = t_prod + lat.sum_of_products     # N, D valid: the divider samples them
+    return check_schedule(spec, Schedule(t_rst=0, t_mult=t_mult, t_prod=t_prod, n_ce=lat.sum_of_products,
+                                         t_div=t_div, latency_core=t_div + lat.divider))
