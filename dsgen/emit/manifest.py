@@ -54,17 +54,6 @@ def _manifest(spec: DesignSpec | None, rows: Mapping[str, str], kind: str, meta:
     return head + "".join(f"{rows[r]}  {r}\n" for r in sorted(rows))
 
 
-def read_meta(path: str | os.PathLike[str], key: str) -> str | None:
-    """The value of the ``# <key> <value>`` banner line of a manifest (None if absent)."""
-    for line in Path(path).read_text(encoding="utf-8", errors="replace").splitlines():
-        if not line.startswith("#"):
-            break
-        parts = line[1:].split(None, 1)
-        if len(parts) == 2 and parts[0] == key:
-            return parts[1].strip()
-    return None
-
-
 def write_manifest(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
                    files: Iterable[str | os.PathLike[str]], *, kind: str = "",
                    name: str = MANIFEST_NAME) -> Path:
@@ -88,8 +77,11 @@ def read_manifest(path: str | os.PathLike[str]) -> dict[str, str]:
 
 
 def check_manifest(out_dir: str | os.PathLike[str], name: str = MANIFEST_NAME) -> list[str]:
-    """Relative paths whose current SHA-256 differs from the manifest (or that are missing)."""
+    """Relative paths whose current SHA-256 differs from the manifest (or that are missing);
+    ``[name]`` when the manifest itself is missing."""
     root = Path(out_dir)
+    if not (root / name).is_file():
+        return [name]
     bad = []
     for rel, digest in read_manifest(root / name).items():
         p = root / rel

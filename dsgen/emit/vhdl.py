@@ -27,6 +27,7 @@ from typing import Any, Callable, Iterable, Sequence
 from dsgen.emit import banner as banner_mod
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom as rom_mod
+from dsgen.emit.folder_info import FOLDER_INFO, folder_info_text, read_folder_info
 from dsgen.errors import DsgenError, SpecError
 from dsgen.io_util import atomic_folder
 from dsgen import archs
@@ -394,12 +395,15 @@ def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
 def emitted_files(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, str]:
     """Every file :func:`emit_vhdl` writes, manifest (last) included: ``{relative path: text}``.
 
-    The manifest records the design name (``# design <name>``), so verification can render
-    the folder again and compare every byte.
+    The folder's description (:data:`~dsgen.emit.folder_info.FOLDER_INFO`) records the design
+    name, so verification can render the folder again and compare every byte.
     """
     files = render_design(spec, design)
-    files[manifest_mod.MANIFEST_NAME] = manifest_mod.manifest_of(spec, files, kind="vhdl",
-                                                                 meta={"design": _vhdl_id(design)})
+    arch = archs.get(spec.arch)
+    files[FOLDER_INFO] = folder_info_text("vhdl", spec, files, design=_vhdl_id(design), top=arch.templates.top,
+                                          n_cores=spec.n_cores, latency_cycles=spec.latency_cycles,
+                                          initiation_interval=arch.initiation_interval(spec.latency_cycles))
+    files[manifest_mod.MANIFEST_NAME] = manifest_mod.manifest_of(spec, files, kind="vhdl")
     return files
 
 
@@ -427,13 +431,8 @@ def emit_vhdl(spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DE
 
 
 def emitted_design(vhdl_dir: str | Path) -> str:
-    """The design name recorded in an emitted folder's manifest (DsgenError if there is none)."""
-    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
-    name = manifest_mod.read_meta(path, "design") if path.is_file() else None
-    if not name:
-        raise DsgenError(f"{path}: no '# design' line; is {vhdl_dir} a folder written by this 'dsgen emit-vhdl'? "
-                         "Emit it again")
-    return name
+    """The design name recorded in an emitted folder's description (DsgenError if there is none)."""
+    return str(read_folder_info(vhdl_dir, "vhdl").get("design") or DEFAULT_DESIGN)
 
 
 def sources_in(vhdl_dir: str | Path, list_name: str = SOURCES_LIST) -> list[Path]:

@@ -1,13 +1,13 @@
 """What to synthesize in a folder written by ``dsgen emit-vhdl``.
 
 Nothing here knows an architecture: the sources and their analysis order come from the
-folder's ``sources.f``, the architecture from the manifest banner (``# arch <name>: ...``)
-and its synthesis top from its :mod:`dsgen.archs` entry. The entities
-are read from the sources: the *core* entity is the one with a ``core_g`` generic (one
-instance per cluster), the number of cores is the package constant ``n_cores_c`` (the
-latency and initiation interval, for the comparison table, ``latency_c`` and
-``initiation_interval_c``). A folder
-of another architecture is handled the same way as long as it keeps these two conventions.
+folder's ``sources.f``; a folder written by ``dsgen emit-vhdl`` describes itself in
+``dsgen.json`` (architecture, synthesis top, number of cores, latency, initiation interval).
+The entities are read from the sources: the *core* entity is the one with a ``core_g``
+generic (one instance per cluster). A VHDL folder dsgen did not write (no manifest, no
+``dsgen.json``) works too when it keeps these conventions: the top is the one entity nobody
+instantiates, and the number of cores, latency and initiation interval are its package's
+integer constants ``n_cores_c``, ``latency_c`` and ``initiation_interval_c``.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from dsgen import archs
 from dsgen.emit import manifest as manifest_mod
+from dsgen.emit.folder_info import FOLDER_INFO, read_folder_info
 from dsgen.emit import vhdl as vhdl_mod
 from dsgen.errors import DataError
 
@@ -27,7 +27,6 @@ _GENERIC = re.compile(r"^\s*(\w+)\s*:\s*(?:in\s+)?\w", re.M)
 #: Integer package constants read from the sources (``constant <name> : <type> := <int>;``).
 _INT_CONSTANTS: tuple[str, ...] = ("n_cores_c", "latency_c", "initiation_interval_c")
 _INT_CONSTANT = re.compile(r"constant\s+(\w+)\s*:\s*\w+\s*:=\s*(\d+)\s*;", re.I)
-_ARCH_LINE = re.compile(r"^#\s*arch\s+(\w+)\s*:", re.M)
 _COMMENT = re.compile(r"--[^\n]*")
 
 #: Name of the generic that selects a core's tables.
@@ -90,26 +89,30 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
             raise DataError(f"{s}: listed in {vhdl_mod.SOURCES_LIST} but missing", source=str(d / vhdl_mod.SOURCES_LIST))
     arch = None
     modified: tuple[str, ...] = ()
-    man = d / manifest_mod.MANIFEST_NAME
-    if man.is_file():
-        m = _ARCH_LINE.search(man.read_text(encoding="utf-8", errors="replace"))
-        arch = m.group(1) if m else None
+    info: dict | None = None
+    if (d / FOLDER_INFO).is_file() or (d / manifest_mod.MANIFEST_NAME).is_file():  # written by dsgen
+        info = read_folder_info(d, "vhdl")
+        arch = str(info["arch"])
         modified = tuple(manifest_mod.check_manifest(d))
     entities: dict[str, EntityInfo] = {}
     consts: dict[str, int] = {}
     for s in sources:
         for e in _entities_of(s):
             entities[e.name] = e
-        code = _COMMENT.sub("", s.read_text(encoding="utf-8", errors="replace"))
-        for m in _INT_CONSTANT.finditer(code):
-            if m.group(1).lower() in _INT_CONSTANTS:
-                consts[m.group(1).lower()] = int(m.group(2))
+        if info is None:
+            code = _COMMENT.sub("", s.read_text(encoding="utf-8", errors="replace"))
+            for m in _INT_CONSTANT.finditer(code):
+                if m.group(1).lower() in _INT_CONSTANTS:
+                    consts[m.group(1).lower()] = int(m.group(2))
+    if info is not None:
+        consts = {"n_cores_c": int(info["n_cores"]), "latency_c": int(info["latency_cycles"]),
+                  "initiation_interval_c": int(info["initiation_interval"])}
     n_cores = consts.get("n_cores_c", 0)
     if not entities:
         raise DataError(f"{d}: no VHDL entity in the sources of {vhdl_mod.SOURCES_LIST}")
     if top is None:
-        if arch is not None and arch in archs.names():
-            top = archs.get(arch).templates.top
+        if info is not None:
+            top = str(info["top"])
         else:
             used = {i for e in entities.values() for i in e.instantiates}
             roots = sorted(n for n in entities if n not in used)

@@ -12,7 +12,6 @@ fidelity sweep of the spec against the float model when one is given, and return
 from __future__ import annotations
 
 import os
-import re
 import subprocess
 import tempfile
 import time
@@ -25,6 +24,7 @@ import numpy as np
 from dsgen import archs
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit import manifest as manifest_mod
+from dsgen.emit.folder_info import read_folder_info
 from dsgen.emit.vhdl import (ROM_SUBDIR, SOURCES_LIST, TB_SOURCES_LIST, arch_templates, emitted_design, emitted_files,
                              sources_in)
 from dsgen.errors import DsgenError, ToolError
@@ -45,30 +45,17 @@ SECONDS_PER_VECTOR: float = 0.1
 TB_ACCEL: str = "tb_accelerator"
 TB_AXI: str = "tb_anfis_axi"
 
-_SPEC_LINE = re.compile(r"^#\s*spec_hash\s+([0-9a-f]{64})", re.MULTILINE)
-
-
 def emitted_spec_hash(vhdl_dir: str | Path) -> str:
-    """The spec hash recorded in the folder's manifest banner (DsgenError if there is none)."""
-    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
-    if not path.is_file():
-        raise DsgenError(f"{path}: not found; is {vhdl_dir} a folder written by 'dsgen emit-vhdl'?")
-    m = _SPEC_LINE.search(path.read_text(encoding="utf-8"))
-    if not m:
-        raise DsgenError("no spec_hash line in the manifest", source=str(path))
-    return m.group(1)
-
-
-_ARCH_LINE = re.compile(r"^#\s*arch\s+(\w+)\s*:", re.MULTILINE)
+    """The spec hash recorded in the folder's description (DsgenError if there is none)."""
+    return str(read_folder_info(vhdl_dir, "vhdl")["spec_hash"])
 
 
 def emitted_arch(vhdl_dir: str | Path) -> str | None:
-    """The architecture recorded in the folder's manifest banner (None if the folder has none)."""
-    path = Path(vhdl_dir) / manifest_mod.MANIFEST_NAME
-    if not path.is_file():
+    """The architecture recorded in the folder's description (None if the folder has none)."""
+    try:
+        return str(read_folder_info(vhdl_dir, "vhdl")["arch"])
+    except DsgenError:
         return None
-    m = _ARCH_LINE.search(path.read_text(encoding="utf-8", errors="replace"))
-    return m.group(1) if m else None
 
 
 def integrity_findings(spec: DesignSpec, vhdl_dir: str | Path) -> list[integrity.Finding]:

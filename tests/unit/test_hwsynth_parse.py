@@ -304,10 +304,16 @@ def test_read_design_notices_edits_and_bad_folders(emitted: Path, tmp_path: Path
     argmax = copy / "argmax.vhd"
     argmax.write_text(argmax.read_text(encoding="utf-8") + "\n", encoding="utf-8")
     assert read_design(copy).modified == ("argmax.vhd",)
-    # without a manifest the top is the one entity nobody instantiates
     (copy / "MANIFEST.sha256").unlink()
+    assert read_design(copy).modified == ("MANIFEST.sha256",)
+    # a folder dsgen did not write (no description, no manifest): the top is the one entity
+    # nobody instantiates, the counts are the package's constants
+    (copy / "dsgen.json").unlink()
     d = read_design(copy)
-    assert d.arch is None and d.top == "anfis_axi"
+    assert d.arch is None and d.top == "anfis_axi" and d.n_cores == 2 and d.latency_cycles is not None
+    (copy / "dsgen.json").write_text("{}")
+    with pytest.raises(DsgenError, match="not a dsgen folder description"):
+        read_design(copy)
     with pytest.raises(DataError, match="not a folder"):
         read_design(tmp_path / "missing")
     with pytest.raises(DsgenError, match="sources.f"):
