@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from dsgen import __version__
-from dsgen.anfis.params import AnfisParams
+from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams
 from dsgen.errors import DsgenError, ModelFileError
 from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.io_util import atomic_write_text, dumps_json, sha256_bytes
@@ -233,8 +233,8 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
                              f"reads schema_version {SCHEMA_VERSION}; retrain with `dsgen train`", source=source)
     ck.get(data, "dsgen_version", "")
     anfis = ck.get(data, "anfis", "")
-    n = ck.integer(ck.get(anfis, "n_inputs", "anfis"), "anfis.n_inputs", 1, 8)
-    m = ck.integer(ck.get(anfis, "n_mfs", "anfis"), "anfis.n_mfs", 2, 8)
+    n = ck.integer(ck.get(anfis, "n_inputs", "anfis"), "anfis.n_inputs", *INPUTS_RANGE)
+    m = ck.integer(ck.get(anfis, "n_mfs", "anfis"), "anfis.n_mfs", *MFS_RANGE)
     clusters = ck.get(anfis, "clusters", "anfis")
     if not isinstance(clusters, list) or not 2 <= len(clusters) <= 16:
         raise ck.fail("anfis.clusters", "expected a list of 2 to 16 ANFIS")

@@ -17,6 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Inputs and MFs per input an ANFIS may have: what the model loader accepts and the design
+#: spec builds (a grid of ``m**n`` rules; the register map holds more inputs than this).
+INPUTS_RANGE: tuple[int, int] = (1, 8)
+MFS_RANGE: tuple[int, int] = (2, 8)
+
 
 def rule_mf_indices(n_inputs: int, n_mfs: int) -> np.ndarray:
     """``(m**n, n)`` int array: the MF index of each input in each rule (last input fastest)."""

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from dsgen import __version__, archs
-from dsgen.anfis.params import AnfisParams
+from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams
 from dsgen.errors import SpecError
 from dsgen.spec import range_analysis as ra
 from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec, StageLatency
@@ -35,10 +35,9 @@ def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
             raise SpecError(f"core {k + 1}: an MF width a is 0")
         if np.any(p.b <= 0):
             raise SpecError(f"core {k + 1}: an MF slope b is <= 0 (expected > 0)")
-    if not 1 <= n <= 8:
-        raise SpecError(f"{n} inputs: expected 1..8")
-    if not 2 <= m <= 8:
-        raise SpecError(f"{m} MFs per input: expected 2..8")
+    for what, value, (lo, hi) in (("inputs", n, INPUTS_RANGE), ("MFs per input", m, MFS_RANGE)):
+        if not lo <= value <= hi:
+            raise SpecError(f"{value} {what}: expected {lo}..{hi}")
     return n, m
 
 
