@@ -147,6 +147,9 @@ def render_c(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions 
             continue
         ctx = dict(decls, banner=text_banner, banner_make=text_banner, banner_asm=text_banner)
         out[f.path] = env.get_template(f.template).render(**ctx)
+    # regmap.json and dsgen.svd (what a debugger of the PS software loads) at the board's base address
+    from dsgen.emit.regdesc import register_descriptions
+    out.update(register_descriptions(spec, LOWER, base_address=options.board.base_address))
     return out
 
 

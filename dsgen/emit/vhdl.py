@@ -387,6 +387,8 @@ def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
         files[path] = env.get_template(f"{tb}.vhd.j2").render(**ctx)
         tb_sources.append(path)
     files.update(ir.rom_files)
+    from dsgen.emit.regdesc import register_descriptions  # regmap.json and <design>.svd (issue 10)
+    files.update(register_descriptions(spec, ir.name))
     files[SOURCES_LIST] = "".join(f"{p}\n" for p in sources)
     files[TB_SOURCES_LIST] = "".join(f"{p}\n" for p in tb_sources)
     return files

@@ -16,13 +16,18 @@ Offsets are byte addresses of 32-bit words. The default map (:func:`default_regm
 The FEATURE block always starts at 0x20 and the OUTPUT block at 0x40, whatever ``n`` and
 ``K`` are (so software offsets stay stable); at most :data:`MAX_INPUTS` inputs and
 :data:`MAX_CORES` cores fit. Any other address inside the decoded window answers SLVERR.
+
+:meth:`RegisterMap.to_json` is the machine-readable description of the map (``regmap.json``
+of the emitted folders, in the manner of LiteX's ``csr.json``); :meth:`RegisterMap.from_json`
+reads it back into an equal map. The CMSIS-SVD description is :mod:`dsgen.emit.regdesc`.
 """
 
 from __future__ import annotations
 
+import json
 import re
 from dataclasses import dataclass
-from typing import Any, Iterator, Mapping
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from dsgen.errors import SpecError
 
@@ -44,6 +49,11 @@ ADDRESS_BLOCK_BYTES: int = 0x1000
 MAX_BASE_ADDRESS: int = (1 << 32) - ADDRESS_BLOCK_BYTES
 #: The accelerator's default base address (the first M_AXI_GP0 slave in Vivado).
 DEFAULT_BASE_ADDRESS: int = 0x43C00000
+#: Width of every register and of the AXI4-Lite data bus, in bits.
+DATA_WIDTH: int = 32
+#: ``format`` and ``format_version`` of the JSON register description (:meth:`RegisterMap.to_json`).
+REGMAP_JSON_FORMAT: str = "dsgen-regmap"
+REGMAP_JSON_VERSION: int = 1
 if OUTPUT_BASE + 4 * MAX_CORES > ADDRESS_BLOCK_BYTES:  # pragma: no cover - a guard on the constants above
     raise AssertionError("the largest register map does not fit its address block")
 
@@ -216,6 +226,106 @@ class RegisterMap:
     def from_dict(cls, d: dict[str, Any]) -> "RegisterMap":
         return cls(tuple(Register.from_dict(r) for r in d["registers"]))
 
+    # ---- the machine-readable description (regmap.json) ---------------------------------
+    def to_json_dict(self, *, name: str = "", dsgen_version: str = "", spec_hash: str = "",
+                     base_address: int | None = None, banner: Sequence[str] = ()) -> dict[str, Any]:
+        """The JSON register description of the map (see :meth:`to_json`) as a dict.
+
+        Args:
+            name: the design (peripheral) name.
+            dsgen_version: version of dsgen that generated the design.
+            spec_hash: SHA-256 hex of the design spec ("" when there is none).
+            base_address: the accelerator's bus address; None leaves the ``base_address`` key
+                (and every register's absolute ``address``) out.
+            banner: the generated-file banner lines (JSON has no comments).
+        """
+        if base_address is not None:
+            check_base_address(base_address)
+        out: dict[str, Any] = {
+            "format": REGMAP_JSON_FORMAT, "format_version": REGMAP_JSON_VERSION, "banner": list(banner),
+            "name": name, "dsgen_version": dsgen_version, "spec_hash": spec_hash,
+            "data_width": DATA_WIDTH, "address_unit_bits": 8, "span_bytes": self.span_bytes,
+            "registers": [],
+        }
+        if base_address is not None:
+            out["base_address"] = base_address
+        for r in self.registers:
+            reg: dict[str, Any] = {
+                "name": r.name, "offset": r.offset, "access": r.access, "reset": r.reset,
+                "description": r.description, "constant": r.constant, "signed": r.signed,
+                "fields": [{"name": f.name, "bit_offset": f.lsb, "bit_width": f.width, "access": r.access,
+                            "self_clearing": f.self_clearing, "description": f.description} for f in r.fields],
+            }
+            if base_address is not None:
+                reg["address"] = base_address + r.offset
+            out["registers"].append(reg)
+        return out
+
+    def to_json(self, **meta: Any) -> str:
+        """Canonical JSON text of :meth:`to_json_dict` (sorted keys, 2-space indent, final newline).
+
+        Byte-stable: the same map and *meta* give the same text, and
+        ``RegisterMap.from_json(text).to_json(**regmap_json_meta(text)) == text``. Integers are
+        JSON numbers (byte offsets, reset values; ``address`` = ``base_address + offset``);
+        ``access`` is ``RO``, ``RW`` or ``WO`` (a field has its register's access), and a
+        ``self_clearing`` field is a write-1 pulse that reads 0.
+        """
+        return json.dumps(self.to_json_dict(**meta), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+    @classmethod
+    def from_json(cls, source: str | Mapping[str, Any]) -> "RegisterMap":
+        """The map of a JSON register description (text or parsed dict), checked key by key.
+
+        Raises:
+            SpecError: malformed JSON, a missing, unknown or mistyped key, another format
+                version, or a value that disagrees with the map (span, field access, absolute
+                address, VERSION and SPEC_HASH against ``dsgen_version`` and ``spec_hash``).
+        """
+        doc = _json_doc(source)
+        regs: list[Register] = []
+        for i, rd in enumerate(_json_get(doc, "registers", list, "")):
+            where = f"registers[{i}]"
+            if not isinstance(rd, dict):
+                raise SpecError(f"register description: {where} is not an object")
+            _json_keys(rd, _JSON_REGISTER_KEYS, where, optional={"address"})
+            access = _json_get(rd, "access", str, where)
+            fields: list[Field] = []
+            for j, fd in enumerate(_json_get(rd, "fields", list, where)):
+                fwhere = f"{where}.fields[{j}]"
+                if not isinstance(fd, dict):
+                    raise SpecError(f"register description: {fwhere} is not an object")
+                _json_keys(fd, _JSON_FIELD_KEYS, fwhere)
+                if _json_get(fd, "access", str, fwhere) != access:
+                    raise SpecError(f"register description: {fwhere}: access {fd['access']!r} differs from its "
+                                    f"register's {access!r}")
+                fields.append(Field(_json_get(fd, "name", str, fwhere), _json_get(fd, "bit_offset", int, fwhere),
+                                    _json_get(fd, "bit_width", int, fwhere), _json_get(fd, "description", str, fwhere),
+                                    _json_get(fd, "self_clearing", bool, fwhere)))
+            reg = Register(_json_get(rd, "name", str, where), _json_get(rd, "offset", int, where), access,
+                           _json_get(rd, "reset", int, where), tuple(fields), _json_get(rd, "description", str, where),
+                           _json_get(rd, "constant", bool, where), _json_get(rd, "signed", bool, where))
+            base = doc.get("base_address")
+            if "address" in rd and (base is None or _json_get(rd, "address", int, where) != base + reg.offset):
+                raise SpecError(f"register description: {where} ({reg.name}): address {rd['address']!r} is not "
+                                f"base_address + offset")
+            if base is not None and "address" not in rd:
+                raise SpecError(f"register description: {where} ({reg.name}): no 'address' (base_address is given)")
+            regs.append(reg)
+        if not regs:
+            raise SpecError("register description: no registers")
+        rm = cls(tuple(regs))
+        if doc["span_bytes"] != rm.span_bytes:
+            raise SpecError(f"register description: span_bytes {doc['span_bytes']} != the registers' span "
+                            f"{rm.span_bytes}")
+        names = {r.name for r in rm}
+        if doc["dsgen_version"] and "VERSION" in names and rm["VERSION"].reset != pack_version(doc["dsgen_version"]):
+            raise SpecError(f"register description: VERSION 0x{rm['VERSION'].reset:06X} is not dsgen_version "
+                            f"{doc['dsgen_version']}")
+        if doc["spec_hash"] and "SPEC_HASH" in names and rm["SPEC_HASH"].reset != int(doc["spec_hash"][:8], 16):
+            raise SpecError(f"register description: SPEC_HASH 0x{rm['SPEC_HASH'].reset:08X} is not the first "
+                            f"32 bits of spec_hash {doc['spec_hash'][:16]}...")
+        return rm
+
     # ---- emitter data -------------------------------------------------------------------
     def vhdl_decoder(self) -> list[dict[str, Any]]:
         """Per register, what the VHDL AXI decoder needs (word index, access, constant value).
@@ -261,6 +371,79 @@ class RegisterMap:
             lines.append(f"{text}  /* {comment} */" if comment else text)
         lines += ["", f"#endif /* {guard} */", ""]
         return "\n".join(lines)
+
+
+_JSON_TOP_KEYS: dict[str, type] = {"format": str, "format_version": int, "banner": list, "name": str,
+                                   "dsgen_version": str, "spec_hash": str, "data_width": int,
+                                   "address_unit_bits": int, "span_bytes": int, "registers": list}
+_JSON_REGISTER_KEYS: tuple[str, ...] = ("name", "offset", "access", "reset", "description", "constant", "signed",
+                                        "fields")
+_JSON_FIELD_KEYS: tuple[str, ...] = ("name", "bit_offset", "bit_width", "access", "self_clearing", "description")
+_SPEC_HASH_RE = re.compile(r"(?:[0-9a-f]{64})?$")
+
+
+def _json_keys(d: Mapping[str, Any], required: Iterable[str], where: str, optional: Iterable[str] = ()) -> None:
+    req = list(required)
+    missing = [k for k in req if k not in d]
+    unknown = sorted(set(d) - set(req) - set(optional))
+    if missing or unknown:
+        what = "; ".join(part for part in (f"missing {missing}" if missing else "",
+                                           f"unknown {unknown}" if unknown else "") if part)
+        raise SpecError(f"register description: {where or 'top level'}: {what}")
+
+
+def _json_get(d: Mapping[str, Any], key: str, kind: type, where: str) -> Any:
+    v = d[key]
+    if kind is int:
+        ok = isinstance(v, int) and not isinstance(v, bool)
+    else:
+        ok = isinstance(v, kind)
+    if not ok:
+        raise SpecError(f"register description: {where + '.' if where else ''}{key} {v!r}: expected "
+                        f"{'an integer' if kind is int else kind.__name__}")
+    return v
+
+
+def _json_doc(source: str | Mapping[str, Any]) -> Mapping[str, Any]:
+    """The checked top level of a JSON register description (text or dict)."""
+    if isinstance(source, str):
+        try:
+            doc = json.loads(source)
+        except json.JSONDecodeError as exc:
+            raise SpecError(f"register description: not JSON ({exc})") from None
+    else:
+        doc = source
+    if not isinstance(doc, Mapping):
+        raise SpecError("register description: expected a JSON object")
+    if doc.get("format") != REGMAP_JSON_FORMAT:
+        raise SpecError(f"register description: format {doc.get('format')!r}, expected {REGMAP_JSON_FORMAT!r}")
+    _json_keys(doc, _JSON_TOP_KEYS, "", optional={"base_address"})
+    for key, kind in _JSON_TOP_KEYS.items():
+        _json_get(doc, key, kind, "")
+    if doc["format_version"] != REGMAP_JSON_VERSION:
+        raise SpecError(f"register description: format_version {doc['format_version']}, this dsgen reads "
+                        f"{REGMAP_JSON_VERSION}")
+    if doc["data_width"] != DATA_WIDTH or doc["address_unit_bits"] != 8:
+        raise SpecError(f"register description: data_width {doc['data_width']} / address_unit_bits "
+                        f"{doc['address_unit_bits']}: expected {DATA_WIDTH} / 8")
+    if not all(isinstance(ln, str) for ln in doc["banner"]):
+        raise SpecError("register description: banner: expected a list of strings")
+    if not _SPEC_HASH_RE.match(doc["spec_hash"]):
+        raise SpecError(f"register description: spec_hash {doc['spec_hash']!r}: expected 64 lower-case hex digits")
+    if "base_address" in doc:
+        check_base_address(_json_get(doc, "base_address", int, ""), "register description: base_address")
+    return doc
+
+
+def regmap_json_meta(source: str | Mapping[str, Any]) -> dict[str, Any]:
+    """The keyword arguments of :meth:`RegisterMap.to_json` recorded in a JSON description.
+
+    ``name``, ``dsgen_version``, ``spec_hash``, ``banner`` and ``base_address`` (None when
+    absent), so that ``RegisterMap.from_json(t).to_json(**regmap_json_meta(t)) == t``.
+    """
+    doc = _json_doc(source)
+    return {"name": doc["name"], "dsgen_version": doc["dsgen_version"], "spec_hash": doc["spec_hash"],
+            "banner": tuple(doc["banner"]), "base_address": doc.get("base_address")}
 
 
 def pack_version(version: str) -> int:

@@ -1,5 +1,7 @@
 """Register map: default layout (stable offsets), validation, emitter data."""
 
+import json
+
 import pytest
 
 from dsgen import __version__
@@ -123,3 +125,26 @@ def test_c_header_compiles_and_agrees(tmp_path):
                          cwd=tmp_path, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "DSGEN_SPEC_HASH_VALUE" in (tmp_path / "dsgen_hw.h").read_text()
+
+
+def test_json_description_round_trip():
+    from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, regmap_json_meta
+    m = rm(spec_hash32=0x12345678)
+    h = "12345678" + "ab" * 28
+    for base in (None, DEFAULT_BASE_ADDRESS):
+        text = m.to_json(name="dsgen", dsgen_version="1.2.3", spec_hash=h, base_address=base, banner=("b",))
+        back = RegisterMap.from_json(text)
+        assert back == m and back.to_json(**regmap_json_meta(text)) == text
+        doc = json.loads(text)
+        assert list(doc) == sorted(doc) and doc["spec_hash"] == h and doc["dsgen_version"] == "1.2.3"
+        ctrl = doc["registers"][5]
+        assert (ctrl["name"], ctrl["offset"], ctrl["access"], ctrl["reset"]) == ("CONTROL", 0x14, "WO", 0)
+        assert [(f["name"], f["bit_offset"], f["bit_width"], f["access"], f["self_clearing"])
+                for f in ctrl["fields"]] == [("start", 0, 1, "WO", True), ("soft_reset", 1, 1, "WO", True)]
+        assert doc.get("base_address") == base
+        assert [r.get("address") for r in doc["registers"]][:2] == ([None, None] if base is None else
+                                                                     [base, base + 4])
+    with pytest.raises(SpecError, match="SPEC_HASH"):
+        RegisterMap.from_json(m.to_json(spec_hash="0" * 64))
+    with pytest.raises(SpecError, match="base_address"):
+        m.to_json(base_address=0x43C00004)
