@@ -7,7 +7,7 @@
     MANIFEST.sha256      every file with its SHA-256
     dsgen_c.json         what the folder was emitted from: spec hash, model SHA-256, options
     src/                 the board code: driver (dsgen_hw.h, dsgen_l.h, dsgen.h/.c, dsgen_g.c,
-                         dsgen_sinit.c), parameters, vehicle-bus HAL header, streaming
+                         dsgen_sinit.c, dsgen_selftest.c), parameters, vehicle-bus HAL header, streaming
                          features, planes, the application's main loop
     bsp/                 minimal stand-ins of the Xilinx BSP headers (xil_types.h, xil_io.h,
                          xstatus.h, xparameters.h)
@@ -67,6 +67,7 @@ FILES: tuple[CFile, ...] = (
     CFile("src_drv.c.j2", f"src/{LOWER}.c"),
     CFile("src_drv_g.c.j2", f"src/{LOWER}_g.c"),
     CFile("src_drv_sinit.c.j2", f"src/{LOWER}_sinit.c"),
+    CFile("src_drv_selftest.c.j2", f"src/{LOWER}_selftest.c"),
     CFile("src_params.h.j2", f"src/{LOWER}_params.h", app=True),
     CFile("src_params.c.j2", f"src/{LOWER}_params.c", app=True),
     CFile("src_hal.h.j2", f"src/{LOWER}_hal.h", app=True),
@@ -94,9 +95,10 @@ FILES: tuple[CFile, ...] = (
 )
 
 #: The board application's sources (driver, features, planes, main loop).
-APP_SOURCES: tuple[str, ...] = tuple(f"src/{LOWER}{s}.c" for s in ("", "_g", "_sinit", "_params", "_features",
-                                                                     "_planes", "_app"))
-DRIVER_SOURCES: tuple[str, ...] = APP_SOURCES[:3]
+APP_SOURCES: tuple[str, ...] = tuple(f"src/{LOWER}{s}.c" for s in ("", "_g", "_sinit", "_selftest", "_params",
+                                                                     "_features", "_planes", "_app"))
+#: The driver's sources (embeddedsw layout: the driver, _g.c, _sinit.c, _selftest.c).
+DRIVER_SOURCES: tuple[str, ...] = APP_SOURCES[:4]
 TARGET_SOURCES: tuple[str, ...] = ("target/startup.S", "target/main.c", "target/hal_mailbox.c")
 MOCK_SOURCES: tuple[str, ...] = ("host/mock_axi.c", "host/accel_model.c")
 

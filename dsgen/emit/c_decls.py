@@ -179,6 +179,59 @@ def _divider_decls(spec: DesignSpec) -> dict[str, Any]:
     return out
 
 
+#: Pseudo-random code vectors tried for the self-test's known answer after the mid and MF-peak codes.
+SELFTEST_RANDOM_CANDIDATES: int = 64
+
+
+def c_s32(v: int) -> str:
+    """A C literal of the s32 value *v* (INT32_MIN spelled without overflow)."""
+    v = int(v)
+    if not -(1 << 31) <= v < 1 << 31:
+        raise SpecError(f"{v} does not fit an s32")
+    return "(-2147483647 - 1)" if v == -(1 << 31) else str(v)
+
+
+def selftest_decls(spec: DesignSpec) -> dict[str, Any]:
+    """The known-answer inference of ``<Design>_SelfTest``, computed by the bit-accurate
+    reference (:func:`dsgen.reference.accelerator`).
+
+    Candidates, in order: every input at its mid code, the grid of MF peak codes of each core
+    (as the ``mf_centre`` test vectors), then :data:`SELFTEST_RANDOM_CANDIDATES` seeded random
+    vectors. The first one of the best score is taken; the score prefers, in turn, core 0 with
+    D != 0 and y != 0 (so that a forced D = 0 on core 0 changes the answer), no core with D = 0,
+    and the most cores with y != 0.
+
+    Returns ``{codes, outputs, cls, dz_mask, kind, y_real}``: C literals of the codes (u32),
+    of the expected OUTPUT_k words (s32), CLASS and the STATUS dz field, the vector's origin,
+    and the outputs' real values (for the comment).
+    """
+    import itertools
+
+    import numpy as np
+
+    from dsgen import reference
+
+    n, K, Q = spec.n_inputs, spec.n_cores, spec.code_max + 1
+    cands: list[tuple[str, list[int]]] = [("every input at its mid code", [Q // 2] * n)]
+    mf = spec.mf_rom_array()  # (K, n, m, Q)
+    for k in range(K):
+        peaks = [np.argmax(mf[k, i], axis=1) for i in range(n)]
+        for combo in itertools.islice(itertools.product(*peaks), 256):
+            cands.append((f"MF peak codes of core {k}", [int(c) for c in combo]))
+    rng = np.random.default_rng(0)
+    for row in rng.integers(0, Q, size=(SELFTEST_RANDOM_CANDIDATES, n)):
+        cands.append(("seeded random codes", [int(c) for c in row]))
+    codes = np.array([c for _, c in cands], dtype=np.int64)
+    tr = reference.accelerator(spec, codes)
+    score = [(bool(tr.y[j, 0] != 0 and not tr.dz[j, 0]), bool(not tr.dz[j].any()), int(np.count_nonzero(tr.y[j])))
+             for j in range(len(cands))]
+    best = max(range(len(cands)), key=lambda j: (score[j], -j))
+    dz = int(sum(int(bool(tr.dz[best, k])) << k for k in range(K)))
+    return {"codes": [f"{c}U" for c in cands[best][1]], "outputs": [c_s32(v) for v in tr.y[best]],
+            "cls": f"{int(tr.cls[best])}U", "dz_mask": f"0x{dz:X}U", "kind": cands[best][0],
+            "y_real": [f"{float(v) * 2.0 ** -spec.y_fmt.frac_bits:.6g}" for v in tr.y[best]]}
+
+
 def _rows(values: list[int], per_row: int, fmt=str) -> list[str]:
     return [", ".join(fmt(v) for v in values[i:i + per_row]) for i in range(0, len(values), per_row)]
 
@@ -280,6 +333,7 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
                   "ddr_origin": f"0x{board.ddr_origin:08X}", "ddr_length": f"0x{board.ddr_length:08X}",
                   "stack_bytes": f"0x{board.stack_bytes:X}"},
     }
+    decls["selftest"] = selftest_decls(spec)
     if model is None:
         return decls
     check_model_matches_spec(spec, model)

@@ -399,6 +399,11 @@ def _init_refused(exe: str, flag: str, text: str, status: str) -> bool:
     return p.returncode == 1 and f"status {XSTATUS[status]}" in p.stderr and not p.stdout.strip()
 
 
+def _selftest_fails(exe: str, flags: Sequence[str], status: str) -> bool:
+    p = _run([exe, "--selftest", *flags], stdin="")
+    return p.returncode == 1 and f"self-test failed: status {XSTATUS[status]}\n" in p.stderr
+
+
 def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray) -> dict[str, bool]:
     """Every check of the driver, provoked through the mock's fault knobs; ``True`` where it fires:
 
@@ -410,7 +415,11 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
       as the reference does;
     * ``stuck_busy``: a busy bit that never clears gives XST_TIMEOUT for every vector after the
       poll limit, and the program still ends;
-    * ``d_zero``: forced D = 0 on core 0 gives y = 0, dz bit 0, and the class of the others.
+    * ``d_zero``: forced D = 0 on core 0 gives y = 0, dz bit 0, and the class of the others;
+    * ``selftest``: ``<Design>_SelfTest`` passes on the healthy mock (exit 0) and, with the
+      fault injected after the initialization, answers XST_DEVICE_NOT_FOUND for a wrong ID,
+      XST_INVALID_VERSION for a wrong CONFIG or SPEC_HASH, and XST_FAILURE for a wrong known
+      answer (forced D = 0 on core 0).
     """
     codes = np.asarray(codes, dtype=np.int64)[:16]
     exe = str(host_program(c_dir, f"{LOWER}_vectors"))
@@ -441,7 +450,13 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
     y[:, 0] = 0
     out["d_zero"] = bool(np.all(dzr.status == 0) and np.all(dzr.y == y) and np.all(dzr.dz & 1)
                          and np.array_equal(dzr.cls, reference.argmax(y)))
+    healthy = _run([exe, "--selftest"], stdin="")
+    out["selftest"] = bool(healthy.returncode == 0 and not healthy.stderr.strip()) and all(
+        _selftest_fails(exe, flags, status) for flags, status in (
+            (["--fault-id"], "XST_DEVICE_NOT_FOUND"), (["--fault-config"], "XST_INVALID_VERSION"),
+            (["--fault-spec-hash"], "XST_INVALID_VERSION"), (["--fault-dz", "1"], "XST_FAILURE")))
     return out
+
 
 
 # ---------------------------------------------------------------------------- the report section

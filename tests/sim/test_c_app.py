@@ -142,7 +142,7 @@ def test_verify_c_report_section(setup: Setup) -> None:
     assert rep["vectors"] == 300 and rep["mismatches"] == 0 and rep["exhaustive"] is None
     assert rep["trip_segments"] == 5 and rep["trip_mismatches"] == 0
     assert rep["faults"] == {"id": True, "config": True, "spec_hash": True, "code_range": True,
-                             "stuck_busy": True, "d_zero": True}
+                             "stuck_busy": True, "d_zero": True, "selftest": True}
     assert rep["integrity"] == [] and rep["modified_files"] == [] and rep["table_entries_checked"] > 0
     assert rep["checks"]["exhaustive"] == "not run (disabled)" and rep["checks"]["board_build"] == "not run (disabled)"
     assert rep["ok"] is True

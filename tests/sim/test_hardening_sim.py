@@ -122,7 +122,7 @@ def test_every_driver_check_fires_on_the_healthy_mock(accel_c) -> None:
     d, spec = accel_c
     codes = np.array([[0, 0], [5, 200], [255, 255]])
     assert fault_checks(d, spec, codes) == {"id": True, "config": True, "spec_hash": True, "code_range": True,
-                                            "stuck_busy": True, "d_zero": True}
+                                            "stuck_busy": True, "d_zero": True, "selftest": True}
 
 
 @pytest.mark.parametrize("check, old, new", [
