@@ -5,7 +5,7 @@
 
     Makefile             make host (gcc, strict C99) / make target (arm-none-eabi, bare metal)
     MANIFEST.sha256      every file with its SHA-256
-    dsgen_c.json         what the folder was emitted from: spec hash, model SHA-256, options
+    dsgen.json           what the folder is and was emitted from: spec hash, model SHA-256, options, files
     src/                 the board code: driver (dsgen_hw.h, dsgen_l.h, dsgen.h/.c, dsgen_g.c,
                          dsgen_sinit.c, dsgen_selftest.c), parameters, vehicle-bus HAL header, streaming
                          features, planes, the application's main loop
@@ -25,11 +25,12 @@ import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from dsgen.emit.banner import banner, banner_lines
+from dsgen.emit.banner import banner
 from dsgen.emit.c_decls import LOWER, PREFIX, CAppOptions, c_declarations
+from dsgen.emit.folder_info import FOLDER_INFO, folder_info_text, read_folder_info
 from dsgen.emit.manifest import MANIFEST_NAME, manifest_of
 from dsgen.errors import DsgenError
-from dsgen.io_util import atomic_folder, dumps_json
+from dsgen.io_util import atomic_folder
 from dsgen.model_file import TrainedModel
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
@@ -116,8 +117,8 @@ APP_PROGRAMS: dict[str, tuple[str, ...]] = {
 HOST_PROGRAMS: dict[str, tuple[str, ...]] = {**ACCEL_PROGRAMS, **APP_PROGRAMS}
 #: The bare-metal image, relative to the folder, after ``make target``.
 TARGET_ELF: str = f"build/target/{LOWER}_app.elf"
-#: What the folder was emitted from (spec hash, model, options), canonical JSON.
-EMIT_INFO: str = "dsgen_c.json"
+#: The folder's description (:mod:`dsgen.emit.folder_info`): spec hash, model, options, files.
+EMIT_INFO: str = FOLDER_INFO
 
 
 def host_program(c_dir: str | os.PathLike[str], name: str) -> Path:
@@ -159,9 +160,8 @@ def emitted_files(spec: DesignSpec, model: TrainedModel | None,
                   options: CAppOptions = CAppOptions()) -> dict[str, str]:
     """Every file :func:`emit_c` writes: :func:`render_c`, then :data:`EMIT_INFO` and the manifest."""
     files = render_c(spec, model, options)
-    files[EMIT_INFO] = dumps_json({"banner": banner_lines(spec), "spec_hash": spec.spec_hash,
-                                   "model_sha256": model.file_sha256 if model else None,
-                                   "with_app": model is not None, "options": asdict(options)})
+    files[EMIT_INFO] = folder_info_text("c", spec, files, model_sha256=model.file_sha256 if model else None,
+                                        with_app=model is not None, options=asdict(options))
     files[MANIFEST_NAME] = manifest_of(spec, files, kind="c")
     return files
 
@@ -204,13 +204,5 @@ def options_from_info(info: dict) -> CAppOptions:
 
 def read_emit_info(c_dir: str | os.PathLike[str]) -> dict:
     """What the folder *c_dir* was emitted from (``spec_hash``, ``model_sha256``, ``with_app``,
-    ``options``); :class:`DsgenError` if it is not a folder written by :func:`emit_c`."""
-    import json
-
-    path = Path(c_dir) / EMIT_INFO
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DsgenError(f"{c_dir}: not a folder written by `dsgen emit-c` (no {EMIT_INFO})") from None
-    except (OSError, ValueError) as exc:
-        raise DsgenError(f"unreadable ({exc})", source=str(path)) from None
+    ``options``, ``files``); :class:`DsgenError` if it is not a folder written by :func:`emit_c`."""
+    return read_folder_info(c_dir, "c")

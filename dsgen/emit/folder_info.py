@@ -31,7 +31,10 @@ def folder_info_text(kind: str, spec: DesignSpec, files: Iterable[str], **fields
     POSIX paths; the description and the manifest are not listed), with extra *fields*."""
     from dsgen.emit.manifest import MANIFEST_NAME
 
-    doc = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "kind": kind, "dsgen_version": spec.dsgen_version,
+    from dsgen.emit.banner import banner_lines
+
+    doc = {"banner": banner_lines(spec), "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "kind": kind,
+           "dsgen_version": spec.dsgen_version,
            "spec_hash": spec.spec_hash, "model_sha256": spec.model_sha256 or None, "arch": spec.arch,
            "files": sorted(f for f in files if f not in (FOLDER_INFO, MANIFEST_NAME)), **fields}
     return dumps_json(doc)

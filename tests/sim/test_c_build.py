@@ -94,7 +94,8 @@ def test_emission_is_byte_stable_with_banner_and_manifest(setup: Setup, tmp_path
     again = tmp_path / "again"
     emit_c(setup.spec, setup.model, again)
     files = sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
-    assert len(files) == len(FILES) + 2  # + dsgen_c.json, MANIFEST.sha256
+    # + the register descriptions (regmap.json, dsgen.svd), dsgen.json, MANIFEST.sha256
+    assert len(files) == len(FILES) + 4
     for rel in files:
         assert (again / rel).read_bytes() == (setup.c_dir / rel).read_bytes(), rel
         text = (again / rel).read_text()

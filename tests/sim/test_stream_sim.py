@@ -13,6 +13,7 @@ from dsgen.emit.vhdl import emit_vhdl, sources_in
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.spec.options import SpecOptions
+from dsgen.hwsynth.ghdl_synth import synth_unit
 from dsgen.verify import ghdl as gh
 from dsgen.verify.run import compile_testbenches, run_stream_tb, verify_vhdl
 from dsgen.verify.vectors import make_vectors
@@ -93,7 +94,7 @@ def test_stream_entities_synthesize_without_latches(ghdl, tmp_path: Path):
         "anfis_axi": {"rom_dir_g": rom},
     }
     for top, generics in tops.items():
-        res = gh.synth_unit(ghdl, top, work, generics=generics)
+        res = synth_unit(ghdl, top, work, generics=generics)
         assert "architecture" in res.netlist.lower(), top
         assert res.latches == [], (top, res.latches)
 

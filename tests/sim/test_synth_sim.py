@@ -12,7 +12,8 @@ from dsgen.emit.vhdl import (emit_vhdl, halving_steps, int_vector_literal, prefi
                              sources_in)
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
-from dsgen.verify.ghdl import analyse, synth_unit, synthesize
+from dsgen.hwsynth.ghdl_synth import synth_unit, synthesize
+from dsgen.verify.ghdl import analyse
 
 pytestmark = pytest.mark.ghdl
 
