@@ -1,9 +1,9 @@
 """Benchmark: feature extraction throughput, synthetic-data generation time and calibration.
 
 Measures :func:`dsgen.features.extract_features` on the default synthetic data set replicated
-to a few million samples (samples per second, one core), and :func:`dsgen.data.synth.synthesize`
+to a few million samples (samples per second, one core), and :func:`dsgen.data.generator.synthesize`
 on the default arguments; then records the calibration of the default data set against the
-paper (:data:`dsgen.data.synth.CALIBRATION_TARGETS`) and, for honesty, the same numbers for
+paper (:data:`dsgen.data.generator.CALIBRATION_TARGETS`) and, for honesty, the same numbers for
 other seeds. Writes the results with a description of the machine to ``benchmarks/features.md``
 (or the path given with ``--out``).
 
@@ -27,7 +27,7 @@ import numpy as np
 from dsgen import __version__
 from dsgen.data.schema import Trips
 from dsgen.cluster import cluster_segments, stability_ari
-from dsgen.data.synth import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
+from dsgen.data.generator import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
 from dsgen.features import extract_features, summary
 from dsgen.io_util import atomic_write_text
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         "Target: at least 5 M samples/s on one core.",
         "",
-        "## Synthetic data set (`dsgen.data.synth.synthesize()`, default arguments)",
+        "## Synthetic data set (`dsgen.data.generator.synthesize()`, default arguments)",
         "",
         f"{base.n_samples} samples, {base.n_trips} trips.",
         "",

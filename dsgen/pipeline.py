@@ -20,7 +20,7 @@ from dsgen.anfis.train import TrainOptions
 from dsgen.cluster import Clustering, cluster_segments, stability_ari
 from dsgen.data.csv_io import InputFormat, read_trips_csv, snap_to_csv_grid, trips_to_csv_bytes
 from dsgen.data.schema import Trips
-from dsgen.data.synth import DEFAULT_SEED, synthesize
+from dsgen.data.generator import DEFAULT_SEED, synthesize
 from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
 from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file, staged_files

@@ -29,7 +29,7 @@ def data_group() -> None:
               help="Drivers; at most --trips (every driver drives at least one trip).")
 def synth_cmd(out: Path, seed: int | None, n_trips: int, n_drivers: int) -> None:
     """Simulate naturalistic trips at 10 Hz (the embedded default data set)."""
-    from dsgen.data.synth import DEFAULT_SEED, synthesize
+    from dsgen.data.generator import DEFAULT_SEED, synthesize
     from dsgen.io_util import check_outputs
 
     check_outputs([], files={"--out": out})

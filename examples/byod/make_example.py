@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dsgen.data.synth import synthesize
+from dsgen.data.generator import synthesize
 from dsgen.features import Premises, find_stretches
 from dsgen.io_util import atomic_write_text
 

@@ -60,7 +60,7 @@ def _cluster(seed: int) -> Any:
 
 
 def _synthesize(seed: int) -> Any:
-    from dsgen.data.synth import synthesize
+    from dsgen.data.generator import synthesize
 
     return synthesize(seed=seed, n_trips=1, n_drivers=1)
 

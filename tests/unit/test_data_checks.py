@@ -198,7 +198,7 @@ def test_repeated_options_on_the_command_line(tmp_path):
 # --- the synthetic data set ------------------------------------------------------------------------
 
 def test_synthesize_refuses_more_drivers_than_trips():
-    from dsgen.data.synth import synthesize
+    from dsgen.data.generator import synthesize
 
     with pytest.raises(DsgenError, match="40 drivers need at least 40 trips"):
         synthesize(n_trips=2, n_drivers=40)

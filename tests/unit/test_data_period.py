@@ -104,7 +104,7 @@ def test_systematically_irregular_steps_are_refused():
 
 def test_one_sample_trips_and_the_synthetic_data_pass():
     from dsgen.data.csv_io import trips_to_csv_bytes
-    from dsgen.data.synth import synthesize
+    from dsgen.data.generator import synthesize
 
     assert parse(text(trip_rows("t1", [5.0]))).n_samples == 1
     small = synthesize(seed=3, n_trips=4, n_drivers=3)

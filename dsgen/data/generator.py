@@ -20,7 +20,7 @@ All trips of a chunk are simulated together as vectors; the only Python loops ru
 steps (and over the few dozen episodes of a trip when drawing the scenario). Every number of
 the model lives in :class:`SynthConfig`; the defaults are calibrated so that the feature
 pipeline of :mod:`dsgen.features` finds counts and cluster statistics close to the paper's
-(:data:`CALIBRATION_TARGETS`, checked by ``tests/unit/test_synth.py``; measured values in
+(:data:`CALIBRATION_TARGETS`, checked by ``tests/unit/test_data_generator.py``; measured values in
 ``benchmarks/features.md``). Speed, range and range rate are quantized to 1 mm (/s), which
 the canonical CSV keeps exactly. Randomness comes from one
 ``numpy.random.Generator(PCG64(seed))``: the same arguments give an identical :class:`Trips`.
@@ -42,7 +42,7 @@ DEFAULT_SEED: int = 2019
 
 #: What the defaults are calibrated to: the paper's counts (Section 3.4) and per-cluster
 #: THW_RMS mean and sd in s (Section 5.3), as measured by :mod:`dsgen.features` and
-#: :mod:`dsgen.cluster` on ``synthesize()``. ``tests/unit/test_synth.py`` checks them.
+#: :mod:`dsgen.cluster` on ``synthesize()``. ``tests/unit/test_data_generator.py`` checks them.
 CALIBRATION_TARGETS: dict[str, object] = {
     "n_trips": 48,
     "n_drivers": 40,

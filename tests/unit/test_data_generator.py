@@ -8,7 +8,7 @@ import pytest
 from dsgen.cluster import cluster_segments
 from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
 from dsgen.data.schema import SAMPLE_PERIOD_S
-from dsgen.data.synth import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
+from dsgen.data.generator import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
 from dsgen.errors import DsgenError
 from dsgen.features import Premises, extract_features, summary
 
