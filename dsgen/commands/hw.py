@@ -107,15 +107,17 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
         except VerificationError as exc:
             failed.append(str(exc))
     if c_dir is not None:
-        from dsgen.verify.c_run import summary, verify_c
+        from dsgen.verify.c_run import verify_c
 
         c_report = verify_c(spec, model, c_dir, vectors=make_vectors(spec, n_vectors, seed=seed),
                             progress=echo_progress)
-        click.echo(summary(c_report))
+        click.echo(c_report.to_text())
         if json_path is not None:
-            write_json_section(json_path, "c", c_report)
-        if not c_report["ok"]:
-            failed.append("C verification failed (see the C lines above)")
+            write_json_section(json_path, "c", c_report.to_dict())
+        try:
+            c_report.raise_for_failure()
+        except VerificationError as exc:
+            failed.append(f"{exc} (see the C lines above)")
     if json_path is not None:
         click.echo(f"wrote {json_path}")
     if failed:

@@ -42,6 +42,7 @@ from dsgen.model_file import TrainedModel
 from dsgen.personalize import compare_logs, personalize, premises_of
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
+from dsgen.verify.c_report import CReport
 from dsgen.verify.integrity import Finding, check_c_tables, compare_with_render
 
 #: Largest exhaustive sweep (input bits), as the fidelity sweep.
@@ -462,8 +463,9 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
 # ---------------------------------------------------------------------------- the report section
 def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str], *, vectors: Any,
              trips: Trips | None = None, exhaustive_sweep: bool = True, build_board: bool = True,
-             progress: ProgressFn | None = None) -> dict[str, Any]:
-    """Build the emitted C in *c_dir* and verify it (module doc); the report's ``c`` section.
+             progress: ProgressFn | None = None) -> CReport:
+    """Build the emitted C in *c_dir* and verify it (module doc): a :class:`CReport` (its
+    ``to_dict`` is the JSON report's ``c`` section).
 
     Args:
         spec, model: the design spec and the model the C was emitted from.
@@ -535,7 +537,7 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
         "board_build": "pass" if build_board else "not run (disabled)",
     }
     report["ok"] = all(not v.startswith("FAIL") for v in report["checks"].values())
-    return report
+    return CReport(report)
 
 
 def integrity_findings(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None,

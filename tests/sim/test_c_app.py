@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from dsgen.errors import VerificationError
 from click.testing import CliRunner
 
 from dsgen.data.csv_io import trips_to_csv_bytes
@@ -147,6 +149,15 @@ def test_verify_c_report_section(setup: Setup) -> None:
     assert rep["checks"]["exhaustive"] == "not run (disabled)" and rep["checks"]["board_build"] == "not run (disabled)"
     assert rep["ok"] is True
     assert "0 mismatches" in c_run.summary(rep)
+    # the same shape as the VHDL report
+    assert rep.passed and rep.first_mismatch is None and rep.to_text() == c_run.summary(rep)
+    assert rep.to_dict()["checks"] == rep.checks
+    rep.raise_for_failure()
+    broken = c_run.CReport({**rep.to_dict(), "ok": False, "checks": {**rep.checks, "trip_replay": "FAIL"},
+                            "trip_first_mismatch": {"row": 3}})
+    assert broken.first_mismatch == {"check": "trip_replay", "row": 3}
+    with pytest.raises(VerificationError, match="C verification failed: trip_replay"):
+        broken.raise_for_failure()
 
 
 def test_a_folder_of_another_spec_is_refused(setup: Setup) -> None:
