@@ -8,13 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from dsgen.errors import VerificationError
 from click.testing import CliRunner
 
 from dsgen.data.csv_io import trips_to_csv_bytes
 from dsgen.data.schema import Trips
 from dsgen.emit.c_decls import XSTATUS
+from dsgen.errors import VerificationError
 from dsgen.personalize import parse_log, personalize
 from dsgen.verify import c_run
 
