@@ -11,7 +11,7 @@ from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams
 from dsgen.errors import SpecError
 from dsgen.spec import range_analysis as ra
 from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec, StageLatency
-from dsgen.spec.fixed import FixFormat
+from dsgen.spec.fixed import DATAPATH_RULES, FixFormat
 from dsgen.spec.options import SpecOptions
 from dsgen.spec.regmap import default_regmap
 
@@ -88,17 +88,15 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
         n_inputs=n, n_mfs=m, n_rules=R, n_cores=K,
         input_bits=o.input_bits,
         in_fmt=FixFormat(0, 0, o.input_bits),
-        input_rounding="round_half_up", input_saturation="saturate",
         mu_fmt=mu_fmt, mu_normalize=o.mu_normalize,
-        mu_fit_candidates=o.mu_fit_candidates, mu_rounding="round_half_up", mu_saturation="saturate",
-        prod_fmts=plan.prod_fmts, prod_shifts=plan.prod_shifts, prod_rounding="floor",
+        mu_fit_candidates=o.mu_fit_candidates,
+        prod_fmts=plan.prod_fmts, prod_shifts=plan.prod_shifts,
         w_fmt=plan.w_fmt,
-        c_fmt=c_fmt, c_rounding="round_half_away",
+        c_fmt=c_fmt,
         n_fmt=n_fmt, d_fmt=d_fmt, y_fmt=y_fmt,
         div_shift=div_shift, div_quotient_bits=q_bits,
         div_dividend_bits=ra.dividend_bits(n_fmt, div_shift),
         div_remainder_bits=d_fmt.width + 1,
-        div_rounding="trunc_zero", y_saturation="saturate",
         class_bits=class_bits,
         latency=lat, latency_cycles=lat.total,
         mf_rom=tuple(tuple(tuple(tuple(int(v) for v in tables[k, i, j]) for j in range(m))
@@ -109,6 +107,7 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
         dsp_a_bits=o.dsp_a_bits, dsp_b_bits=o.dsp_b_bits,
         regmap=regmap,
         arch_params=arch_params,
+        **{name: rule.value for name, rule in DATAPATH_RULES.items()},
     )
     return spec.with_hash()
 

@@ -29,7 +29,7 @@ import numpy as np
 from dsgen.anfis.params import rule_mf_indices
 from dsgen.errors import SpecError
 from dsgen.io_util import atomic_write_text, dumps_json
-from dsgen.spec.fixed import FixFormat
+from dsgen.spec.fixed import DATAPATH_RULES, FixFormat
 from dsgen.spec.regmap import RegisterMap
 
 #: Schema of the spec's JSON form (bump on an incompatible change of the field set).
@@ -192,6 +192,10 @@ class DesignSpec:
             raise SpecError("c_rom must be [n_cores][n_rules]")
         if len(self.norm_lo) != n or len(self.norm_hi) != n:
             raise SpecError("norm_lo and norm_hi need one value per input")
+        for name, rule in DATAPATH_RULES.items():
+            if getattr(self, name) != rule.value:
+                raise SpecError(f"{name} = {getattr(self, name)!r}: the datapath implements {rule.value!r} "
+                                f"(docs/datapath.md; rules: {[r.value for r in type(rule)]})")
         if self.latency_cycles != self.latency.total:
             raise SpecError("latency_cycles must equal latency.total")
         if self.latency != arch.latency(n, self.n_rules, self.div_quotient_bits, self.arch_params):

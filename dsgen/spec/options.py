@@ -16,18 +16,6 @@ from dsgen.errors import SpecError
 #: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.spec.range_analysis.mu_tables`.
 MU_NORMALIZE: tuple[str, ...] = ("fit", "max", "none")
 
-#: Names of the rounding and saturation rules used in the spec (documented in docs/datapath.md).
-ROUNDING_RULES: dict[str, str] = {
-    "round_half_up": "floor(x + 1/2) on the scaled value",
-    "round_half_away": "round to nearest, ties away from zero",
-    "floor": "drop low bits (arithmetic shift right); toward minus infinity",
-    "trunc_zero": "truncate toward zero (sign-magnitude)",
-}
-SATURATION_RULES: dict[str, str] = {
-    "saturate": "clamp to the format's min_int..max_int",
-    "none_needed": "range analysis proves the value always fits; no logic",
-}
-
 #: Accepted range ``(lo, hi)`` of every integer option (of each entry of a tuple option): the
 #: one table that :class:`SpecOptions` validates with and the ``dsgen spec`` options are built
 #: from, so their help and their checks agree. Range analysis then refuses, within these, any

@@ -31,7 +31,7 @@ import numpy as np
 
 from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
-from dsgen.spec.fixed import FixFormat
+from dsgen.spec.fixed import DATAPATH_RULES, FixFormat, FixRound
 from dsgen.spec.options import SpecOptions
 
 #: Widest integer the reference's int64 hot path may hold (sign bit excluded).
@@ -43,15 +43,8 @@ def code_values(input_bits: int) -> np.ndarray:
     return np.arange(1 << input_bits, dtype=np.float64) / float((1 << input_bits) - 1)
 
 
-def round_half_up(x: np.ndarray) -> np.ndarray:
-    """``floor(x + 0.5)`` as int64 (the ``round_half_up`` rule)."""
-    return np.floor(np.asarray(x, dtype=np.float64) + 0.5).astype(np.int64)
-
-
-def round_half_away(x: np.ndarray) -> np.ndarray:
-    """Round to nearest, ties away from zero, as int64 (the ``round_half_away`` rule)."""
-    x = np.asarray(x, dtype=np.float64)
-    return (np.sign(x) * np.floor(np.abs(x) + 0.5)).astype(np.int64)
+_MU_ROUND: FixRound = DATAPATH_RULES["mu_rounding"]  # type: ignore[assignment]
+_C_ROUND: FixRound = DATAPATH_RULES["c_rounding"]  # type: ignore[assignment]
 
 
 # ---- membership degrees ------------------------------------------------------------------
@@ -95,7 +88,7 @@ def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize
         mx = mu.max(axis=2, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.where(mx > 0, mu / np.where(mx > 0, mx, 1.0), 0.0)
-        t = np.clip(round_half_up(rel * float(mu_fmt.max_int)), 0, mu_fmt.max_int)
+        t = np.clip(_MU_ROUND.to_int(rel * float(mu_fmt.max_int)), 0, mu_fmt.max_int)
     elif normalize == "fit":
         mx = mu.max(axis=2, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -103,10 +96,10 @@ def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize
         t = np.empty(rel.shape, dtype=np.int64)
         for i in range(rel.shape[1]):
             scale = _best_scales(rel[:, i, :], mu_fmt.max_int, fit_candidates)  # (Q,)
-            t[:, i, :] = round_half_up(rel[:, i, :] * scale[:, None])
+            t[:, i, :] = _MU_ROUND.to_int(rel[:, i, :] * scale[:, None])
         t = np.clip(t, 0, mu_fmt.max_int)
     elif normalize == "none":
-        t = np.clip(round_half_up(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
+        t = np.clip(_MU_ROUND.to_int(mu * 2.0**mu_fmt.frac_bits), 0, mu_fmt.max_int)
     else:
         raise SpecError(f"option mu_normalize={normalize!r}: expected 'fit', 'max' or 'none'")
     return np.ascontiguousarray(t.transpose(1, 2, 0))
@@ -139,7 +132,7 @@ def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
     top = (1 << (bits - 1)) - 1
 
     def fits(i: int) -> bool:
-        return int(round_half_away(np.array(max_abs_c * 2.0 ** (bits - 1 - i)))) <= top
+        return int(_C_ROUND.to_int(np.array(max_abs_c * 2.0 ** (bits - 1 - i)))) <= top
 
     # the fewest integer bits: start just below log2(max|c|) and step up until the rounded
     # largest consequent fits (rounding can carry into the next power of two)
@@ -158,7 +151,7 @@ def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
 
 def quantize_consequents(c: np.ndarray, c_fmt: FixFormat) -> np.ndarray:
     """``round_half_away(c * 2**F_c)`` as int64, checked against ``c_fmt``."""
-    q = round_half_away(np.asarray(c, dtype=np.float64) * 2.0**c_fmt.frac_bits)
+    q = _C_ROUND.to_int(np.asarray(c, dtype=np.float64) * 2.0**c_fmt.frac_bits)
     if not c_fmt.fits(q):
         raise SpecError(f"consequents do not fit c_fmt {c_fmt}")
     return q

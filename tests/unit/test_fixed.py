@@ -40,3 +40,51 @@ def test_dict_order_and_str():
     assert f.to_dict() == {"signed": 1, "int_bits": 2, "frac_bits": 3}
     assert str(f) == "(1,2,3)" and FixFormat(**f.to_dict()) == f
     assert FixFormat(0, 1, 1) < FixFormat(1, 0, 0)
+
+
+# ---- rounding and saturation rules (the spec's *_rounding / *_saturation fields) -------------------
+def test_every_rounding_rule_agrees_between_reals_and_shifts():
+    import numpy as np
+
+    from dsgen.spec.fixed import FixRound
+
+    v = np.arange(-300, 301)
+    for rule in FixRound:
+        for s in range(0, 6):
+            assert np.array_equal(rule.shift_right(v, s), rule.to_int(v / 2.0**s)), (rule, s)
+    x = np.array([-2.5, -1.5, -0.5, 0.5, 1.5, 2.5, -0.4, 0.6])
+    assert FixRound.HALF_UP.to_int(x).tolist() == [-2, -1, 0, 1, 2, 3, 0, 1]
+    assert FixRound.HALF_AWAY.to_int(x).tolist() == [-3, -2, -1, 1, 2, 3, 0, 1]
+    assert FixRound.FLOOR.to_int(x).tolist() == [-3, -2, -1, 0, 1, 2, -1, 0]
+    assert FixRound.TRUNC_ZERO.to_int(x).tolist() == [-2, -1, 0, 0, 1, 2, 0, 0]
+
+
+def test_saturation_rules():
+    import numpy as np
+    import pytest
+
+    from dsgen.spec.fixed import FixFormat, FixSaturate
+
+    fmt = FixFormat(1, 2, 0)  # -4 .. 3
+    assert FixSaturate.SATURATE.apply(np.array([-9, -4, 3, 7]), fmt).tolist() == [-4, -4, 3, 3]
+    assert FixSaturate.NONE_NEEDED.apply(np.array([-4, 3]), fmt).tolist() == [-4, 3]
+    with pytest.raises(ValueError, match="range analysis proved"):
+        FixSaturate.NONE_NEEDED.apply(np.array([4]), fmt)
+
+
+def test_the_spec_records_and_enforces_the_datapath_rules():
+    import dataclasses
+
+    import numpy as np
+    import pytest
+
+    from dsgen.errors import SpecError
+    from dsgen.fidelity import trained_like_cores
+    from dsgen.spec.build import build_spec
+    from dsgen.spec.fixed import DATAPATH_RULES
+
+    spec = build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), np.zeros(2), np.ones(2))
+    for name, rule in DATAPATH_RULES.items():
+        assert getattr(spec, name) == rule.value
+    with pytest.raises(SpecError, match="prod_rounding = 'round_half_up': the datapath implements 'floor'"):
+        dataclasses.replace(spec, prod_rounding="round_half_up", spec_hash="")
