@@ -5,10 +5,9 @@
 ``x_q = q / (2**Wx - 1)``) and reports the largest output error and the class agreement.
 
 It uses the grid structure for speed: the codes of the last two inputs form one vectorized
-block (``2**(2 Wx)`` codes); the product of the earlier inputs' MF words is a per-rule scalar
-for each prefix of codes; the float model of a block is a separable tensor contraction.
-Every integer stage is the reference's (``p_k = (p_{k-1} mu_k) >> s_k``, exact sums, and
-:func:`dsgen.reference.divider_fast`, which equals the restoring divider).
+block (``2**(2 Wx)`` codes), whose integer datapath is :class:`dsgen.reference.GridEvaluator`
+(the reference's stages, the products of the earlier inputs computed once per block); the
+float model of a block is a separable tensor contraction of the same layout.
 """
 
 from __future__ import annotations
@@ -22,12 +21,14 @@ import numpy as np
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.progress import ProgressFn, silent
-from dsgen.reference import divider_fast
+from dsgen.reference import (MAX_SWEEP_BITS, GridEvaluator, accelerator, argmax_cores, check_sweep_fits, sweep_fits,
+                             y_to_float)
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.range_analysis import code_values, mu_tables
 
-#: Largest exhaustive sweep, in input bits (2**24 codes).
-MAX_SWEEP_BITS: int = 24
+__all__ = ["MAX_SWEEP_BITS", "TARGET_MAX_ABS_ERROR", "TARGET_CLASS_AGREEMENT", "FidelityReport", "sweep",
+           "sample_sweep", "fidelity", "trained_like_cores"]
+
 #: Default fidelity targets (the project's acceptance criteria).
 TARGET_MAX_ABS_ERROR: float = 1e-3
 TARGET_CLASS_AGREEMENT: float = 0.999
@@ -87,122 +88,48 @@ def _check_cores(spec: DesignSpec, cores: Sequence[AnfisParams]) -> None:
             raise SpecError(f"core {k}: its MF tables differ from the spec's (not the model of this spec)")
 
 
-_CHUNK_ROWS = 32  # rows of the second-to-last input per vectorized piece (fits in cache)
-
-
-def _sums(c_int: np.ndarray, w: np.ndarray, exact_float: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``N = c . w`` and ``D = 1 . w`` over the rule axis 0 of *w* ``(R, X)``, exact int64.
-
-    In float mode *c_int* is the ``(2, R)`` float matrix ``[c; 1]`` (see :func:`_sum_matrix`).
-    """
-    if exact_float:
-        nd = c_int @ w
-        return nd[0].astype(np.int64), nd[1].astype(np.int64)
-    return c_int @ w, w.sum(axis=0)
-
-
-def _sum_matrix(c_int: np.ndarray, exact_float: bool) -> np.ndarray:
-    return np.stack([c_int.astype(np.float64), np.ones(len(c_int))]) if exact_float else c_int
-
-
-def _last_stage_sums(P: np.ndarray, T_last: np.ndarray, shift: int, c_int: np.ndarray,
-                     exact_float: bool) -> tuple[np.ndarray, np.ndarray]:
-    """N and D for every (row code, last code): ``w[(a, l)] = (P[a] * T_last[l]) >> shift``.
-
-    ``P`` is ``(A, Q)`` (rule prefix a, code of input n-2), ``T_last`` is ``(m, Q)``. Returns
-    ``(Q * Q,)`` arrays ordered (code n-2, code n-1). In float64 mode the floor of the exact
-    product scaled by ``2**-shift`` is the shifted integer (all values < 2**53).
-    """
-    A, Q = P.shape
-    m = T_last.shape[0]
-    n_out = np.empty(Q * Q, dtype=np.int64)
-    d_out = np.empty(Q * Q, dtype=np.int64)
-    if exact_float:
-        Pf = P.astype(np.float64) * 2.0**-shift
-        Tf = T_last.astype(np.float64)
-        step = min(_CHUNK_ROWS, Q)
-        buf = np.empty((A, m, step, Q))
-        for r0 in range(0, Q, step):
-            r1 = min(Q, r0 + step)
-            b = buf[:, :, : r1 - r0]
-            np.multiply(Pf[:, None, r0:r1, None], Tf[None, :, None, :], out=b)
-            np.floor(b, out=b)
-            n_sum, d_sum = _sums(c_int, b.reshape(A * m, -1), True)
-            n_out[r0 * Q:r1 * Q] = n_sum
-            d_out[r0 * Q:r1 * Q] = d_sum
-        return n_out, d_out
-    w = ((P[:, None, :, None] * T_last[None, :, None, :]) >> shift).reshape(A * m, Q * Q)
-    return _sums(c_int, w, False)
-
-
-def _argmax_rows(y: np.ndarray) -> np.ndarray:
-    """``argmax(y, axis=0)`` for a short first axis (ties to the lowest index), without strides."""
-    best = y[0].copy()
-    idx = np.zeros(y.shape[1], dtype=np.int64)
-    for k in range(1, y.shape[0]):
-        gt = y[k] > best
-        idx[gt] = k
-        np.maximum(best, y[k], out=best)
-    return idx
+def _float_block(Mf: np.ndarray, cf: np.ndarray, prefix: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The float model's ``N`` and ``D`` of one core on the grid block of *prefix* (the layout
+    of :class:`~dsgen.reference.GridEvaluator`): ``Mf`` ``(n, m, Q)`` float memberships at the
+    code values, ``cf`` ``(R,)`` the consequents."""
+    n, m = Mf.shape[0], Mf.shape[1]
+    pf = np.ones(1)
+    for i, q in enumerate(prefix):
+        pf = (pf[:, None] * Mf[i, :, q][None, :]).reshape(-1)
+    if n == 1:
+        return cf @ Mf[0], Mf[0].sum(axis=0)
+    a, b = Mf[n - 2], Mf[n - 1]
+    G = np.tensordot(pf, cf.reshape(-1, m, m), axes=(0, 0))  # (m, m)
+    Nf = (a.T @ G @ b).reshape(-1)
+    Df = (pf.sum() * np.outer(a.sum(axis=0), b.sum(axis=0))).reshape(-1)
+    return Nf, Df
 
 
 def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressFn = silent) -> FidelityReport:
     """Exhaustive fixed-vs-float comparison over all ``2**(n * Wx)`` codes (``n * Wx <= 24``)."""
-    n, m, K, W = spec.n_inputs, spec.n_mfs, spec.n_cores, spec.input_bits
-    if n * W > MAX_SWEEP_BITS:
-        raise SpecError(f"an exhaustive sweep of 2**{n * W} codes is too large (at most 2**{MAX_SWEEP_BITS}); "
-                        f"use fewer inputs or input_bits")
+    check_sweep_fits(spec)
     _check_cores(spec, cores)
-    Q = 1 << W
-    T = spec.mf_rom_array()  # (K, n, m, Q)
-    C = spec.c_rom_array()  # (K, R)
+    n, K, W = spec.n_inputs, spec.n_cores, spec.input_bits
+    grid = GridEvaluator(spec)
+    Q, inner, n_blocks = grid.n_codes, grid.inner, grid.n_codes**grid.n_prefix
     x = code_values(W)
     with np.errstate(over="ignore"):
         Mf = np.stack([p.membership(np.repeat(x[:, None], n, axis=1)).transpose(1, 2, 0) for p in cores])
     cf = [np.asarray(p.c, dtype=np.float64) for p in cores]
-    shifts = spec.prod_shifts
-    inner = min(n, 2)
-    n_prefix = n - inner
     scale_y = 2.0**-spec.y_fmt.frac_bits
-    # float64 is exact for the last product (< 2**53 before the shift) and for N and D
-    last_a = spec.prod_fmts[-2].width if n > 2 else spec.mu_fmt.width  # operand P of the last stage
-    exact_float = spec.n_fmt.width <= 53 and (n == 1 or last_a + spec.mu_fmt.width <= 53)
 
     max_err = np.zeros(K)
     worst: list[tuple[int, ...]] = [()] * K
     sum_err = 0.0
     mismatches = 0
     dz_count = 0
-    prefixes = list(itertools.product(range(Q), repeat=n_prefix))
-    for pi, prefix in enumerate(prefixes):
-        y_fix = np.empty((K, Q**inner))
-        y_flt = np.empty((K, Q**inner))
+    y_flt = np.empty((K, grid.block_size))
+    for pi, prefix in enumerate(grid.prefixes()):
+        blk = grid.block(prefix)
+        dz_count += int(np.count_nonzero(blk.dz))
+        y_fix = blk.y * scale_y
         for c in range(K):
-            # integer path: prefix products (scalars per prefix rule), then two vectorized stages
-            p = np.ones(1, dtype=np.int64)
-            pf = np.ones(1)
-            for i, q in enumerate(prefix):
-                p = (p[:, None] * T[c, i, :, q][None, :]).reshape(-1)
-                pf = (pf[:, None] * Mf[c, i, :, q][None, :]).reshape(-1)
-                if i > 0:
-                    p = p >> shifts[i - 1]
-            if inner == 1:
-                n_sum, d_sum = _sums(_sum_matrix(C[c], exact_float), T[c, 0].astype(np.float64) if exact_float else T[c, 0], exact_float)
-                Nf = cf[c] @ Mf[c, 0]
-                Df = Mf[c, 0].sum(axis=0)
-            else:
-                i2, i3 = n - 2, n - 1
-                if n_prefix == 0:
-                    P = T[c, i2]  # (m, Q)
-                else:
-                    P = ((p[:, None, None] * T[c, i2][None]) >> shifts[i2 - 1]).reshape(-1, Q)
-                n_sum, d_sum = _last_stage_sums(P, T[c, i3], shifts[i3 - 1], _sum_matrix(C[c], exact_float), exact_float)
-                G = np.tensordot(pf, cf[c].reshape(-1, m, m), axes=(0, 0))  # (m, m)
-                Nf = (Mf[c, i2].T @ G @ Mf[c, i3]).reshape(-1)
-                Df = (pf.sum() * np.outer(Mf[c, i2].sum(axis=0), Mf[c, i3].sum(axis=0))).reshape(-1)
-            y, dz = divider_fast(spec, n_sum, d_sum)
-            dz_count += int(dz.sum())
-            y_fix[c] = y * scale_y
+            Nf, Df = _float_block(Mf[c], cf[c], prefix)
             with np.errstate(invalid="ignore", divide="ignore"):
                 np.divide(Nf, Df, out=y_flt[c])
             if not np.all(Df > 0):  # float D underflowed to 0: y = 0, as in the hardware
@@ -214,11 +141,9 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
                 tail = np.unravel_index(j, (Q,) * inner)
                 worst[c] = tuple(int(v) for v in prefix) + tuple(int(v) for v in tail)
             sum_err += float(err.sum())
-        cls_fix = _argmax_rows(y_fix)
-        cls_flt = _argmax_rows(y_flt)
-        mismatches += int(np.count_nonzero(cls_fix != cls_flt))
-        if n_prefix and pi % 32 == 31:
-            progress(f"fidelity sweep: {pi + 1}/{len(prefixes)} blocks")
+        mismatches += int(np.count_nonzero(blk.cls != argmax_cores(y_flt)))
+        if grid.n_prefix and pi % 32 == 31:
+            progress(f"fidelity sweep: {pi + 1}/{n_blocks} blocks")
     n_codes = Q**n
     kw = int(np.argmax(max_err))
     return FidelityReport(
@@ -242,8 +167,6 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
     with ``numpy.random.default_rng(seed)``, so the report is reproducible. Uses
     :func:`dsgen.reference.accelerator` directly.
     """
-    from dsgen.reference import accelerator, y_to_float  # local: the sweep above needs only the divider
-
     _check_cores(spec, cores)
     n, K = spec.n_inputs, spec.n_cores
     if n_codes < 1:
@@ -268,7 +191,7 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
                 max_err[k] = err[j, k]
                 worst[k] = tuple(int(v) for v in codes[j])
         sum_err += float(err.sum())
-        mismatches += int(np.count_nonzero(tr.cls != _argmax_rows(y_flt.T) + 1))
+        mismatches += int(np.count_nonzero(tr.cls != argmax_cores(y_flt.T)))
         dz_count += int(tr.dz.sum())
         progress(f"fidelity sample: {min(start + chunk, len(codes_all))}/{len(codes_all)} codes")
     total = len(codes_all)
@@ -283,7 +206,7 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
 def fidelity(spec: DesignSpec, cores: Sequence[AnfisParams], *, n_samples: int = 1 << 20, seed: int = 0,
              progress: ProgressFn = silent) -> FidelityReport:
     """:func:`sweep` when ``n * Wx <= 24`` (every code), else :func:`sample_sweep` (*n_samples* codes)."""
-    if spec.n_inputs * spec.input_bits <= MAX_SWEEP_BITS:
+    if sweep_fits(spec):
         return sweep(spec, cores, progress=progress)
     return sample_sweep(spec, cores, n_samples, seed=seed, progress=progress)
 

@@ -16,13 +16,20 @@ Stages (arch ``paper``)::
 
 Cores are numbered ``core = 0..K-1`` (cluster ``core + 1``), like the OUTPUT_k registers.
 All values stay within int64: the spec guarantees ``N`` fits 63 bits and the divider is a
-restoring divider whose partial remainder never exceeds ``2 D``.
+restoring divider whose partial remainder never exceeds ``2 D``. :func:`divider_cases` is the
+divider's case split (D = 0, overflow, saturation) in constants, shared with the C model.
+
+:class:`GridEvaluator` computes the same integers on blocks of the code grid (every code
+vector with fixed leading codes), the one grid evaluation of the integer datapath: the
+fidelity sweep (:mod:`dsgen.fidelity`) and the C model's exhaustive check
+(:mod:`dsgen.verify.c_run`) use it, up to :data:`MAX_SWEEP_BITS` input bits.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -33,7 +40,9 @@ from dsgen.spec.fixed import FixFormat
 __all__ = [
     "CoreTrace", "AcceleratorTrace", "ArchStages", "arch_stages",
     "normalize", "quantize_inputs", "mf_rom", "rule_product_stages", "rule_product",
-    "sum_of_products", "divider", "divider_fast", "argmax", "anfis_core", "accelerator", "classify",
+    "sum_of_products", "DividerCases", "divider_cases", "divider", "divider_fast", "argmax", "argmax_cores",
+    "anfis_core", "accelerator", "classify", "y_to_float",
+    "MAX_SWEEP_BITS", "sweep_fits", "check_sweep_fits", "grid_layout", "GridBlock", "GridEvaluator", "evaluate_grid",
 ]
 
 
@@ -113,7 +122,60 @@ def sum_of_products(spec: DesignSpec, u: np.ndarray, v: np.ndarray | None = None
     return u @ np.asarray(v, dtype=np.int64)
 
 
+#: Widest right shift of a non-negative int64 (or u64) magnitude that is defined: ``a >> 63`` is 0
+#: for every ``a < 2**63``, so a wider shift is clamped to it.
+_MAX_RSHIFT: int = 63
+#: ``ceil(D / 2**k)`` as ``(D + 2**k - 1) >> k`` stays within 63 bits for ``k`` below this.
+_MAX_CEIL_SHIFT: int = 62
+
+
+@dataclass(frozen=True)
+class DividerCases:
+    """The divider's case split (``docs/datapath.md``, stage 4) in integer constants: the one
+    definition that :func:`divider`, :func:`divider_fast` and the C model's divider
+    (:func:`dsgen.emit.c_decls.c_declarations`) follow. ``a = |N|``, ``s = div_shift``,
+    ``Q = div_quotient_bits``.
+
+    * ``D == 0``: ``y = 0``, ``dz``.
+    * Overflow (the quotient needs more than Q bits, ``(a * 2**s) >> Q >= D``), tested by
+      exactly one of: ``(a >> ovf_a_shift) >= D`` when ``ovf_a_shift`` is set (``Q - s >= 0``);
+      ``a >= (D + ovf_d_round) >> ovf_d_shift`` (``a >= ceil(D / 2**ovf_d_shift)``) when
+      ``ovf_d_shift`` is set; else ``ovf_any``: every ``a > 0`` overflows. It gives
+      ``y = y_max`` for ``N >= 0`` and ``y_min`` for ``N < 0``.
+    * Otherwise ``y = sign(N) * floor(dividend / D)``, the dividend ``a << dividend_shift``, or
+      ``a >> -dividend_shift`` when it is negative; ``quotient_saturates``: a Q-bit quotient
+      can exceed ``y_fmt`` and is clamped to ``[y_min, y_max]`` (``Q >= y_fmt.width``).
+    """
+
+    ovf_a_shift: int | None
+    ovf_d_shift: int | None
+    ovf_any: bool
+    dividend_shift: int
+    y_max: int
+    y_min: int
+    quotient_saturates: bool
+
+    @property
+    def ovf_d_round(self) -> int:
+        """``2**ovf_d_shift - 1``, the rounding term of ``ceil(D / 2**ovf_d_shift)``."""
+        return (1 << self.ovf_d_shift) - 1 if self.ovf_d_shift is not None else 0
+
+
+def divider_cases(spec: DesignSpec) -> DividerCases:
+    """The :class:`DividerCases` of *spec*'s divider."""
+    s, qb = spec.div_shift, spec.div_quotient_bits
+    # floor(a * 2**s / 2**Q) >= D  <=>  (a >> e) >= D for e = Q - s >= 0, else a >= ceil(D / 2**-e)
+    e = qb - s
+    a_shift = min(e, _MAX_RSHIFT) if e >= 0 else None
+    d_shift = -e if e < 0 and -e < _MAX_CEIL_SHIFT else None
+    y_fmt = spec.y_fmt
+    return DividerCases(ovf_a_shift=a_shift, ovf_d_shift=d_shift, ovf_any=a_shift is None and d_shift is None,
+                        dividend_shift=s if s >= 0 else -min(-s, _MAX_RSHIFT),
+                        y_max=y_fmt.max_int, y_min=y_fmt.min_int, quotient_saturates=qb >= y_fmt.width)
+
+
 def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
+    cases = divider_cases(spec)
     n_sum = np.asarray(n_sum, dtype=np.int64)
     d_sum = np.asarray(d_sum, dtype=np.int64)
     if np.any(d_sum < 0):
@@ -122,23 +184,21 @@ def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
     neg = n_sum < 0
     a = np.abs(n_sum)
     d = np.where(dz, 1, d_sum) if dz.any() else d_sum
-    # Overflow: quotient >= 2**qb  <=>  floor(dividend / 2**qb) >= D, with dividend = a * 2**s
-    # (a >> -s if s < 0), i.e. (a >> e) >= D for e = qb - s >= 0, else a >= ceil(D / 2**-e).
-    e = spec.div_quotient_bits - spec.div_shift
-    if e >= 0:
-        ovf = (a >> min(e, 63)) >= d
+    if cases.ovf_a_shift is not None:
+        ovf = (a >> cases.ovf_a_shift) >= d
+    elif cases.ovf_d_shift is not None:
+        ovf = a >= ((d + cases.ovf_d_round) >> cases.ovf_d_shift)
     else:
-        ovf = a >= ((d + (1 << -e) - 1) >> -e) if -e < 62 else a > 0
-    return n_sum, d, dz, neg, a, ovf
+        ovf = a > 0
+    return cases, d, dz, neg, a, ovf
 
 
-def _divider_finish(spec: DesignSpec, q: np.ndarray, dz, neg, ovf) -> tuple[np.ndarray, np.ndarray]:
-    y_fmt = spec.y_fmt
+def _divider_finish(cases: DividerCases, q: np.ndarray, dz, neg, ovf) -> tuple[np.ndarray, np.ndarray]:
     y = np.where(neg, -q, q)
-    if spec.div_quotient_bits >= y_fmt.width - 1:  # a Q-bit quotient can exceed y_fmt: saturate
-        y = np.clip(y, y_fmt.min_int, y_fmt.max_int)
+    if cases.quotient_saturates:
+        y = np.clip(y, cases.y_min, cases.y_max)
     if ovf.any():
-        y = np.where(ovf, np.where(neg, y_fmt.min_int, y_fmt.max_int), y)
+        y = np.where(ovf, np.where(neg, cases.y_min, cases.y_max), y)
     if dz.any():
         y = np.where(dz, 0, y)
     return y.astype(np.int64, copy=False), dz
@@ -153,7 +213,7 @@ def divider(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tuple[np.
     ``dividend >> div_quotient_bits`` (a quotient that cannot fit saturates to ``y_fmt``),
     then each step shifts in the next dividend bit and subtracts ``D`` when it fits.
     """
-    n_sum, d, dz, neg, a, ovf = _divider_prepare(spec, n_sum, d_sum)
+    cases, d, dz, neg, a, ovf = _divider_prepare(spec, n_sum, d_sum)
     s, qb = spec.div_shift, spec.div_quotient_bits
 
     def dividend_bit(i: int) -> np.ndarray:
@@ -175,7 +235,7 @@ def divider(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tuple[np.
         ge = r >= d
         r = np.where(ge, r - d, r)
         q = (q << 1) | ge.astype(np.int64)
-    return _divider_finish(spec, q, dz, neg, ovf)
+    return _divider_finish(cases, q, dz, neg, ovf)
 
 
 def divider_fast(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -183,12 +243,12 @@ def divider_fast(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tupl
 
     Used by the fidelity sweep; equal to :func:`divider` for every input (tested).
     """
-    n_sum, d, dz, neg, a, ovf = _divider_prepare(spec, n_sum, d_sum)
+    cases, d, dz, neg, a, ovf = _divider_prepare(spec, n_sum, d_sum)
     s = spec.div_shift
     if ovf.any():
         a = np.where(ovf, 0, a)
     if s <= 0:
-        q = (a >> min(-s, 63)) // d
+        q = (a >> -cases.dividend_shift) // d
     elif spec.div_dividend_bits <= 62:
         q = (a << s) // d
     else:
@@ -201,12 +261,27 @@ def divider_fast(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray) -> tupl
             qd, r = np.divmod(r, d)
             q = (q << t) + qd
             left -= t
-    return _divider_finish(spec, q, dz, neg, ovf)
+    return _divider_finish(cases, q, dz, neg, ovf)
 
 
 def argmax(y: np.ndarray) -> np.ndarray:
     """Class ``1 + argmax_k y[:, k]`` (signed compare, ties to the lowest k), int64 ``(N,)``."""
     return np.argmax(np.asarray(y), axis=1).astype(np.int64) + 1
+
+
+def argmax_cores(y_by_core: np.ndarray) -> np.ndarray:
+    """:func:`argmax` of outputs laid out core by core, ``(K, N)`` (integer or float words).
+
+    The class ``1 + argmax_k y_by_core[k]`` (ties to the lowest k), int64 ``(N,)``, computed row by
+    row over contiguous rows (faster than a strided ``argmax`` over a short first axis).
+    """
+    best = np.array(y_by_core[0], copy=True)
+    cls = np.ones(best.shape, dtype=np.int64)
+    for k in range(1, len(y_by_core)):
+        gt = y_by_core[k] > best
+        cls[gt] = k + 1
+        np.maximum(best, y_by_core[k], out=best)
+    return cls
 
 
 # ---- architectures -----------------------------------------------------------------------------
@@ -297,3 +372,224 @@ def classify(spec: DesignSpec, x_raw: np.ndarray) -> AcceleratorTrace:
 def y_to_float(spec: DesignSpec, y: np.ndarray) -> np.ndarray:
     """The real value of output words ``y`` (``y * 2**-F_y``)."""
     return np.asarray(y, dtype=np.float64) * 2.0**-spec.y_fmt.frac_bits
+
+
+# ---- the code grid: the same integers, a block of code vectors at a time ----------------------
+#: Largest exhaustive sweep of the code grid, in input bits (``2**24`` code vectors): the
+#: fidelity sweep and the C model's exhaustive check.
+MAX_SWEEP_BITS: int = 24
+#: float64 holds every integer below ``2**53`` exactly.
+_FLOAT_EXACT_BITS: int = 53
+#: Codes of input ``n-2`` per vectorized piece of the last product stage (fits in cache).
+_GRID_CHUNK_ROWS: int = 16
+
+
+def sweep_fits(spec: DesignSpec) -> bool:
+    """True when the whole code grid (``2**(n * Wx)`` vectors) is within :data:`MAX_SWEEP_BITS`."""
+    return spec.n_inputs * spec.input_bits <= MAX_SWEEP_BITS
+
+
+def check_sweep_fits(spec: DesignSpec) -> None:
+    """Refuse an exhaustive sweep beyond :data:`MAX_SWEEP_BITS` (:class:`SpecError`)."""
+    if not sweep_fits(spec):
+        raise SpecError(f"an exhaustive sweep of 2**{spec.n_inputs * spec.input_bits} codes is too large "
+                        f"(at most 2**{MAX_SWEEP_BITS}); use fewer inputs or input_bits")
+
+
+def grid_layout(spec: DesignSpec) -> tuple[int, int]:
+    """``(prefix inputs, inner inputs)`` of a grid block: the last ``inner = min(n, 2)`` inputs
+    are enumerated in a block of ``2**(inner * Wx)`` consecutive code vectors."""
+    inner = min(spec.n_inputs, 2)
+    return spec.n_inputs - inner, inner
+
+
+def _float_exact(spec: DesignSpec) -> bool:
+    """True when float64 computes the last product stage, N and D of *spec* exactly.
+
+    The last product before its shift has ``W_a + W_mu`` bits (``W_a`` the width of its
+    operand ``p_{n-1}``, ``mu`` for n = 2); every partial sum of ``N`` and ``D`` is below
+    ``2**(n_fmt.width - 1)`` (``n_fmt`` is the exact width ``W_w + W_c + ceil(log2 R)``).
+    """
+    n = spec.n_inputs
+    if n > 1:
+        operand = spec.prod_fmts[-2].width if n > 2 else spec.mu_fmt.width
+        if operand + spec.mu_fmt.width > _FLOAT_EXACT_BITS:
+            return False
+    return max(spec.n_fmt.width, spec.d_fmt.width) <= _FLOAT_EXACT_BITS
+
+
+def _check_paper_integers(spec: DesignSpec) -> None:
+    """Refuse an architecture whose reference stages are not the paper's integers (:class:`SpecError`)."""
+    st = arch_stages(spec)
+    paper = (st.mf_rom is mf_rom and st.rule_product_stages is rule_product_stages
+             and st.sum_of_products is sum_of_products and st.divider in (divider, divider_fast)
+             and st.argmax is argmax)
+    if not paper:
+        raise SpecError(f"arch {spec.arch!r} has reference stages of its own: the grid evaluator computes the "
+                        f"paper datapath's integers only")
+
+
+@dataclass(frozen=True, eq=False)
+class GridBlock:
+    """Every core on one block of the code grid (``B`` code vectors), laid out core by core.
+
+    ``n``, ``d``, ``y`` are int64 ``(K, B)``, ``dz`` bool ``(K, B)``, ``cls`` int64 ``(B,)`` in
+    1..K; entry ``j`` is the code vector :meth:`GridEvaluator.codes` ``(prefix)[j]``.
+    """
+
+    prefix: tuple[int, ...]
+    n: np.ndarray
+    d: np.ndarray
+    y: np.ndarray
+    dz: np.ndarray
+    cls: np.ndarray
+
+
+class GridEvaluator:
+    """The integer datapath of :func:`accelerator` on the code grid, one block at a time.
+
+    A block is every code vector that starts with a fixed *prefix* of ``n_prefix`` codes (the
+    earlier inputs); the last ``inner = min(n, 2)`` inputs are enumerated in index order (last
+    input fastest), so the block of the ``b``-th prefix of :meth:`prefixes` holds the code
+    vectors ``b * block_size .. (b + 1) * block_size - 1`` of the grid in index order.
+
+    Every stage is the reference's: the spec's MF words, ``p_k = (p_{k-1} mu_k) >> s_k``,
+    exact ``N`` and ``D``, :func:`divider_fast` (equal to :func:`divider`) and the argmax. The
+    products of the prefix inputs are computed once per block; the last product stage and the
+    sums are vectorized over the block: in float64 when that is exact (:func:`_float_exact`:
+    the floor of the exactly scaled product is the shifted integer, and ``N``, ``D`` are one
+    BLAS product), else in int64. The tables and buffers are prepared once per spec. Equal to
+    :func:`accelerator` on every code vector (tested), for every architecture whose reference
+    stages are the paper's (``paper``, ``stream``; another is refused).
+
+    Args:
+        spec: the design spec.
+        use_float: force the float64 (``True``, refused when not exact) or the int64 path
+            (``False``); ``None``: float64 when exact.
+    """
+
+    def __init__(self, spec: DesignSpec, *, use_float: bool | None = None) -> None:
+        _check_paper_integers(spec)
+        exact = _float_exact(spec)
+        if use_float and not exact:
+            raise SpecError("float64 is not exact for this spec's last product stage, N or D")
+        self.spec = spec
+        self.n_prefix, self.inner = grid_layout(spec)
+        self.n_codes = spec.code_max + 1
+        self.block_size = self.n_codes**self.inner
+        self.use_float = exact if use_float is None else use_float
+        self._mf = spec.mf_rom_array()  # (K, n, m, Q)
+        self._c = spec.c_rom_array()  # (K, R)
+        if self.use_float:
+            self._mf_last = self._mf[:, -1].astype(np.float64)  # (K, m, Q)
+            ones = np.ones(spec.n_rules)
+            self._sum_rows = np.stack([np.stack([c.astype(np.float64), ones]) for c in self._c])  # (K, 2, R)
+            # one piece: the R products of _GRID_CHUNK_ROWS codes of input n-2 x every last code
+            self._rows = min(_GRID_CHUNK_ROWS, self.n_codes) if self.inner == 2 else 1
+            piece = self._rows * self.n_codes
+            self._buf = np.empty(spec.n_rules * piece) if self.inner == 2 else np.empty(0)
+            self._nd = np.empty(2 * piece)
+
+    # ---- layout ---------------------------------------------------------------------------
+    def prefixes(self) -> Iterator[tuple[int, ...]]:
+        """Every prefix in block order (one empty prefix when ``n <= 2``)."""
+        return itertools.product(range(self.n_codes), repeat=self.n_prefix)
+
+    def _check_prefix(self, prefix: Sequence[int]) -> tuple[int, ...]:
+        p = tuple(int(v) for v in prefix)
+        if len(p) != self.n_prefix:
+            raise DataError(f"expected {self.n_prefix} prefix codes, got {len(p)}")
+        if any(not 0 <= v <= self.spec.code_max for v in p):
+            raise DataError(f"prefix codes must lie in 0..{self.spec.code_max}, got {list(p)}")
+        return p
+
+    def codes(self, prefix: Sequence[int], index: np.ndarray | None = None) -> np.ndarray:
+        """The code vectors ``(len(index), n)`` at the positions *index* (default: all) of the
+        block of *prefix*."""
+        p = self._check_prefix(prefix)
+        idx = np.arange(self.block_size) if index is None else np.asarray(index, dtype=np.int64)
+        tail = np.stack(np.unravel_index(idx, (self.n_codes,) * self.inner), axis=1)
+        head = np.broadcast_to(np.asarray(p, dtype=np.int64), (len(idx), self.n_prefix))
+        return np.concatenate([head, tail], axis=1).astype(np.int64)
+
+    # ---- stages ---------------------------------------------------------------------------
+    def _penultimate(self, core: int, prefix: tuple[int, ...]) -> np.ndarray:
+        """``(m**(n-1), Q)``: the products ``p_{n-1}`` of the rules of inputs ``0..n-2`` (last
+        fastest) for the codes *prefix* and every code of input ``n-2`` (n >= 2)."""
+        T, shifts = self._mf[core], self.spec.prod_shifts
+        if not prefix:
+            return T[0]
+        p = T[0, :, prefix[0]]
+        for i in range(1, len(prefix)):
+            p = (p[:, None] * T[i, :, prefix[i]][None, :]).reshape(-1) >> shifts[i - 1]
+        i = self.n_prefix  # input n-2
+        return ((p[:, None, None] * T[i][None]) >> shifts[i - 1]).reshape(-1, self.n_codes)
+
+    def _sums_float(self, core: int, P: np.ndarray | None, n_out: np.ndarray, d_out: np.ndarray) -> None:
+        Q, m, R = self.n_codes, self.spec.n_mfs, self.spec.n_rules
+        S, T_last = self._sum_rows[core], self._mf_last[core]
+        if P is None:  # n = 1: w = mu
+            nd = S @ T_last
+            n_out[:] = nd[0]
+            d_out[:] = nd[1]
+            return
+        A = P.shape[0]
+        Pf = P * 2.0**-self.spec.prod_shifts[-1]  # exact: a power-of-two scale of an integer < 2**53
+        for r0 in range(0, Q, self._rows):
+            r1 = min(Q, r0 + self._rows)
+            size = (r1 - r0) * Q
+            w = self._buf[:R * size].reshape(R, size)  # contiguous views of the one buffer
+            nd = self._nd[:2 * size].reshape(2, size)
+            b = w.reshape(A, m, r1 - r0, Q)
+            np.multiply(Pf[:, None, r0:r1, None], T_last[None, :, None, :], out=b)
+            np.floor(w, out=w)
+            np.matmul(S, w, out=nd)
+            n_out[r0 * Q:r1 * Q] = nd[0]
+            d_out[r0 * Q:r1 * Q] = nd[1]
+
+    def _sums_int(self, core: int, P: np.ndarray | None, n_out: np.ndarray, d_out: np.ndarray) -> None:
+        T_last = self._mf[core, -1]  # (m, Q)
+        if P is None:  # n = 1: w = mu
+            w = T_last
+        else:
+            Q = self.n_codes
+            w = np.multiply(P[:, None, :, None], T_last[None, :, None, :])
+            np.right_shift(w, self.spec.prod_shifts[-1], out=w)
+            w = w.reshape(self.spec.n_rules, Q * Q)
+        # exact sums, rule by rule over contiguous rows (faster than an int64 matmul)
+        c = self._c[core]
+        n_out[:] = 0
+        d_out[:] = 0
+        for r in range(w.shape[0]):
+            n_out += c[r] * w[r]
+            d_out += w[r]
+
+    def sums(self, core: int, prefix: Sequence[int], n_out: np.ndarray | None = None,
+             d_out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ``N`` and ``D`` of core *core* on the block of *prefix*, int64 ``(block_size,)``
+        each (written into *n_out*, *d_out* when given)."""
+        if not 0 <= core < self.spec.n_cores:
+            raise DataError(f"core {core} out of range 0..{self.spec.n_cores - 1}")
+        p = self._check_prefix(prefix)
+        B = self.block_size
+        n_out = np.empty(B, dtype=np.int64) if n_out is None else n_out
+        d_out = np.empty(B, dtype=np.int64) if d_out is None else d_out
+        P = self._penultimate(core, p) if self.inner == 2 else None
+        (self._sums_float if self.use_float else self._sums_int)(core, P, n_out, d_out)
+        return n_out, d_out
+
+    def block(self, prefix: Sequence[int]) -> GridBlock:
+        """Every core on the block of *prefix*: N, D, y, dz and the class (:class:`GridBlock`)."""
+        p = self._check_prefix(prefix)
+        K, B = self.spec.n_cores, self.block_size
+        n_sum = np.empty((K, B), dtype=np.int64)
+        d_sum = np.empty((K, B), dtype=np.int64)
+        for k in range(K):
+            self.sums(k, p, n_sum[k], d_sum[k])
+        y, dz = divider_fast(self.spec, n_sum, d_sum)
+        return GridBlock(p, n_sum, d_sum, y, dz, argmax_cores(y))
+
+
+def evaluate_grid(spec: DesignSpec, prefix: Sequence[int]) -> GridBlock:
+    """:meth:`GridEvaluator.block` of one block (a sweep keeps one :class:`GridEvaluator`)."""
+    return GridEvaluator(spec).block(prefix)

@@ -20,6 +20,7 @@ from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.model_file import TrainedModel, require_driving_style
 from dsgen.personalize import (DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE, LogColumn, log_columns,
                                premises_of)
+from dsgen.reference import divider_cases
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import ADDRESS_BLOCK_BYTES, DEFAULT_BASE_ADDRESS, check_base_address
 from dsgen.data.schema import CANONICAL_COLUMNS
@@ -162,21 +163,16 @@ def check_spec_for_c(spec: DesignSpec) -> None:
 
 
 def _divider_decls(spec: DesignSpec) -> dict[str, Any]:
-    """The overflow test of :func:`dsgen.reference.divider`, as C constants."""
-    e = spec.div_quotient_bits - spec.div_shift
-    out: dict[str, Any] = {"div_shift": spec.div_shift, "div_quotient_bits": spec.div_quotient_bits,
-                           "div_ovf_shift": None, "div_ovf_all": False, "div_ovf_round": None,
-                           "div_ovf_rshift": None}
-    if e >= 0:
-        out["div_ovf_shift"] = min(e, C_WORD_BITS - 1)
-    elif -e < 62:
-        out["div_ovf_round"] = f"{(1 << -e) - 1}ULL"
-        out["div_ovf_rshift"] = -e
-    else:
-        out["div_ovf_all"] = True
-    if spec.div_shift < 0:
-        out["div_shift"] = -min(-spec.div_shift, C_WORD_BITS - 1)
-    return out
+    """The divider's case split, :func:`dsgen.reference.divider_cases`, as C constants: the
+    overflow test (one of ``div_ovf_shift``, ``div_ovf_round`` with ``div_ovf_rshift``,
+    ``div_ovf_all``), the saturation values ``y_max`` / ``y_min`` and the dividend shift."""
+    cases = divider_cases(spec)
+    d_shift = cases.ovf_d_shift
+    return {"div_shift": cases.dividend_shift, "div_quotient_bits": spec.div_quotient_bits,
+            "div_ovf_shift": cases.ovf_a_shift, "div_ovf_all": cases.ovf_any,
+            "div_ovf_round": f"{cases.ovf_d_round}ULL" if d_shift is not None else None,
+            "div_ovf_rshift": d_shift,
+            "y_max": str(cases.y_max), "y_min": f"({cases.y_min + 1} - 1)"}
 
 
 #: Pseudo-random code vectors tried for the self-test's known answer after the mid and MF-peak codes.
@@ -312,8 +308,6 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
         "n_codes": 1 << spec.input_bits, "input_bits": spec.input_bits, "code_max": spec.code_max,
         "mu_fmt": str(spec.mu_fmt), "c_fmt": str(spec.c_fmt), "n_fmt": str(spec.n_fmt),
         "d_fmt": str(spec.d_fmt), "y_fmt": str(spec.y_fmt),
-        "y_max": str(spec.y_fmt.max_int),
-        "y_min": f"({spec.y_fmt.min_int + 1} - 1)",
         **_divider_decls(spec),
         "mf_rom": [[[", ".join(f"{int(v)}U" for v in mf[k, i, :, q]) for q in range(1 << spec.input_bits)]
                     for i in range(n)] for k in range(K)],

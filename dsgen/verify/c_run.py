@@ -9,8 +9,8 @@ Three checks, each bit-exact, make up the ``c`` section of the ``dsgen verify`` 
   :func:`dsgen.reference.accelerator`;
 * exhaustive: all ``2**(n Wx)`` code vectors (``<lower>_sweep``, per-block digests of y, class
   and dz, see ``templates/c/host_sweep.c.j2``) against the same digests of the reference,
-  computed vectorized (:func:`reference_block`); blocks that differ are dumped code by code to
-  count the mismatching vectors;
+  computed block by block by :class:`dsgen.reference.GridEvaluator` (:func:`reference_block`);
+  blocks that differ are dumped code by code to count the mismatching vectors;
 * trip replay: the C application (``<lower>_host``) on canonical trip CSV, its classification
   log against :func:`dsgen.personalize.personalize`'s (same segments; features to 1e-9
   relative; codes, outputs, classes, THW exactly), and the streaming features against
@@ -41,12 +41,11 @@ from dsgen.io_util import atomic_write_bytes
 from dsgen.model_file import TrainedModel
 from dsgen.personalize import compare_logs, personalize, premises_of
 from dsgen.progress import ProgressFn, silent
+from dsgen.reference import MAX_SWEEP_BITS, GridEvaluator, check_sweep_fits, sweep_fits
 from dsgen.spec.design import DesignSpec
 from dsgen.verify.c_report import CReport
 from dsgen.verify.integrity import Finding, check_c_tables, compare_with_render
 
-#: Largest exhaustive sweep (input bits), as the fidelity sweep.
-MAX_SWEEP_BITS: int = 24
 #: Mismatching sweep blocks dumped code by code (beyond: only the block count is exact).
 MAX_DUMPED_BLOCKS: int = 8
 #: Seconds before a host program is considered hung.
@@ -158,60 +157,12 @@ def code_digests(index: np.ndarray, y: np.ndarray, cls: np.ndarray, dz: np.ndarr
     return h
 
 
-def sweep_layout(spec: DesignSpec) -> tuple[int, int]:
-    """``(prefix inputs, inner inputs)`` of the vectorized sweep: the last one or two inputs
-    form a block of ``Q**inner`` consecutive code vectors."""
-    inner = min(spec.n_inputs, 2)
-    return spec.n_inputs - inner, inner
-
-
-def reference_block(spec: DesignSpec, prefix: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(y (B, K), cls (B,), dz mask (B,))`` of the reference for every code vector that starts
-    with the codes *prefix* (the earlier inputs), the last ``inner`` inputs enumerated in index
-    order (last input fastest).
-
-    The same integer stages as :func:`dsgen.reference.accelerator` (MF words of the spec's ROMs,
-    ``p_k = (p_{k-1} mu_k) >> s_k``, exact N and D, :func:`dsgen.reference.divider_fast`,
-    :func:`dsgen.reference.argmax`), using the grid: the products of the prefix inputs are
-    computed once per block. Equal to ``accelerator`` (checked on samples by :func:`exhaustive`).
-    """
-    n, m, K, Q = spec.n_inputs, spec.n_mfs, spec.n_cores, spec.code_max + 1
-    n_prefix, inner = sweep_layout(spec)
-    if len(prefix) != n_prefix:
-        raise DsgenError(f"expected {n_prefix} prefix codes, got {len(prefix)}")
-    T = spec.mf_rom_array()
-    C = spec.c_rom_array()
-    shifts = spec.prod_shifts
-    ys, dzs = [], []
-    for c in range(K):
-        if inner == 1:
-            w = T[c, 0]  # (m, Q)
-        else:
-            p = np.ones(1, dtype=np.int64)
-            for i, q in enumerate(prefix):
-                p = (p[:, None] * T[c, i, :, q][None, :]).reshape(-1)
-                if i > 0:
-                    p = p >> shifts[i - 1]
-            i2, i3 = n - 2, n - 1
-            if n_prefix == 0:
-                P = T[c, i2]
-            else:
-                P = ((p[:, None, None] * T[c, i2][None]) >> shifts[i2 - 1]).reshape(-1, Q)
-            w = np.multiply(P[:, None, :, None], T[c, i3][None, :, None, :])
-            np.right_shift(w, shifts[i3 - 1], out=w)
-            w = w.reshape(m**n, Q * Q)
-        # exact sums, rule by rule over contiguous rows (faster than an int64 matmul)
-        n_sum = np.zeros(w.shape[1], dtype=np.int64)
-        d_sum = np.zeros(w.shape[1], dtype=np.int64)
-        for r in range(w.shape[0]):
-            n_sum += C[c, r] * w[r]
-            d_sum += w[r]
-        y, dz = reference.divider_fast(spec, n_sum, d_sum)
-        ys.append(y)
-        dzs.append(dz)
-    y = np.stack(ys, axis=1)
-    dz = np.stack(dzs, axis=1)
-    return y, reference.argmax(y), dz_mask(dz)
+def reference_block(grid: GridEvaluator, prefix: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(y (B, K), cls (B,), dz mask (B,))`` of the reference for the grid block of *prefix*
+    (:meth:`dsgen.reference.GridEvaluator.block`: every code vector that starts with the codes
+    *prefix*, the last inputs enumerated in index order, last input fastest)."""
+    blk = grid.block(prefix)
+    return blk.y.T, blk.cls, dz_mask(blk.dz.T)
 
 
 def _parse_sweep(text: str) -> tuple[list[int], int, int]:
@@ -237,12 +188,11 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
     first_mismatch}``; ``mismatches`` is exact when ``mismatches_exact`` (at most
     :data:`MAX_DUMPED_BLOCKS` blocks differ), else a lower bound.
     """
-    n, Q = spec.n_inputs, spec.code_max + 1
-    bits = n * spec.input_bits
-    if bits > MAX_SWEEP_BITS:
-        raise DsgenError(f"an exhaustive sweep of 2**{bits} codes is too large (at most 2**{MAX_SWEEP_BITS})")
-    n_prefix, inner = sweep_layout(spec)
-    block_bits = inner * spec.input_bits
+    check_sweep_fits(spec)
+    bits = spec.n_inputs * spec.input_bits
+    grid = GridEvaluator(spec)
+    n_prefix, block_size = grid.n_prefix, grid.block_size
+    block_bits = grid.inner * spec.input_bits
     exe = str(host_program(c_dir, f"{LOWER}_sweep"))
     progress(f"exhaustive: C sweep of {1 << bits} code vectors started (blocks of 2**{block_bits})")
     try:
@@ -251,16 +201,13 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
     except FileNotFoundError:
         raise ToolError(f"{exe} not found: build the host programs first (make host)") from None
     try:
-        prefixes = list(np.ndindex(*(Q,) * n_prefix)) if n_prefix else [()]
+        prefixes = list(grid.prefixes())
         ref_blocks: list[int] = []
-        block_size = Q**inner
         for b, prefix in enumerate(prefixes):
-            y, cls, dz = reference_block(spec, prefix)
+            y, cls, dz = reference_block(grid, prefix)
             if b == 0:  # the grid evaluation is the reference's: check a sample of the first block
                 sample = np.unique(np.linspace(0, block_size - 1, min(block_size, 257)).astype(np.int64))
-                codes = np.array([list(prefix) + list(np.unravel_index(j, (Q,) * inner)) for j in sample],
-                                 dtype=np.int64)
-                tr = reference.accelerator(spec, codes, check=False)
+                tr = reference.accelerator(spec, grid.codes(prefix, sample), check=False)
                 if not (np.array_equal(tr.y, y[sample]) and np.array_equal(tr.cls, cls[sample])
                         and np.array_equal(dz_mask(tr.dz), dz[sample])):
                     raise DsgenError("internal error: the vectorized sweep disagrees with reference.accelerator")
@@ -289,8 +236,7 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
         for b in bad[:MAX_DUMPED_BLOCKS]:
             dump = _run([exe, "--dump", str(b * block_size), str(block_size)])
             got = np.array([ln.split() for ln in dump.stdout.splitlines()], dtype=np.int64)
-            prefix = prefixes[b]
-            y, cls, dz = reference_block(spec, prefix)
+            y, cls, dz = reference_block(grid, prefixes[b])
             want = np.column_stack([np.arange(b * block_size, (b + 1) * block_size), y, cls, dz])
             diff = np.any(got != want, axis=1) if got.shape == want.shape else np.ones(block_size, dtype=bool)
             if exact:
@@ -508,7 +454,7 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
     vres = check_vectors(spec, vs.codes, run_vectors(c_dir, spec, vs.codes), vs.expected)
     report.update(vectors=vres["vectors"], mismatches=vres["mismatches"], first_mismatch=vres["first_mismatch"],
                   max_polls=vres["max_polls"])
-    if exhaustive_sweep and spec.n_inputs * spec.input_bits <= MAX_SWEEP_BITS:
+    if exhaustive_sweep and sweep_fits(spec):
         report["exhaustive"] = exhaustive(c_dir, spec, progress=say)
     else:
         report["exhaustive"] = None

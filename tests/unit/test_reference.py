@@ -1,5 +1,7 @@
 """Bit-accurate reference: stage functions, restoring divider, agreement with the float model."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -99,6 +101,25 @@ def test_divider_matches_python_integers(cores, y_frac):
     assert spec.y_fmt.fits(y)
     # the cases cover truncation toward zero, saturation both ways and D = 0
     assert dz.any() and (y == spec.y_fmt.max_int).any() and (y == spec.y_fmt.min_int).any()
+
+
+@pytest.mark.parametrize("shift,case", [(-70, "a_shift"), (-3, "a_shift"), (0, "a_shift"), (11, "a_shift"),
+                                        (20, "d_shift"), (72, "d_shift"), (73, "any"), (81, "any")])
+def test_divider_cases_every_branch(cores, shift, case):
+    """Every branch of divider_cases (also shifts no built spec has) against plain integers."""
+    built = build_spec(cores, [0] * 3, [1] * 3, SpecOptions(y_bits=12))
+    spec = dataclasses.replace(built, div_shift=shift, spec_hash="")
+    cases = ref.divider_cases(spec)
+    kind = "a_shift" if cases.ovf_a_shift is not None else "d_shift" if cases.ovf_d_shift is not None else "any"
+    assert kind == case and cases.ovf_any == (kind == "any") and not cases.quotient_saturates
+    assert (cases.y_max, cases.y_min) == (spec.y_fmt.max_int, spec.y_fmt.min_int)
+    rng = np.random.default_rng(3)
+    n = np.concatenate([rng.integers(-1000, 1000, 300), [0, 1, -1, 1 << 40, -(1 << 40)]])
+    d = np.concatenate([rng.integers(0, 1 << 20, 300), [1, 1, 1, 3, 0]])
+    expect = [py_divide(int(a), int(b), shift, spec.div_quotient_bits, spec.y_fmt.width) for a, b in zip(n, d)]
+    for divide in (ref.divider, ref.divider_fast):
+        y, dz = divide(spec, n, d)
+        assert y.tolist() == [e[0] for e in expect] and dz.tolist() == [e[1] for e in expect]
 
 
 def test_divider_truncates_toward_zero(spec):
