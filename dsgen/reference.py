@@ -35,7 +35,7 @@ import numpy as np
 
 from dsgen.errors import DataError, SpecError
 from dsgen.spec.design import DesignSpec
-from dsgen.spec.fixed import FixFormat
+from dsgen.spec.fixed import FixFormat, FixRound, FixSaturate
 
 __all__ = [
     "CoreTrace", "AcceleratorTrace", "ArchStages", "arch_stages",
@@ -73,8 +73,8 @@ def quantize_inputs(spec: DesignSpec, x_norm: np.ndarray) -> np.ndarray:
         raise DataError(f"normalized features must have shape (N, {spec.n_inputs}), got {x.shape}")
     if not np.all(np.isfinite(x)):
         raise DataError("normalized features contain NaN or infinity")
-    q = np.floor(x * float(spec.code_max) + 0.5)
-    return np.clip(q, 0, spec.code_max).astype(np.int64)
+    q = FixRound(spec.input_rounding).to_int(x * float(spec.code_max))
+    return FixSaturate(spec.input_saturation).apply(q, spec.in_fmt)
 
 
 # ---- stage 1-5: the core ----------------------------------------------------------------------
@@ -92,10 +92,11 @@ def mf_rom(spec: DesignSpec, core: int, codes: np.ndarray) -> np.ndarray:
 def rule_product_stages(spec: DesignSpec, mu: np.ndarray) -> tuple[np.ndarray, ...]:
     """The product stages ``p_2..p_n`` (each ``(N, R)``): ``p_k = (p_{k-1} * mu_k) >> shift_k``."""
     idx = np.asarray(spec.rule_mf)
+    rounding = FixRound(spec.prod_rounding)
     p = mu[:, 0, idx[:, 0]]
     out = []
     for k in range(1, spec.n_inputs):
-        p = (p * mu[:, k, idx[:, k]]) >> spec.prod_shifts[k - 1]
+        p = rounding.shift_right(p * mu[:, k, idx[:, k]], spec.prod_shifts[k - 1])
         out.append(p)
     return tuple(out)
 

@@ -160,6 +160,9 @@ def check_spec_for_c(spec: DesignSpec) -> None:
         raise SpecError(f"D needs {spec.d_fmt.width} bits; the C divider's partial remainder needs D < 2**63")
     if spec.y_fmt.width > 32:
         raise SpecError(f"y_fmt {spec.y_fmt} is wider than the 32-bit OUTPUT registers")
+    if divider_cases(spec).quotient_saturates:
+        raise SpecError(f"a {spec.div_quotient_bits}-bit quotient can exceed y_fmt {spec.y_fmt}; the C model's "
+                        "divider saturates only on overflow (build the spec with div_quotient_bits < y width)")
 
 
 def _divider_decls(spec: DesignSpec) -> dict[str, Any]:

@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from dsgen import archs
+from dsgen import archs, reference
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit.folder_info import read_folder_info
@@ -357,7 +357,7 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         from dsgen import fidelity  # the sweep needs only numpy; imported when used
 
         progress("fidelity sweep against the float model")
-        if spec.n_inputs * spec.input_bits <= fidelity.MAX_SWEEP_BITS:
+        if reference.sweep_fits(spec):
             fr = fidelity.sweep(spec, list(cores), progress=progress)
         else:
             fr = fidelity.sample_sweep(spec, list(cores), progress=progress)

@@ -116,3 +116,15 @@ def test_a_spec_with_foreign_latencies_is_refused(cores) -> None:
     lat = dataclasses.replace(spec.latency, divider=spec.latency.divider + 1)
     with pytest.raises(SpecError, match="not those of architecture paper"):
         dataclasses.replace(spec, latency=lat, latency_cycles=lat.total, spec_hash="")
+
+
+def test_the_c_model_refuses_a_quotient_wider_than_y(cores) -> None:
+    from dsgen.emit.c_decls import check_spec_for_c
+
+    spec = build_spec(cores, np.zeros(2), np.ones(2))
+    check_spec_for_c(spec)
+    q = spec.y_fmt.width  # one more quotient bit than y holds: only the Python reference would clamp it
+    lat = archs.get("paper").latency(spec.n_inputs, spec.n_rules, q, {})
+    wide = dataclasses.replace(spec, div_quotient_bits=q, latency=lat, latency_cycles=lat.total, spec_hash="")
+    with pytest.raises(SpecError, match="saturates only on overflow"):
+        check_spec_for_c(wide)
