@@ -13,7 +13,7 @@ DEMO_DIR     ?= build/demo
 # compiler (bare-metal build), Yosys (resource estimates).
 APT_PACKAGES := ghdl ghdl-llvm gcc make yosys gcc-arm-none-eabi libnewlib-arm-none-eabi
 
-.PHONY: demo test setup system-packages clean
+.PHONY: demo test lint setup system-packages clean
 
 setup: system-packages $(VENV)/.installed
 
@@ -36,8 +36,14 @@ $(VENV)/.installed: pyproject.toml
 demo: setup
 	@bash examples/paper_pipeline.sh $(DSGEN) $(DEMO_DIR)
 
-test: setup
+test: setup lint
 	$(BIN)/python -m pytest -q
+
+# style and types, enforced in CI as part of make test (configured in pyproject.toml)
+lint: setup
+	$(BIN)/ruff check dsgen tests benchmarks examples
+	$(BIN)/ruff format --check dsgen tests benchmarks examples
+	$(BIN)/mypy
 
 clean:
 	rm -rf build .pytest_cache

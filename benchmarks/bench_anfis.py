@@ -24,9 +24,8 @@ Usage::
 
 from __future__ import annotations
 
-import sys
-
 import os
+import sys
 
 # anfis-toolbox solves its 108 x 108 LSE systems with NumPy/OpenBLAS; on this 2-core machine
 # multi-threaded OpenBLAS makes each solve ~30x slower through thread contention, so the
@@ -41,6 +40,7 @@ from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import cpu_model  # noqa: E402
 
@@ -63,29 +63,32 @@ def make_data(n_total: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 def machine() -> dict[str, str]:
     """CPU model, cores, load and library versions."""
+    import anfis_toolbox
     import jax
 
-    import anfis_toolbox
-
     cpu = cpu_model()
-    return {"cpu": cpu, "cores": str(os.cpu_count()), "python": platform.python_version(),
-            "numpy": np.__version__, "jax": jax.__version__,
-            "anfis-toolbox": anfis_toolbox.__version__,
-            "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", ""),
-            "load average (1 min) at start": f"{os.getloadavg()[0]:.2f}"}
+    return {
+        "cpu": cpu,
+        "cores": str(os.cpu_count()),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "jax": jax.__version__,
+        "anfis-toolbox": anfis_toolbox.__version__,
+        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS", ""),
+        "load average (1 min) at start": f"{os.getloadavg()[0]:.2f}",
+    }
 
 
 @dataclass
 class Run:
-    first_s: float           # first call, wall clock (dsgen: includes JIT compilation)
-    steady_s: float          # a second, identical call, wall clock
-    steady_cpu_s: float      # process CPU time of that call (robust to other load)
-    train_rmse: np.ndarray   # (3,) training RMSE of the last epoch (after its LSE)
-    check_rmse: np.ndarray   # (3,) checking RMSE of the last epoch
+    first_s: float  # first call, wall clock (dsgen: includes JIT compilation)
+    steady_s: float  # a second, identical call, wall clock
+    steady_cpu_s: float  # process CPU time of that call (robust to other load)
+    train_rmse: np.ndarray  # (3,) training RMSE of the last epoch (after its LSE)
+    check_rmse: np.ndarray  # (3,) checking RMSE of the last epoch
 
 
-def run_dsgen(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
-              epochs: int) -> Run:
+def run_dsgen(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray, epochs: int) -> Run:
     from dsgen.anfis.init import genfis1
     from dsgen.anfis.train import TrainOptions, train_batch
 
@@ -96,12 +99,10 @@ def run_dsgen(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
         t0, c0 = time.perf_counter(), time.process_time()
         fit = train_batch(x, t, xc, tc, init, opts)
         times.append((time.perf_counter() - t0, time.process_time() - c0))
-    return Run(times[0][0], times[1][0], times[1][1], fit.train_rmse[:, -1],
-               fit.check_rmse[:, -1])
+    return Run(times[0][0], times[1][0], times[1][1], fit.train_rmse[:, -1], fit.check_rmse[:, -1])
 
 
-def run_toolbox(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
-                epochs: int) -> Run:
+def run_toolbox(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray, epochs: int) -> Run:
     from anfis_toolbox import ANFISRegressor
     from anfis_toolbox.membership import BellMF
 
@@ -111,12 +112,16 @@ def run_toolbox(x: np.ndarray, t: np.ndarray, xc: np.ndarray, tc: np.ndarray,
     trn, chk = [], []
     t0, c0 = time.perf_counter(), time.process_time()
     for k in range(t.shape[0]):
-        cfg = {i: {"membership_functions": [BellMF(a=float(init.a[i, j]), b=float(init.b[i, j]),
-                                                   c=float(init.e[i, j]))
-                                             for j in range(init.n_mfs)]}
-               for i in range(init.n_inputs)}
-        reg = ANFISRegressor(inputs_config=cfg, optimizer="hybrid", epochs=epochs,
-                             learning_rate=0.01)
+        cfg = {
+            i: {
+                "membership_functions": [
+                    BellMF(a=float(init.a[i, j]), b=float(init.b[i, j]), c=float(init.e[i, j]))
+                    for j in range(init.n_mfs)
+                ]
+            }
+            for i in range(init.n_inputs)
+        }
+        reg = ANFISRegressor(inputs_config=cfg, optimizer="hybrid", epochs=epochs, learning_rate=0.01)
         reg.fit(x, t[k], validation_data=(xc, tc[k]))
         trn.append(np.sqrt(reg.training_history_["train"][-1]))
         chk.append(np.sqrt(reg.training_history_["val"][-1]))
@@ -140,58 +145,76 @@ def fmt(v: np.ndarray, digits: int = 4) -> str:
 
 
 def report(rows: list[tuple[str, int, int, Run, Run]], info: dict[str, str]) -> str:
-    lines = ["# ANFIS training benchmark: dsgen (JAX) vs anfis-toolbox 0.2.2 (NumPy)", "",
-             "Generated by `benchmarks/bench_anfis.py`. Three one-vs-rest networks (3 inputs x 3",
-             "gbell MFs, genfis1 grid, 27 rules), full-batch hybrid learning, checking data every",
-             "epoch, same data and epochs for both. Times are seconds for all three networks;",
-             "*first* (wall clock) includes dsgen's JIT compilation, *steady* is a second",
-             "identical call (wall clock and process CPU time; the machine is shared, CPU time",
-             "is the more stable number). anfis-toolbox compiles nothing, so it runs once.",
-             "RMSE per network (1 / 2 / 3) at the last epoch: training RMSE after that epoch's",
-             "LSE (both tools), checking RMSE as each tool reports it.", "", "## Machine", ""]
+    lines = [
+        "# ANFIS training benchmark: dsgen (JAX) vs anfis-toolbox 0.2.2 (NumPy)",
+        "",
+        "Generated by `benchmarks/bench_anfis.py`. Three one-vs-rest networks (3 inputs x 3",
+        "gbell MFs, genfis1 grid, 27 rules), full-batch hybrid learning, checking data every",
+        "epoch, same data and epochs for both. Times are seconds for all three networks;",
+        "*first* (wall clock) includes dsgen's JIT compilation, *steady* is a second",
+        "identical call (wall clock and process CPU time; the machine is shared, CPU time",
+        "is the more stable number). anfis-toolbox compiles nothing, so it runs once.",
+        "RMSE per network (1 / 2 / 3) at the last epoch: training RMSE after that epoch's",
+        "LSE (both tools), checking RMSE as each tool reports it.",
+        "",
+        "## Machine",
+        "",
+    ]
     lines += [f"- {k}: {v}" for k, v in info.items()]
-    lines += ["", "## Results", "",
-              "| case | epochs | tool | first (s) | steady (s) | steady CPU (s) | "
-              "CPU per epoch (ms) | train RMSE | check RMSE |",
-              "|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Results",
+        "",
+        "| case | epochs | tool | first (s) | steady (s) | steady CPU (s) | "
+        "CPU per epoch (ms) | train RMSE | check RMSE |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, n, ep, ours, theirs in rows:
         for tool, r in (("dsgen", ours), ("anfis-toolbox", theirs)):
-            lines.append(f"| {name} (N={n}) | {ep} | {tool} | {r.first_s:.3f} | {r.steady_s:.3f} | "
-                         f"{r.steady_cpu_s:.3f} | {1000 * r.steady_cpu_s / ep:.2f} | "
-                         f"{fmt(r.train_rmse)} | {fmt(r.check_rmse)} |")
+            lines.append(
+                f"| {name} (N={n}) | {ep} | {tool} | {r.first_s:.3f} | {r.steady_s:.3f} | "
+                f"{r.steady_cpu_s:.3f} | {1000 * r.steady_cpu_s / ep:.2f} | "
+                f"{fmt(r.train_rmse)} | {fmt(r.check_rmse)} |"
+            )
     lines += ["", "## Speed-up (anfis-toolbox / dsgen)", ""]
     for name, n, ep, ours, theirs in rows:
-        lines.append(f"- {name} (N={n}): steady {theirs.steady_s / ours.steady_s:.1f}x wall, "
-                     f"{theirs.steady_cpu_s / ours.steady_cpu_s:.1f}x CPU; including dsgen's "
-                     f"compilation {theirs.first_s / ours.first_s:.1f}x wall")
+        lines.append(
+            f"- {name} (N={n}): steady {theirs.steady_s / ours.steady_s:.1f}x wall, "
+            f"{theirs.steady_cpu_s / ours.steady_cpu_s:.1f}x CPU; including dsgen's "
+            f"compilation {theirs.first_s / ours.first_s:.1f}x wall"
+        )
     lines += ["", "## Goal: >= 10x faster at equal or lower RMSE", ""]
     for name, n, ep, ours, theirs in rows:
         speed = theirs.steady_cpu_s / ours.steady_cpu_s
         trn = ours.train_rmse / theirs.train_rmse
         chk = ours.check_rmse / theirs.check_rmse
-        lines.append(f"- {name} (N={n}): speed {'met' if speed >= 10 else 'MISSED'} "
-                     f"({speed:.0f}x CPU); dsgen / anfis-toolbox RMSE ratio per network: "
-                     f"training {fmt(trn, 2)}, checking {fmt(chk, 2)}")
-    lines += ["", "Where dsgen's RMSE is higher, the reason is the model, not the training: "
-              "anfis-toolbox's", "ANFIS is first-order Takagi-Sugeno (108 linear consequents), "
-              "dsgen's is the paper's", "zero-order one (27 constant consequents, what the "
-              "hardware implements), so with the same", "premises the toolbox can fit the "
-              "training data more closely. With few samples (N=132) that", "extra capacity "
-              "overfits and its checking RMSE is several times dsgen's; with 100k samples it",
-              "does not overfit and both its RMSEs are lower. A zero-order ANFIS cannot do "
-              "better than", "dsgen's LSE for given premises (it is the exact least-squares "
-              "optimum), so an equal-model", "comparison is not available: anfis-toolbox 0.2.2 "
-              "has no zero-order option.",
-              "", "Time: anfis-toolbox's hybrid step loops in Python over samples and rules in "
-              "its", "consequent backward pass; dsgen runs one XLA program for all three "
-              "networks."]
+        lines.append(
+            f"- {name} (N={n}): speed {'met' if speed >= 10 else 'MISSED'} "
+            f"({speed:.0f}x CPU); dsgen / anfis-toolbox RMSE ratio per network: "
+            f"training {fmt(trn, 2)}, checking {fmt(chk, 2)}"
+        )
+    lines += [
+        "",
+        "Where dsgen's RMSE is higher, the reason is the model, not the training: anfis-toolbox's",
+        "ANFIS is first-order Takagi-Sugeno (108 linear consequents), dsgen's is the paper's",
+        "zero-order one (27 constant consequents, what the hardware implements), so with the same",
+        "premises the toolbox can fit the training data more closely. With few samples (N=132) that",
+        "extra capacity overfits and its checking RMSE is several times dsgen's; with 100k samples it",
+        "does not overfit and both its RMSEs are lower. A zero-order ANFIS cannot do better than",
+        "dsgen's LSE for given premises (it is the exact least-squares optimum), so an equal-model",
+        "comparison is not available: anfis-toolbox 0.2.2 has no zero-order option.",
+        "",
+        "Time: anfis-toolbox's hybrid step loops in Python over samples and rules in its",
+        "consequent backward pass; dsgen runs one XLA program for all three networks.",
+    ]
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--small-epochs", type=int, default=None,
-                    help="epochs at the default size (default: TrainOptions().epochs)")
+    ap.add_argument(
+        "--small-epochs", type=int, default=None, help="epochs at the default size (default: TrainOptions().epochs)"
+    )
     ap.add_argument("--large-n", type=int, default=100_000)
     ap.add_argument("--large-epochs", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
@@ -209,8 +232,11 @@ def main() -> None:
     for name, n, ep in (("default size", 132, small_ep), ("large", large_n, args.large_epochs)):
         ours, theirs = case(n, ep, args.seed)
         rows.append((name, n, ep, ours, theirs))
-        print(f"{name}: dsgen {ours.first_s:.3f}/{ours.steady_s:.3f} s, anfis-toolbox "
-              f"{theirs.first_s:.3f}/{theirs.steady_s:.3f} s", flush=True)
+        print(
+            f"{name}: dsgen {ours.first_s:.3f}/{ours.steady_s:.3f} s, anfis-toolbox "
+            f"{theirs.first_s:.3f}/{theirs.steady_s:.3f} s",
+            flush=True,
+        )
     text = report(rows, info)
     print(text)
     if not args.quick:

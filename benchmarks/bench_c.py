@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import cpu_model  # noqa: E402
 
@@ -39,8 +40,10 @@ def _machine() -> str:
     cpu = cpu_model()
     gcc = subprocess.run(["gcc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
     load = os.getloadavg()
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, {gcc}, "
-            f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} during the run")
+    return (
+        f"{cpu}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, {gcc}, "
+        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} during the run"
+    )
 
 
 def _model(path: str | None):
@@ -77,8 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         build_host(out)
         exe = host_program(out, "dsgen_bench")
         for _ in range(args.repeat):
-            text = subprocess.run([str(exe), str(args.iterations)], capture_output=True, text=True,
-                                  check=True).stdout
+            text = subprocess.run([str(exe), str(args.iterations)], capture_output=True, text=True, check=True).stdout
             for line in text.splitlines():
                 key, _, val = line.partition(" ")
                 if key.endswith("_ns_per_classification") or key.endswith("_ns_per_sample"):
@@ -91,16 +93,20 @@ def main(argv: list[str] | None = None) -> int:
         "feature_ns_per_sample": "feature code, per 10 Hz sample",
     }
     print(f"machine: {_machine()}")
-    print(f"spec {spec.spec_hash[:16]}, {args.iterations} iterations x {args.repeat} runs "
-          f"(driver: iterations / 10), CPU time\n")
+    print(
+        f"spec {spec.spec_hash[:16]}, {args.iterations} iterations x {args.repeat} runs "
+        f"(driver: iterations / 10), CPU time\n"
+    )
     print("| what | min | median |")
     print("|---|---|---|")
     for key, label in rows.items():
         v = runs.get(key, [float("nan")])
         print(f"| {label} | {min(v) / 1000:.3f} us | {statistics.median(v) / 1000:.3f} us |")
     best = min(runs["model_ns_per_classification"]) / 1000
-    print(f"\npaper's PC C prototype: {PAPER_US} us per three ANFIS -> {PAPER_US / best:.0f}x faster; "
-          f"goal <= {GOAL_US} us: {'met' if best <= GOAL_US else 'NOT met'}")
+    print(
+        f"\npaper's PC C prototype: {PAPER_US} us per three ANFIS -> {PAPER_US / best:.0f}x faster; "
+        f"goal <= {GOAL_US} us: {'met' if best <= GOAL_US else 'NOT met'}"
+    )
     return 0
 
 

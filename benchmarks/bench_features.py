@@ -25,11 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from dsgen import __version__
-from dsgen.data.schema import Trips
 from dsgen.cluster import cluster_segments, stability_ari
 from dsgen.data.generator import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
+from dsgen.data.schema import Trips
 from dsgen.features import extract_features, summary
 from dsgen.io_util import atomic_write_text
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import cpu_model  # noqa: E402
 
@@ -54,9 +55,11 @@ def replicate(trips: Trips, copies: int) -> Trips:
 def machine() -> str:
     cpu = cpu_model()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return (f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, numpy {np.__version__}; "
-            f"load average at start {load[0]:.2f} (the machine is shared)")
+    return (
+        f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, numpy {np.__version__}; "
+        f"load average at start {load[0]:.2f} (the machine is shared)"
+    )
 
 
 def timed(fn, repeat: int) -> tuple[list[float], list[float], object]:
@@ -74,8 +77,9 @@ def measure(trips: Trips) -> dict[str, float]:
     table = extract_features(trips)
     s = summary(table)
     c = cluster_segments(table)
-    out = {k: s[k] for k in ("n_trips_with_stretches", "n_stretches", "n_segments", "mean_duration_s",
-                             "std_duration_s")}
+    out = {
+        k: s[k] for k in ("n_trips_with_stretches", "n_stretches", "n_segments", "mean_duration_s", "std_duration_s")
+    }
     for k in range(c.n_clusters):
         out[f"c{k + 1}_count"] = int(c.count[k])
         out[f"c{k + 1}_mean"] = float(c.mean_raw[k, 0])
@@ -87,36 +91,54 @@ def measure(trips: Trips) -> dict[str, float]:
 def calibration_section(default: Trips, n_seeds: int) -> list[str]:
     t = CALIBRATION_TARGETS
     m = measure(default)
-    rows = [(k, t[k], m[k]) for k in ("n_trips_with_stretches", "n_stretches", "n_segments", "mean_duration_s",
-                                      "std_duration_s")]
+    rows = [
+        (k, t[k], m[k])
+        for k in ("n_trips_with_stretches", "n_stretches", "n_segments", "mean_duration_s", "std_duration_s")
+    ]
     for k, (mean, sd) in t["thw_rms_by_cluster"].items():
-        rows += [(f"cluster {k} THW_RMS mean (s)", mean, m[f"c{k}_mean"]), (f"cluster {k} THW_RMS sd (s)", sd,
-                                                                          m[f"c{k}_sd"])]
-    lines = ["## Calibration of the default data set (seed "
-             f"{DEFAULT_SEED}) against the paper", "",
-             "| quantity | paper | measured | relative error |", "|---|---|---|---|"]
+        rows += [
+            (f"cluster {k} THW_RMS mean (s)", mean, m[f"c{k}_mean"]),
+            (f"cluster {k} THW_RMS sd (s)", sd, m[f"c{k}_sd"]),
+        ]
+    lines = [
+        f"## Calibration of the default data set (seed {DEFAULT_SEED}) against the paper",
+        "",
+        "| quantity | paper | measured | relative error |",
+        "|---|---|---|---|",
+    ]
     for name, target, got in rows:
         lines.append(f"| {name} | {target:g} | {got:.3f} | {100 * (got - target) / target:+.1f} % |")
-    lines += ["", f"Cluster sizes (1/2/3): {m['c1_count']}/{m['c2_count']}/{m['c3_count']} (the paper's test split, "
-              "Table 2: 6/27/11 of 44). Stability: minimum adjusted Rand index over k-means seeds 0-9 = "
-              f"{m['ari']:.3f}.", "",
-              f"## The same measures for seeds 1-{n_seeds} (not calibrated individually)", "",
-              "| seed | trips w/ stretches | stretches | segments | dur mean | dur sd | c1 n, THW mean+-sd "
-              "| c2 n, THW mean+-sd | c3 n, THW mean+-sd | ARI |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        f"Cluster sizes (1/2/3): {m['c1_count']}/{m['c2_count']}/{m['c3_count']} (the paper's test split, "
+        "Table 2: 6/27/11 of 44). Stability: minimum adjusted Rand index over k-means seeds 0-9 = "
+        f"{m['ari']:.3f}.",
+        "",
+        f"## The same measures for seeds 1-{n_seeds} (not calibrated individually)",
+        "",
+        "| seed | trips w/ stretches | stretches | segments | dur mean | dur sd | c1 n, THW mean+-sd "
+        "| c2 n, THW mean+-sd | c3 n, THW mean+-sd | ARI |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     paper_like = 0
     for seed in range(1, n_seeds + 1):
         r = measure(synthesize(seed=seed))
         cl = " | ".join(f"{r[f'c{k}_count']}, {r[f'c{k}_mean']:.2f}+-{r[f'c{k}_sd']:.2f}" for k in (1, 2, 3))
-        lines.append(f"| {seed} | {r['n_trips_with_stretches']} | {r['n_stretches']} | {r['n_segments']} | "
-                     f"{r['mean_duration_s']:.1f} | {r['std_duration_s']:.2f} | {cl} | {r['ari']:.3f} |")
-        paper_like += all(abs(r[f"c{k}_mean"] - mean) <= 0.15 * mean
-                          for k, (mean, _) in t["thw_rms_by_cluster"].items())
-    lines += ["", f"Per-cluster THW_RMS means within 15 % of the paper's for {paper_like} of these {n_seeds} "
-              "seeds. The counts stay near the paper's for every seed (the trip mix is stratified), but with "
-              "40 drivers the k-means partition is seed-sensitive: often cluster 2 becomes the cautious tail "
-              "(THW_RMS near 3 s) and cluster 3 absorbs the rest. Only the default seed is calibrated to the "
-              "paper's cluster statistics."]
+        lines.append(
+            f"| {seed} | {r['n_trips_with_stretches']} | {r['n_stretches']} | {r['n_segments']} | "
+            f"{r['mean_duration_s']:.1f} | {r['std_duration_s']:.2f} | {cl} | {r['ari']:.3f} |"
+        )
+        paper_like += all(
+            abs(r[f"c{k}_mean"] - mean) <= 0.15 * mean for k, (mean, _) in t["thw_rms_by_cluster"].items()
+        )
+    lines += [
+        "",
+        f"Per-cluster THW_RMS means within 15 % of the paper's for {paper_like} of these {n_seeds} "
+        "seeds. The counts stay near the paper's for every seed (the trip mix is stratified), but with "
+        "40 drivers the k-means partition is seed-sensitive: often cluster 2 becomes the cautious tail "
+        "(THW_RMS near 3 s) and cluster 3 absorbs the rest. Only the default seed is calibrated to the "
+        "paper's cluster statistics.",
+    ]
     return lines + [""]
 
 

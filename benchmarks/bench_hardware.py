@@ -57,33 +57,57 @@ def _reused(vhdl_dir: Path, work: Path, cores: list[int] | None, include_top: bo
     units = [unit_from_work_dir(work, f"core {k}", d.core_entity, generics={CORE_GENERIC: k}) for k in want]
     if include_top:
         units.append(unit_from_work_dir(work, f"top {d.top}", d.top))
-    return ResourceReport(vhdl_dir=str(vhdl_dir), arch=d.arch, top=d.top, units=tuple(units),
-                          tools={"ghdl": find_ghdl().version, "yosys": find_yosys().version},
-                          notes=("rebuilt from the files of an earlier run (--reuse)",),
-                          latency_cycles=d.latency_cycles, initiation_interval=d.initiation_interval)
+    return ResourceReport(
+        vhdl_dir=str(vhdl_dir),
+        arch=d.arch,
+        top=d.top,
+        units=tuple(units),
+        tools={"ghdl": find_ghdl().version, "yosys": find_yosys().version},
+        notes=("rebuilt from the files of an earlier run (--reuse)",),
+        latency_cycles=d.latency_cycles,
+        initiation_interval=d.initiation_interval,
+    )
 
 
 def _unit_tables(report) -> list[str]:
     from dsgen.hwsynth.report import COLUMNS, _fmt, markdown_table
 
     heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels (deepest path)", "logic delay (slowest path)"]
-    rows = [[u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
-            + [u.depth.describe() if u.depth else "-", u.timing.describe() if u.timing else "-"]
-            for u in report.units]
+    rows = [
+        [u.name]
+        + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
+        + [u.depth.describe() if u.depth else "-", u.timing.describe() if u.timing else "-"]
+        for u in report.units
+    ]
     if len(report.cores) > 1:
         tot = report.cores_total()
         rows.append([f"sum of {len(report.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-", "-"])
     out = markdown_table(heads, rows) + [""]
-    heads = ["unit", "GHDL s", "Yosys s", "depth s", "signed products folded", "ROMs to block RAM",
-             "ROMs left in LUTs", "case defaults restored"]
+    heads = [
+        "unit",
+        "GHDL s",
+        "Yosys s",
+        "depth s",
+        "signed products folded",
+        "ROMs to block RAM",
+        "ROMs left in LUTs",
+        "case defaults restored",
+    ]
     rows = []
     for u in report.units:
         s, fx = u.seconds, u.fixes
-        rows.append([u.name, f"{s.get('ghdl', 0):.1f}", f"{s.get('yosys', 0):.1f}", f"{s.get('depth', 0):.1f}",
-                     f"{fx.get('signed_multiplies_folded', 0)} {fx.get('multiply_shapes', {})}",
-                     f"{fx.get('block_roms', 0)} {fx.get('block_rom_shapes', {})}",
-                     f"{fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})}",
-                     str(fx.get("case_defaults_restored", "-"))])
+        rows.append(
+            [
+                u.name,
+                f"{s.get('ghdl', 0):.1f}",
+                f"{s.get('yosys', 0):.1f}",
+                f"{s.get('depth', 0):.1f}",
+                f"{fx.get('signed_multiplies_folded', 0)} {fx.get('multiply_shapes', {})}",
+                f"{fx.get('block_roms', 0)} {fx.get('block_rom_shapes', {})}",
+                f"{fx.get('lut_roms', 0)} {fx.get('lut_rom_shapes', {})}",
+                str(fx.get("case_defaults_restored", "-")),
+            ]
+        )
     out += markdown_table(heads, rows)
     for u in report.units:
         if u.depth is not None:
@@ -102,6 +126,7 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
     reports = [r["report"] for r in results]
     extra = []
     if vectors:
+
         def verdict(r: dict) -> str:
             v = r["verify"]
             st = v.stream
@@ -109,6 +134,7 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
             if st:
                 s += f", II {st['initiation_interval']:g} measured over {st['vectors']:,} vectors"
             return s
+
         extra = [
             [f"GHDL verify, {vectors:,} vectors: CPU s", *(f"{r['verify_cpu']:.1f}" for r in results), "-"],
             [f"GHDL verify, {vectors:,} vectors: wall s", *(f"{r['verify_wall']:.1f}" for r in results), "-"],
@@ -120,7 +146,8 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
         "# Hardware: the architectures side by side with the paper (`benchmarks/bench_hardware.py`)",
         "",
         f"**{LABEL}.** Design: {what}; "
-        + ", ".join(f"arch `{r['report'].arch}` spec `{r['spec_hash'][:16]}`" for r in results) + ".",
+        + ", ".join(f"arch `{r['report'].arch}` spec `{r['spec_hash'][:16]}`" for r in results)
+        + ".",
         "",
         f"Tools: {tools['ghdl']}; {tools['yosys']}. Flow per unit: `ghdl --synth --std=08 --out=verilog`, the "
         "Verilog fixes of `dsgen.hwsynth.verilog_fix`, `synth_xilinx -family xc7 -flatten -noiopad -noclkbuf`, "
@@ -135,7 +162,7 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
         *markdown_table(heads, rows),
         "",
         "All cores together: the whole top (three cores, the AXI4-Lite slave and its registers) when it was "
-        "synthesized. BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper's \"RAM blocks\"). LUT = LUT1..LUT6 + "
+        'synthesized. BRAM tiles = RAMB36E1 + RAMB18E1 / 2 (the paper\'s "RAM blocks"). LUT = LUT1..LUT6 + '
         "LUT6_2 + INV; FF = all FD* cells (registers inside DSP48E1 / RAMB not counted). Logic levels: most "
         "primitives on one register-to-register path, a count. Logic delay: Yosys `sta` with the xc7 cell "
         "delays of `+/xilinx/cells_sim.v` on the mapped netlist, the slowest register-to-register path, cells "
@@ -153,8 +180,13 @@ def markdown(results: list[dict], what: str, wall: float, machine: str, command:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None, help="model.json (default: train on the embedded default data)")
-    ap.add_argument("--arch", action="append", choices=["paper", "stream"], default=None,
-                    help="architecture (repeatable; default paper and stream)")
+    ap.add_argument(
+        "--arch",
+        action="append",
+        choices=["paper", "stream"],
+        default=None,
+        help="architecture (repeatable; default paper and stream)",
+    )
     ap.add_argument("--jobs", type=int, default=2, help="units synthesized (and GHDL processes) at a time")
     ap.add_argument("--no-cores", action="store_true", help="synthesize only the whole tops")
     ap.add_argument("--vectors", type=int, default=10000, help="vectors of the timed GHDL verification (0: skip)")
@@ -185,8 +217,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.reuse:
             report = _reused(vhdl_dir, work / arch / "units", cores, True)
         else:
-            report = synthesize_resources(vhdl_dir, progress=to_stderr, cores=cores, work_dir=work / arch / "units",
-                                          jobs=args.jobs)
+            report = synthesize_resources(
+                vhdl_dir, progress=to_stderr, cores=cores, work_dir=work / arch / "units", jobs=args.jobs
+            )
         res = {"report": report, "spec_hash": spec.spec_hash}
         if args.vectors:
             to_stderr(f"bench: arch {arch}: verify_vhdl on {args.vectors} vectors ...")
@@ -202,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         if out.is_file():
             old = out.read_text(encoding="utf-8")
             if HAND_WRITTEN in old:
-                kept = old[old.index(HAND_WRITTEN):]
+                kept = old[old.index(HAND_WRITTEN) :]
         atomic_write_text(out, text + ("\n" + kept if kept else ""))
     return 0 if ok else 1
 

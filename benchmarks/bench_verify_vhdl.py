@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import cpu_model  # noqa: E402
 
@@ -77,7 +78,9 @@ def main() -> int:
     print(f"Design: {what}, spec `{spec.spec_hash[:16]}`.\n")
     print(f"Machine: {_machine()}; {g.version}.\n")
     print("| what | value |\n|---|---|")
-    print(f"| verdict | {'PASS' if rep.passed else 'FAIL'} ({rep.mismatches} mismatches, {rep.axi_operations} AXI ops) |")
+    print(
+        f"| verdict | {'PASS' if rep.passed else 'FAIL'} ({rep.mismatches} mismatches, {rep.axi_operations} AXI ops) |"
+    )
     print(f"| latency, measured | {rep.latency_cycles} cycles (spec {rep.latency_expected}) |")
     print(f"| wall time, verify_vhdl total | {wall:.1f} s |")
     print(f"| wall time, simulations | {rep.sim_seconds:.1f} s ({jobs} GHDL processes) |")

@@ -21,5 +21,7 @@ def cpu_model() -> str:
 def describe() -> str:
     """CPU, logical CPUs, OS, Python and the load average at the time of the call."""
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
-    return (f"{cpu_model()}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, load average {load}")
+    return (
+        f"{cpu_model()}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, load average {load}"
+    )

@@ -45,7 +45,7 @@ class _Group(click.Group):
         module, _, attr = target.partition(":")
         return getattr(importlib.import_module(module), attr)
 
-    def invoke(self, ctx: click.Context):  # type: ignore[override]
+    def invoke(self, ctx: click.Context):
         try:
             result = super().invoke(ctx)
             interrupt.check()  # a signal whose exception native code swallowed
@@ -102,4 +102,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    main()

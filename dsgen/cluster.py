@@ -20,8 +20,8 @@ from typing import Any, Iterable
 import numpy as np
 
 from dsgen.errors import DsgenError
-from dsgen.seeds import SEED_RANGE, check_seed  # noqa: F401 - SEED_RANGE re-exported
 from dsgen.features import FEATURE_NAMES, FeatureTable
+from dsgen.seeds import SEED_RANGE, check_seed  # noqa: F401 - SEED_RANGE re-exported
 
 _THW = FEATURE_NAMES.index("thw_rms")
 
@@ -130,12 +130,25 @@ def cluster_segments(table: FeatureTable, seed: int = 0, n_clusters: int = 3, n_
         m = raw[labels == k + 1]
         mean[k] = m.mean(axis=0)
         sd[k] = m.std(axis=0, ddof=1) if len(m) > 1 else 0.0
-    return Clustering(labels=labels.astype(np.int64), centres_norm=centres, count=count, mean_raw=mean,
-                      sd_raw=sd, seed=int(seed), n_init=int(n_init), inertia=float(km.inertia_))
+    return Clustering(
+        labels=labels.astype(np.int64),
+        centres_norm=centres,
+        count=count,
+        mean_raw=mean,
+        sd_raw=sd,
+        seed=int(seed),
+        n_init=int(n_init),
+        inertia=float(km.inertia_),
+    )
 
 
-def stability_ari(table: FeatureTable, seeds: Iterable[int] = range(10), n_clusters: int = 3,
-                  n_init: int = 20, reference_seed: int = 0) -> float:
+def stability_ari(
+    table: FeatureTable,
+    seeds: Iterable[int] = range(10),
+    n_clusters: int = 3,
+    n_init: int = 20,
+    reference_seed: int = 0,
+) -> float:
     """The *minimum* adjusted Rand index of k-means runs with *seeds* vs the run with *reference_seed*.
 
     1.0 means every seed found the same partition (the paper's "stable and highly
@@ -146,15 +159,19 @@ def stability_ari(table: FeatureTable, seeds: Iterable[int] = range(10), n_clust
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise DsgenError("stability_ari needs at least one seed")
-    runs = {s: cluster_segments(table, seed=s, n_clusters=n_clusters, n_init=n_init).labels
-            for s in dict.fromkeys([reference_seed, *seeds])}
+    runs = {
+        s: cluster_segments(table, seed=s, n_clusters=n_clusters, n_init=n_init).labels
+        for s in dict.fromkeys([reference_seed, *seeds])
+    }
     return float(min(adjusted_rand_score(runs[reference_seed], runs[s]) for s in seeds))
 
 
 def format_clustering(c: Clustering, ari: float | None = None) -> str:
     """Per-cluster count, mean and sd of the raw features as aligned text lines."""
-    cells = [[f"{c.mean_raw[k, j]:.3f} +- {c.sd_raw[k, j]:.3f}" for j in range(len(FEATURE_NAMES))]
-             for k in range(c.n_clusters)]
+    cells = [
+        [f"{c.mean_raw[k, j]:.3f} +- {c.sd_raw[k, j]:.3f}" for j in range(len(FEATURE_NAMES))]
+        for k in range(c.n_clusters)
+    ]
     heads = [f"{n} mean +- sd" for n in FEATURE_NAMES]
     widths = [max(len(h), *(len(r[j]) for r in cells)) for j, h in enumerate(heads)]
     lines = ["cluster  count  " + "  ".join(h.rjust(w) for h, w in zip(heads, widths))]

@@ -15,8 +15,9 @@ def printable(value: str) -> str:
     letters included, is kept. A field of a file can then never garble a terminal or a log."""
     if value.isprintable() and "\\" not in value:
         return value
-    return "".join(ch if ch.isprintable() and ch != "\\" else ch.encode("unicode_escape").decode("ascii")
-                   for ch in value)
+    return "".join(
+        ch if ch.isprintable() and ch != "\\" else ch.encode("unicode_escape").decode("ascii") for ch in value
+    )
 
 
 class DsgenError(Exception):
@@ -24,8 +25,9 @@ class DsgenError(Exception):
 
     exit_code: int = 2
 
-    def __init__(self, message: str, *, source: str | None = None, line: int | None = None,
-                 column: str | None = None) -> None:
+    def __init__(
+        self, message: str, *, source: str | None = None, line: int | None = None, column: str | None = None
+    ) -> None:
         self.source = source
         self.line = line
         self.column = column

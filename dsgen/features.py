@@ -74,9 +74,16 @@ FEATURE_NAMES: tuple[str, ...] = ("thw_rms", "teth", "tith")
 
 #: Columns of the features CSV, one row per segment.
 FEATURE_CSV_COLUMNS: tuple[str, ...] = (
-    "trip_id", "driver_id", "start_s", "duration_s",
-    "thw_rms_s", "teth_s", "tith_s2",
-    "thw_rms_n", "teth_n", "tith_n",
+    "trip_id",
+    "driver_id",
+    "start_s",
+    "duration_s",
+    "thw_rms_s",
+    "teth_s",
+    "tith_s2",
+    "thw_rms_n",
+    "teth_n",
+    "tith_n",
 )
 _RAW_COLUMNS = FEATURE_CSV_COLUMNS[4:7]
 _NORM_COLUMNS = FEATURE_CSV_COLUMNS[7:10]
@@ -122,15 +129,20 @@ class Premises:
                 raise DsgenError(f"premise {f.name} = {v!r}, expected a finite number > 0")
         ratio = self.piece_s / self.sample_period_s
         if abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
-            raise DsgenError(f"premise piece_s = {self.piece_s} is not a whole number of sample periods "
-                             f"({self.sample_period_s} s)")
+            raise DsgenError(
+                f"premise piece_s = {self.piece_s} is not a whole number of sample periods ({self.sample_period_s} s)"
+            )
         if self.min_stretch_samples < self.piece_samples:
-            raise DsgenError(f"premise min_stretch_s = {self.min_stretch_s} is shorter than piece_s = "
-                             f"{self.piece_s}; every stretch must yield at least one piece")
+            raise DsgenError(
+                f"premise min_stretch_s = {self.min_stretch_s} is shorter than piece_s = "
+                f"{self.piece_s}; every stretch must yield at least one piece"
+            )
         if 2 * self.piece_samples - 1 > self.max_piece_samples:
-            raise DsgenError(f"premise max_piece_s = {self.max_piece_s} is shorter than the longest piece "
-                             f"of the split rule ({(2 * self.piece_samples - 1) * self.sample_period_s:g} s "
-                             f"= 2 * piece_s - one sample)")
+            raise DsgenError(
+                f"premise max_piece_s = {self.max_piece_s} is shorter than the longest piece "
+                f"of the split rule ({(2 * self.piece_samples - 1) * self.sample_period_s:g} s "
+                f"= 2 * piece_s - one sample)"
+            )
 
     @property
     def piece_samples(self) -> int:
@@ -162,8 +174,7 @@ class Premises:
         names = {f.name for f in fields(cls)}
         for k, v in d.items():
             if k not in names:
-                raise DsgenError(f"unknown premise '{k}' (expected one of {', '.join(sorted(names))})",
-                                 source=source)
+                raise DsgenError(f"unknown premise '{k}' (expected one of {', '.join(sorted(names))})", source=source)
             if not isinstance(v, (int, float)) or isinstance(v, bool):
                 raise DsgenError(f"premise '{k}' is {v!r}, expected a number", source=source)
         return cls(**{k: float(v) for k, v in d.items()})
@@ -257,7 +268,9 @@ def normalize(raw: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     The C feature code computes exactly this expression in double precision.
     """
     raw = np.asarray(raw, dtype=np.float64)
-    return (raw - np.asarray(lo, dtype=np.float64)) / (np.asarray(hi, dtype=np.float64) - np.asarray(lo, dtype=np.float64))
+    return (raw - np.asarray(lo, dtype=np.float64)) / (
+        np.asarray(hi, dtype=np.float64) - np.asarray(lo, dtype=np.float64)
+    )
 
 
 def norm_range(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -284,11 +297,14 @@ def segment_features(trips: Trips, segments: np.ndarray, premises: Premises = Pr
         thw2 = thw * thw
     star = premises.thw_star_s
     below = (thw >= 0.0) & (thw <= star)
-    cols = np.stack([
-        thw2,
-        below.astype(np.float64),
-        np.where(below, star - thw, 0.0),
-    ], axis=1)
+    cols = np.stack(
+        [
+            thw2,
+            below.astype(np.float64),
+            np.where(below, star - thw, 0.0),
+        ],
+        axis=1,
+    )
     cols = np.vstack([cols, np.zeros((1, 3))])  # reduceat needs indices < len
     bounds = np.empty(2 * len(seg), dtype=np.int64)
     bounds[0::2] = seg[:, 1]
@@ -374,13 +390,17 @@ def extract_features(trips: Trips, premises: Premises = Premises()) -> FeatureTa
     seg = pieces[keep]
     raw = raw_all[keep]
     if len(seg) == 0:
-        why = (f"{len(stretches)} stretches gave {len(pieces)} pieces, all with THW_RMS > "
-               f"{premises.max_thw_rms_s:g} s" if len(stretches) else
-               f"no run of at least {premises.min_stretch_s:g} s satisfies all premises (target valid, "
-               f"range <= {premises.max_range_m:g} m, speed >= {premises.min_speed_mps * 3.6:g} km/h, "
-               f"|TTCi| <= {premises.max_abs_ttci:g} 1/s)")
-        raise NoSegmentsError(f"no steady car-following segment in {trips.n_trips} trips "
-                              f"({trips.n_samples} samples): {why}", source=trips.source)
+        why = (
+            f"{len(stretches)} stretches gave {len(pieces)} pieces, all with THW_RMS > {premises.max_thw_rms_s:g} s"
+            if len(stretches)
+            else f"no run of at least {premises.min_stretch_s:g} s satisfies all premises (target valid, "
+            f"range <= {premises.max_range_m:g} m, speed >= {premises.min_speed_mps * 3.6:g} km/h, "
+            f"|TTCi| <= {premises.max_abs_ttci:g} 1/s)"
+        )
+        raise NoSegmentsError(
+            f"no steady car-following segment in {trips.n_trips} trips ({trips.n_samples} samples): {why}",
+            source=trips.source,
+        )
     lo, hi = norm_range(raw)
     names = np.array(trips.trip_names, dtype=object)
     drivers = np.array(trips.driver_of_trip, dtype=object)
@@ -432,17 +452,20 @@ def summary(table: FeatureTable) -> dict[str, Any]:
 
 def format_summary(s: Mapping[str, Any]) -> str:
     """*s* from :func:`summary` as a few human-readable lines."""
+
     def val(k: str) -> str:
         return "?" if s.get(k) is None else str(s[k])
 
-    return "\n".join([
-        f"trips: {val('n_trips')}, with steady stretches: {val('n_trips_with_stretches')}, "
-        f"with segments: {val('n_trips_with_segments')}",
-        f"stretches: {val('n_stretches')}, pieces: {val('n_pieces')}, dropped (THW_RMS too high): "
-        f"{val('n_dropped')}, segments: {val('n_segments')}",
-        f"segment duration: mean {s['mean_duration_s']:.2f} s, sd {s['std_duration_s']:.2f} s "
-        f"(sample sd), range {s['min_duration_s']:.1f}-{s['max_duration_s']:.1f} s",
-    ])
+    return "\n".join(
+        [
+            f"trips: {val('n_trips')}, with steady stretches: {val('n_trips_with_stretches')}, "
+            f"with segments: {val('n_trips_with_segments')}",
+            f"stretches: {val('n_stretches')}, pieces: {val('n_pieces')}, dropped (THW_RMS too high): "
+            f"{val('n_dropped')}, segments: {val('n_segments')}",
+            f"segment duration: mean {s['mean_duration_s']:.2f} s, sd {s['std_duration_s']:.2f} s "
+            f"(sample sd), range {s['min_duration_s']:.1f}-{s['max_duration_s']:.1f} s",
+        ]
+    )
 
 
 def _fmt(values: np.ndarray, decimals: int) -> list[str]:
@@ -453,8 +476,12 @@ def _fmt(values: np.ndarray, decimals: int) -> list[str]:
 
 def features_to_csv_text(table: FeatureTable) -> str:
     """The features CSV text (fixed decimals, LF): equal tables give equal text."""
-    cols = [list(table.trip_names), list(table.driver_ids),
-            _fmt(table.start_s, _TIME_DECIMALS), _fmt(table.duration_s, _TIME_DECIMALS)]
+    cols = [
+        list(table.trip_names),
+        list(table.driver_ids),
+        _fmt(table.start_s, _TIME_DECIMALS),
+        _fmt(table.duration_s, _TIME_DECIMALS),
+    ]
     cols += [_fmt(table.raw[:, k], _FEATURE_DECIMALS) for k in range(3)]
     cols += [_fmt(table.norm[:, k], _FEATURE_DECIMALS) for k in range(3)]
     buf = io.StringIO()
@@ -480,8 +507,13 @@ def is_features_csv(path: str | os.PathLike[str]) -> bool:
 
 
 #: Unit of each number of the features CSV, for messages.
-_FEATURE_CSV_UNITS: dict[str, str] = {"start_s": " s", "duration_s": " s", "thw_rms_s": " s", "teth_s": " s",
-                                      "tith_s2": " s^2"}
+_FEATURE_CSV_UNITS: dict[str, str] = {
+    "start_s": " s",
+    "duration_s": " s",
+    "thw_rms_s": " s",
+    "teth_s": " s",
+    "tith_s2": " s^2",
+}
 
 
 def feature_csv_bounds(premises: Premises = Premises()) -> dict[str, tuple[float, float]]:
@@ -521,8 +553,13 @@ def _feature_value(text: str, name: str, bound: tuple[float, float], src: str, l
     rounding = 0.5 * 10.0 ** -(_TIME_DECIMALS if name in ("start_s", "duration_s") else _FEATURE_DECIMALS)
     if not lo - rounding <= v <= hi + rounding:
         unit = _FEATURE_CSV_UNITS.get(name, "")
-        what = ("a normalized feature between 0 and 1" if name in _NORM_COLUMNS else
-                f"between {lo:g} and {hi:g}{unit}" if lo < 0 else f"<= {hi:g}{unit}")
+        what = (
+            "a normalized feature between 0 and 1"
+            if name in _NORM_COLUMNS
+            else f"between {lo:g} and {hi:g}{unit}"
+            if lo < 0
+            else f"<= {hi:g}{unit}"
+        )
         raise DataError(f"is {shown}, not plausible: expected {what}", source=src, line=line, column=name)
     return v
 
@@ -552,8 +589,12 @@ def read_features_csv(path: str | os.PathLike[str], premises: Premises = Premise
     except csv.Error as exc:
         raise DataError(f"malformed CSV: {exc}", source=src, line=1) from None
     if header != list(FEATURE_CSV_COLUMNS):
-        raise DataError(f"not a features file: the header is '{printable(','.join(header))}', expected "
-                        f"'{','.join(FEATURE_CSV_COLUMNS)}'", source=src, line=1)
+        raise DataError(
+            f"not a features file: the header is '{printable(','.join(header))}', expected "
+            f"'{','.join(FEATURE_CSV_COLUMNS)}'",
+            source=src,
+            line=1,
+        )
     trips: list[str] = []
     drivers: list[str] = []
     nums: list[list[float]] = []
@@ -565,8 +606,11 @@ def read_features_csv(path: str | os.PathLike[str], premises: Premises = Premise
             for k in (0, 1):
                 if row[k].strip() == "":
                     raise DataError("empty identifier", source=src, line=line, column=FEATURE_CSV_COLUMNS[k])
-            vals = [_feature_value(row[k], name, bounds[name], src, line)
-                    for k, name in enumerate(FEATURE_CSV_COLUMNS) if k >= 2]
+            vals = [
+                _feature_value(row[k], name, bounds[name], src, line)
+                for k, name in enumerate(FEATURE_CSV_COLUMNS)
+                if k >= 2
+            ]
             trips.append(row[0].strip())
             drivers.append(row[1].strip())
             nums.append(vals)

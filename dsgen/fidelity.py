@@ -21,13 +21,28 @@ import numpy as np
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.progress import ProgressFn, silent
-from dsgen.reference import (MAX_SWEEP_BITS, GridEvaluator, accelerator, argmax_cores, check_sweep_fits, sweep_fits,
-                             y_to_float)
+from dsgen.reference import (
+    MAX_SWEEP_BITS,
+    GridEvaluator,
+    accelerator,
+    argmax_cores,
+    check_sweep_fits,
+    sweep_fits,
+    y_to_float,
+)
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.range_analysis import code_values, mu_tables
 
-__all__ = ["MAX_SWEEP_BITS", "TARGET_MAX_ABS_ERROR", "TARGET_CLASS_AGREEMENT", "FidelityReport", "sweep",
-           "sample_sweep", "fidelity", "trained_like_cores"]
+__all__ = [
+    "MAX_SWEEP_BITS",
+    "TARGET_MAX_ABS_ERROR",
+    "TARGET_CLASS_AGREEMENT",
+    "FidelityReport",
+    "sweep",
+    "sample_sweep",
+    "fidelity",
+    "trained_like_cores",
+]
 
 #: Default fidelity targets (the project's acceptance criteria).
 TARGET_MAX_ABS_ERROR: float = 1e-3
@@ -59,8 +74,9 @@ class FidelityReport:
     class_mismatches: int
     dz_count: int
 
-    def meets(self, max_abs_error: float = TARGET_MAX_ABS_ERROR,
-              class_agreement: float = TARGET_CLASS_AGREEMENT) -> bool:
+    def meets(
+        self, max_abs_error: float = TARGET_MAX_ABS_ERROR, class_agreement: float = TARGET_CLASS_AGREEMENT
+    ) -> bool:
         """True when both targets hold."""
         return self.max_abs_error_vs_float <= max_abs_error and self.class_agreement_vs_float >= class_agreement
 
@@ -71,10 +87,12 @@ class FidelityReport:
         return d
 
     def summary(self) -> str:
-        return (f"{self.n_codes} codes: max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g} "
-                f"(core {self.worst_core}, codes {list(self.worst_code)}), mean {self.mean_abs_error_vs_float:.3g}; "
-                f"class agreement {100 * self.class_agreement_vs_float:.4f} % "
-                f"({self.class_mismatches} mismatches); D = 0 in {self.dz_count} (code, core) pairs")
+        return (
+            f"{self.n_codes} codes: max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g} "
+            f"(core {self.worst_core}, codes {list(self.worst_code)}), mean {self.mean_abs_error_vs_float:.3g}; "
+            f"class agreement {100 * self.class_agreement_vs_float:.4f} % "
+            f"({self.class_mismatches} mismatches); D = 0 in {self.dz_count} (code, core) pairs"
+        )
 
 
 def _check_cores(spec: DesignSpec, cores: Sequence[AnfisParams]) -> None:
@@ -83,8 +101,10 @@ def _check_cores(spec: DesignSpec, cores: Sequence[AnfisParams]) -> None:
     for k, p in enumerate(cores):
         if (p.n_inputs, p.n_mfs) != (spec.n_inputs, spec.n_mfs):
             raise SpecError(f"core {k}: {p.n_inputs} x {p.n_mfs} MFs, the spec has {spec.n_inputs} x {spec.n_mfs}")
-        if not np.array_equal(mu_tables(p, spec.input_bits, spec.mu_fmt, spec.mu_normalize,
-                                             spec.mu_fit_candidates), spec.mf_rom_array()[k]):
+        if not np.array_equal(
+            mu_tables(p, spec.input_bits, spec.mu_fmt, spec.mu_normalize, spec.mu_fit_candidates),
+            spec.mf_rom_array()[k],
+        ):
             raise SpecError(f"core {k}: its MF tables differ from the spec's (not the model of this spec)")
 
 
@@ -159,8 +179,15 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
     )
 
 
-def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 1 << 20, *, seed: int = 0,
-                 chunk: int = 1 << 16, progress: ProgressFn = silent) -> FidelityReport:
+def sample_sweep(
+    spec: DesignSpec,
+    cores: Sequence[AnfisParams],
+    n_codes: int = 1 << 20,
+    *,
+    seed: int = 0,
+    chunk: int = 1 << 16,
+    progress: ProgressFn = silent,
+) -> FidelityReport:
     """:func:`sweep` on *n_codes* uniformly random code vectors (for ``n * Wx > 24``).
 
     The corner codes (every input 0 or ``2**Wx - 1``) are always included; the rest is drawn
@@ -178,7 +205,7 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
     worst: list[tuple[int, ...]] = [tuple(int(v) for v in codes_all[0])] * K
     sum_err, mismatches, dz_count = 0.0, 0, 0
     for start in range(0, len(codes_all), chunk):
-        codes = codes_all[start:start + chunk]
+        codes = codes_all[start : start + chunk]
         tr = accelerator(spec, codes, check=False)
         xq = codes / float(spec.code_max)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -196,23 +223,36 @@ def sample_sweep(spec: DesignSpec, cores: Sequence[AnfisParams], n_codes: int = 
         progress(f"fidelity sample: {min(start + chunk, len(codes_all))}/{len(codes_all)} codes")
     total = len(codes_all)
     kw = int(np.argmax(max_err))
-    return FidelityReport(n_codes=total, max_abs_error_vs_float=float(max_err[kw]), worst_code=worst[kw],
-                          worst_core=kw, per_core_max_abs_error=tuple(float(v) for v in max_err),
-                          mean_abs_error_vs_float=sum_err / (total * K),
-                          class_agreement_vs_float=1.0 - mismatches / total, class_mismatches=mismatches,
-                          dz_count=dz_count)
+    return FidelityReport(
+        n_codes=total,
+        max_abs_error_vs_float=float(max_err[kw]),
+        worst_code=worst[kw],
+        worst_core=kw,
+        per_core_max_abs_error=tuple(float(v) for v in max_err),
+        mean_abs_error_vs_float=sum_err / (total * K),
+        class_agreement_vs_float=1.0 - mismatches / total,
+        class_mismatches=mismatches,
+        dz_count=dz_count,
+    )
 
 
-def fidelity(spec: DesignSpec, cores: Sequence[AnfisParams], *, n_samples: int = 1 << 20, seed: int = 0,
-             progress: ProgressFn = silent) -> FidelityReport:
+def fidelity(
+    spec: DesignSpec,
+    cores: Sequence[AnfisParams],
+    *,
+    n_samples: int = 1 << 20,
+    seed: int = 0,
+    progress: ProgressFn = silent,
+) -> FidelityReport:
     """:func:`sweep` when ``n * Wx <= 24`` (every code), else :func:`sample_sweep` (*n_samples* codes)."""
     if sweep_fits(spec):
         return sweep(spec, cores, progress=progress)
     return sample_sweep(spec, cores, n_samples, seed=seed, progress=progress)
 
 
-def trained_like_cores(*, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, seed: int = 0,
-                       n_points: int = 600, ridge: float = 1e-6) -> tuple[AnfisParams, ...]:
+def trained_like_cores(
+    *, n_inputs: int = 3, n_mfs: int = 3, n_cores: int = 3, seed: int = 0, n_points: int = 600, ridge: float = 1e-6
+) -> tuple[AnfisParams, ...]:
     """A reproducible stand-in for a trained model (for tests and benchmarks without a model file).
 
     ``n_cores`` Gaussian blobs in ``[0, 1]**n``; MFs on the genfis1 grid (centres

@@ -41,7 +41,7 @@ def _in_gc_callback(frame: FrameType | None) -> bool:
 
 def _redeliver(signum: int) -> None:
     time.sleep(REDELIVER_S)
-    _thread.interrupt_main(signum)
+    _thread.interrupt_main(signal.Signals(signum))
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:

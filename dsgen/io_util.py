@@ -128,8 +128,13 @@ def check_writable(path: str | os.PathLike[str], *, folder: bool = False, what: 
     os.unlink(probe)
 
 
-def check_not_input(output: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str] | None], *,
-                    folder: bool = False, option: str = "--out") -> None:
+def check_not_input(
+    output: str | os.PathLike[str],
+    inputs: Iterable[str | os.PathLike[str] | None],
+    *,
+    folder: bool = False,
+    option: str = "--out",
+) -> None:
     """Refuse an output that is one of the *inputs* (or, for a *folder* that is replaced whole,
     one that holds an input)."""
     from dsgen.errors import DsgenError
@@ -177,8 +182,10 @@ def atomic_folder(path: str | os.PathLike[str], *, marker: str, force: bool = Fa
         if not target.is_dir():
             raise DsgenError(f"{path} is a file, not a folder")
         if any(target.iterdir()) and not (target / marker).is_file() and not force:
-            raise DsgenError(f"{path} is not empty and was not written by dsgen (no {marker}); "
-                             "choose an empty or new folder, or pass --force to replace it")
+            raise DsgenError(
+                f"{path} is not empty and was not written by dsgen (no {marker}); "
+                "choose an empty or new folder, or pass --force to replace it"
+            )
     tmp = _sibling_folder(target)
     try:
         yield tmp
@@ -230,9 +237,12 @@ def staged_files(path: str | os.PathLike[str]) -> Iterator[Path]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def check_outputs(inputs: Iterable[str | os.PathLike[str] | None], *,
-                  files: Mapping[str, str | os.PathLike[str] | None] = {},
-                  folders: Mapping[str, str | os.PathLike[str] | None] = {}) -> None:
+def check_outputs(
+    inputs: Iterable[str | os.PathLike[str] | None],
+    *,
+    files: Mapping[str, str | os.PathLike[str] | None] = {},
+    folders: Mapping[str, str | os.PathLike[str] | None] = {},
+) -> None:
     """Before any work: every output (``{option: path}``, None skipped) is writable, none is an
     input (a folder output holds none), and no two outputs are the same path.
 

@@ -225,12 +225,17 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
     if not isinstance(data, dict):
         raise ModelFileError("expected a JSON object at the top level", source=source)
     if data.get("schema") != SCHEMA:
-        raise ModelFileError(f"not a dsgen model file (field 'schema' is {json.dumps(data.get('schema'))}, "
-                             f"expected \"{SCHEMA}\")", source=source)
+        raise ModelFileError(
+            f"not a dsgen model file (field 'schema' is {json.dumps(data.get('schema'))}, expected \"{SCHEMA}\")",
+            source=source,
+        )
     version = ck.get(data, "schema_version", "")
     if version != SCHEMA_VERSION:
-        raise ModelFileError(f"incompatible schema_version {json.dumps(version)}: this dsgen {__version__} "
-                             f"reads schema_version {SCHEMA_VERSION}; retrain with `dsgen train`", source=source)
+        raise ModelFileError(
+            f"incompatible schema_version {json.dumps(version)}: this dsgen {__version__} "
+            f"reads schema_version {SCHEMA_VERSION}; retrain with `dsgen train`",
+            source=source,
+        )
     ck.get(data, "dsgen_version", "")
     anfis = ck.get(data, "anfis", "")
     n = ck.integer(ck.get(anfis, "n_inputs", "anfis"), "anfis.n_inputs", *INPUTS_RANGE)
@@ -254,8 +259,11 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
     hi = ck.array(ck.get(feats, "norm_hi", "features"), "features.norm_hi", (n,), "norm_bound")
     for i in range(n):
         if not hi[i] - lo[i] >= MIN_NORM_SPAN:
-            raise ck.fail(f"features.norm_hi[{i}]", f"expected norm_hi - norm_lo >= {_num(MIN_NORM_SPAN)}, got norm_hi "
-                                                    f"{_num(hi[i])} with norm_lo {_num(lo[i])}")
+            raise ck.fail(
+                f"features.norm_hi[{i}]",
+                f"expected norm_hi - norm_lo >= {_num(MIN_NORM_SPAN)}, got norm_hi "
+                f"{_num(hi[i])} with norm_lo {_num(lo[i])}",
+            )
     _check_premises(ck, feats)
     planes = ck.get(data, "planes", "")
     if not isinstance(planes, list) or len(planes) != len(params):
@@ -264,8 +272,15 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
         p = f"planes[{k}]"
         ck.array(ck.get(pl, "coefficients", p), f"{p}.coefficients", (3,), "plane_coefficient")
         ck.number(ck.get(pl, "min_thw_s", p), f"{p}.min_thw_s", "headway_s")
-    return TrainedModel(anfis=tuple(params), norm_lo=lo, norm_hi=hi, planes=tuple(planes), data=data,
-                        file_sha256=file_sha256, source=source)
+    return TrainedModel(
+        anfis=tuple(params),
+        norm_lo=lo,
+        norm_hi=hi,
+        planes=tuple(planes),
+        data=data,
+        file_sha256=file_sha256,
+        source=source,
+    )
 
 
 def _check_premises(ck: _Checker, feats: dict[str, Any]) -> None:
@@ -282,16 +297,20 @@ def _check_premises(ck: _Checker, feats: dict[str, Any]) -> None:
     except DsgenError as exc:
         raise ck.fail("features.premises", exc.bare_message) from None
     if thw_star != parsed.thw_star_s:
-        raise ck.fail("features.thw_star_s", f"expected the premises' thw_star_s {_num(parsed.thw_star_s)}, "
-                                             f"got {_num(thw_star)}")
+        raise ck.fail(
+            "features.thw_star_s", f"expected the premises' thw_star_s {_num(parsed.thw_star_s)}, got {_num(thw_star)}"
+        )
 
 
 def feature_limits(premises: Premises) -> dict[str, tuple[float, str]]:
     """The largest value (and unit) each feature of a segment can take under *premises*:
     THW_RMS is dropped above ``max_thw_rms_s``; TETH counts at most a whole piece of
     ``max_piece_s``, and TITH adds at most THW* per second of it."""
-    return {"thw_rms": (premises.max_thw_rms_s, "s"), "teth": (premises.max_piece_s, "s"),
-            "tith": (premises.thw_star_s * premises.max_piece_s, "s^2")}
+    return {
+        "thw_rms": (premises.max_thw_rms_s, "s"),
+        "teth": (premises.max_piece_s, "s"),
+        "tith": (premises.thw_star_s * premises.max_piece_s, "s^2"),
+    }
 
 
 def driving_style_problem(model: TrainedModel) -> tuple[str, str] | None:
@@ -304,16 +323,22 @@ def driving_style_problem(model: TrainedModel) -> tuple[str, str] | None:
     """
     names = list(model.feature_names)
     if names != list(FEATURE_NAMES):
-        return ("features.names", f"whose inputs are the features {list(FEATURE_NAMES)} in this order; got {names} "
-                                  f"({ANY_KIND_COMMANDS} accept any model)")
+        return (
+            "features.names",
+            f"whose inputs are the features {list(FEATURE_NAMES)} in this order; got {names} "
+            f"({ANY_KIND_COMMANDS} accept any model)",
+        )
     limits = feature_limits(Premises.from_dict(model.premises))
     for i, name in enumerate(FEATURE_NAMES):
         top, unit = limits[name]
         lo = float(model.norm_lo[i])
         if not 0.0 <= lo <= top:
-            return (f"features.norm_lo[{i}]", f"whose normalization starts within the feature's range: expected "
-                                              f"0 <= value <= {_num(top)} ({name} in {unit} under the model's "
-                                              f"premises), got {_num(lo)}")
+            return (
+                f"features.norm_lo[{i}]",
+                f"whose normalization starts within the feature's range: expected "
+                f"0 <= value <= {_num(top)} ({name} in {unit} under the model's "
+                f"premises), got {_num(lo)}",
+            )
     return None
 
 
@@ -329,8 +354,9 @@ def require_driving_style(model: TrainedModel, command: str) -> None:
     problem = driving_style_problem(model)
     if problem is not None:
         field_path, expected = problem
-        raise ModelFileError(f"field '{field_path}': {command} needs a driving-style model, {expected}",
-                             source=model.source)
+        raise ModelFileError(
+            f"field '{field_path}': {command} needs a driving-style model, {expected}", source=model.source
+        )
 
 
 def load_model(path: str | os.PathLike[str]) -> TrainedModel:

@@ -92,15 +92,16 @@ def log_columns(n_features: int = len(FEATURE_NAMES), n_cores: int = 3) -> tuple
     ``q_<feature>`` for the input codes; ``y<k>`` is the output of cluster ``k`` (OUTPUT_{k-1}).
     """
     if n_features != len(FEATURE_NAMES):
-        raise DsgenError(f"the application computes the {len(FEATURE_NAMES)} features {FEATURE_NAMES}, "
-                         f"the model has {n_features} inputs")
-    raw_names = FEATURE_CSV_COLUMNS[4:4 + n_features]
-    norm_names = FEATURE_CSV_COLUMNS[4 + n_features:4 + 2 * n_features]
+        raise DsgenError(
+            f"the application computes the {len(FEATURE_NAMES)} features {FEATURE_NAMES}, "
+            f"the model has {n_features} inputs"
+        )
+    raw_names = FEATURE_CSV_COLUMNS[4 : 4 + n_features]
+    norm_names = FEATURE_CSV_COLUMNS[4 + n_features : 4 + 2 * n_features]
     cols: list[LogColumn] = []
     for kind, per, typ in _LOG_KINDS:
         if per == "feature":
-            names = {"raw": raw_names, "norm": norm_names,
-                     "code": tuple(f"q_{f}" for f in FEATURE_NAMES)}[kind]
+            names = {"raw": raw_names, "norm": norm_names, "code": tuple(f"q_{f}" for f in FEATURE_NAMES)}[kind]
             cols += [LogColumn(names[i], kind, i, typ) for i in range(n_features)]
         elif per == "core":
             cols += [LogColumn(f"y{k + 1}", kind, k, typ) for k in range(n_cores)]
@@ -234,8 +235,13 @@ def stream_segments(trips: Trips, premises: Premises) -> tuple[np.ndarray, np.nd
     return pieces[keep], raw[keep]
 
 
-def personalize(trips: Trips, model: TrainedModel, spec: DesignSpec | None = None, *,
-                learning_segments: int = DEFAULT_LEARNING_SEGMENTS) -> PersonalizeResult:
+def personalize(
+    trips: Trips,
+    model: TrainedModel,
+    spec: DesignSpec | None = None,
+    *,
+    learning_segments: int = DEFAULT_LEARNING_SEGMENTS,
+) -> PersonalizeResult:
     """Replay *trips* through the application's semantics (module doc) with *model*.
 
     Args:
@@ -249,8 +255,11 @@ def personalize(trips: Trips, model: TrainedModel, spec: DesignSpec | None = Non
         ModelFileError: not a driving-style model (:func:`~dsgen.model_file.require_driving_style`).
     """
     lo, hi = LEARNING_SEGMENTS_RANGE
-    if isinstance(learning_segments, bool) or not isinstance(learning_segments, int) \
-            or not lo <= learning_segments <= hi:
+    if (
+        isinstance(learning_segments, bool)
+        or not isinstance(learning_segments, int)
+        or not lo <= learning_segments <= hi
+    ):
         raise DsgenError(f"learning_segments must be an integer in {lo}..{hi}, got {learning_segments!r}")
     require_driving_style(model, "personalize")
     if spec is None:
@@ -258,8 +267,10 @@ def personalize(trips: Trips, model: TrainedModel, spec: DesignSpec | None = Non
 
         spec = spec_from_model(model)
     if spec.n_cores != model.n_clusters or spec.n_inputs != model.n_inputs:
-        raise DsgenError(f"the spec has {spec.n_inputs} inputs x {spec.n_cores} cores, the model "
-                         f"{model.n_inputs} x {model.n_clusters}")
+        raise DsgenError(
+            f"the spec has {spec.n_inputs} inputs x {spec.n_cores} cores, the model "
+            f"{model.n_inputs} x {model.n_clusters}"
+        )
     premises = premises_of(model)
     columns = log_columns(spec.n_inputs, spec.n_cores)
     segs, raw = stream_segments(trips, premises)
@@ -286,20 +297,33 @@ def personalize(trips: Trips, model: TrainedModel, spec: DesignSpec | None = Non
                 if n_learned >= learning_segments:
                     sent = 1
                     n_sent += 1
-            rows.append(Classification(
-                trip_id=trips.trip_names[trip], drive=trip, segment=seg_no,
-                start_s=float(trips.time_s[segs[j, 1]]), n_samples=int(segs[j, 2] - segs[j, 1]),
-                raw=tuple(float(v) for v in raw[j]), norm=tuple(float(v) for v in norm[j]),
-                code=tuple(int(v) for v in codes[j]), y=tuple(int(v) for v in trace.y[j]),
-                dz=dz, cls=cls, status=STATUS_OK, n_learned=n_learned,
-                thw_rms_mean_s=s_thw / n_learned if n_learned else 0.0,
-                tith_n_mean=s_tith / n_learned if n_learned else 0.0,
-                thw_s=thw_s, sent=sent))
+            rows.append(
+                Classification(
+                    trip_id=trips.trip_names[trip],
+                    drive=trip,
+                    segment=seg_no,
+                    start_s=float(trips.time_s[segs[j, 1]]),
+                    n_samples=int(segs[j, 2] - segs[j, 1]),
+                    raw=tuple(float(v) for v in raw[j]),
+                    norm=tuple(float(v) for v in norm[j]),
+                    code=tuple(int(v) for v in codes[j]),
+                    y=tuple(int(v) for v in trace.y[j]),
+                    dz=dz,
+                    cls=cls,
+                    status=STATUS_OK,
+                    n_learned=n_learned,
+                    thw_rms_mean_s=s_thw / n_learned if n_learned else 0.0,
+                    tith_n_mean=s_tith / n_learned if n_learned else 0.0,
+                    thw_s=thw_s,
+                    sent=sent,
+                )
+            )
             seg_no += 1
             j += 1
         final.append(thw_s)
-    return PersonalizeResult(rows=tuple(rows), columns=columns, n_drives=trips.n_trips,
-                             final_thw_s=tuple(final), n_sent=n_sent)
+    return PersonalizeResult(
+        rows=tuple(rows), columns=columns, n_drives=trips.n_trips, final_thw_s=tuple(final), n_sent=n_sent
+    )
 
 
 def write_log(result: PersonalizeResult, path: str | os.PathLike[str]) -> None:
@@ -320,8 +344,7 @@ def parse_log(text: str, *, source: str = "<log>") -> tuple[list[str], list[list
     return header, rows
 
 
-def compare_logs(expected: str, actual: str, *, rel_tol: float = 1e-9,
-                 source: str = "<C log>") -> dict[str, Any]:
+def compare_logs(expected: str, actual: str, *, rel_tol: float = 1e-9, source: str = "<C log>") -> dict[str, Any]:
     """Compare two classification logs: segments exactly, raw and normalized features to
     *rel_tol* relative, every other column exactly.
 
@@ -337,8 +360,12 @@ def compare_logs(expected: str, actual: str, *, rel_tol: float = 1e-9,
     mismatches = abs(len(r_e) - len(r_a))
     first: dict[str, Any] | None = None
     if len(r_e) != len(r_a):
-        first = {"line": min(len(r_e), len(r_a)) + 2, "column": None,
-                 "expected": f"{len(r_e)} rows", "actual": f"{len(r_a)} rows"}
+        first = {
+            "line": min(len(r_e), len(r_a)) + 2,
+            "column": None,
+            "expected": f"{len(r_e)} rows",
+            "actual": f"{len(r_a)} rows",
+        }
     for n, (a, b) in enumerate(zip(r_e, r_a), start=2):
         bad = None
         for i, (x, y) in enumerate(zip(a, b)):
@@ -354,5 +381,10 @@ def compare_logs(expected: str, actual: str, *, rel_tol: float = 1e-9,
             mismatches += 1
             if first is None or first["line"] > n:
                 first = {"line": n, "column": h_e[bad], "expected": a[bad], "actual": b[bad]}
-    return {"segments": len(r_e), "actual_segments": len(r_a), "mismatches": mismatches,
-            "identical": expected == actual, "first_mismatch": first}
+    return {
+        "segments": len(r_e),
+        "actual_segments": len(r_a),
+        "mismatches": mismatches,
+        "identical": expected == actual,
+        "first_mismatch": first,
+    }

@@ -19,8 +19,8 @@ from dsgen.anfis.planes import Plane, fit_planes
 from dsgen.anfis.train import TrainOptions
 from dsgen.cluster import Clustering, cluster_segments, stability_ari
 from dsgen.data.csv_io import InputFormat, read_trips_csv, snap_to_csv_grid, trips_to_csv_bytes
-from dsgen.data.schema import Trips
 from dsgen.data.generator import DEFAULT_SEED, synthesize
+from dsgen.data.schema import Trips
 from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_NAMES, FeatureTable, Premises, extract_features, summary
 from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file, staged_files
@@ -118,26 +118,44 @@ def train(loaded: LoadedTrips, config: TrainConfig = TrainConfig(), progress: Pr
     progress(f"data: {loaded.trips.n_samples} samples, {loaded.trips.n_trips} trips ({loaded.source})")
     table = extract_features(loaded.trips, config.premises)
     summ = summary(table)
-    progress(f"features: {summ['n_segments']} segments from {summ['n_stretches']} stretches "
-             f"in {summ['n_trips_with_segments']} trips")
+    progress(
+        f"features: {summ['n_segments']} segments from {summ['n_stretches']} stretches "
+        f"in {summ['n_trips_with_segments']} trips"
+    )
     clustering = cluster_segments(table, seed=config.seed)
     ari = stability_ari(table)
     labels = clustering.labels
     k = int(labels.max())
     train_idx, test_idx = split_indices(labels, config.seed, config.test_fraction)
     x = table.norm
-    progress(f"training {k} ANFIS ({x.shape[1]} inputs x {config.n_mfs} MFs) on {len(train_idx)} segments, "
-             f"checking on {len(test_idx)}")
-    fit = train_classifier(x[train_idx], labels[train_idx], x[test_idx], labels[test_idx], n_classes=k,
-                           n_mfs=config.n_mfs, options=config.options, progress=progress)
+    progress(
+        f"training {k} ANFIS ({x.shape[1]} inputs x {config.n_mfs} MFs) on {len(train_idx)} segments, "
+        f"checking on {len(test_idx)}"
+    )
+    fit = train_classifier(
+        x[train_idx],
+        labels[train_idx],
+        x[test_idx],
+        labels[test_idx],
+        n_classes=k,
+        n_mfs=config.n_mfs,
+        options=config.options,
+        progress=progress,
+    )
     test_pred, _ = classify(fit.params, x[test_idx])
     train_pred, _ = classify(fit.params, x[train_idx])
     cm = confusion_matrix(labels[test_idx], test_pred, k)
     per_cluster = [float(cm[i, i] / cm[i].sum()) if cm[i].sum() else float("nan") for i in range(k)]
     tith = FEATURE_NAMES.index("tith")
     thw = FEATURE_NAMES.index("thw_rms")
-    planes = fit_planes(table.raw[:, thw], table.norm[:, tith], labels, n_classes=k, min_thw_s=config.min_thw_s,
-                        on_collinear=config.degenerate_planes)
+    planes = fit_planes(
+        table.raw[:, thw],
+        table.norm[:, tith],
+        labels,
+        n_classes=k,
+        min_thw_s=config.min_thw_s,
+        on_collinear=config.degenerate_planes,
+    )
     doc: dict[str, Any] = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -157,9 +175,11 @@ def train(loaded: LoadedTrips, config: TrainConfig = TrainConfig(), progress: Pr
             "norm_hi": table.norm_hi.tolist(),
             "summary": summ,
         },
-        "clustering": {**clustering.to_dict(), "stability_ari": ari,
-                       "numbering": "1 = lowest THW_RMS (most aggressive), 2 = highest THW_RMS "
-                                    "(least aggressive), 3 = medium"},
+        "clustering": {
+            **clustering.to_dict(),
+            "stability_ari": ari,
+            "numbering": "1 = lowest THW_RMS (most aggressive), 2 = highest THW_RMS (least aggressive), 3 = medium",
+        },
         "anfis": {
             "n_inputs": int(x.shape[1]),
             "n_mfs": config.n_mfs,
@@ -167,8 +187,12 @@ def train(loaded: LoadedTrips, config: TrainConfig = TrainConfig(), progress: Pr
             "options": config.options.to_dict(),
         },
         "planes": [p.to_dict() for p in planes],
-        "split": {"train_idx": train_idx.tolist(), "test_idx": test_idx.tolist(),
-                  "test_fraction": config.test_fraction, "seed": config.seed},
+        "split": {
+            "train_idx": train_idx.tolist(),
+            "test_idx": test_idx.tolist(),
+            "test_fraction": config.test_fraction,
+            "seed": config.seed,
+        },
         "metrics": {
             "test_accuracy": _accuracy(labels[test_idx], test_pred),
             "train_accuracy": _accuracy(labels[train_idx], train_pred),
@@ -195,8 +219,10 @@ def result_summary(result: TrainResult) -> str:
     """Human-readable summary: accuracy, per-cluster accuracy, Table 2."""
     m = result.document["metrics"]
     per = ", ".join(f"cluster {i + 1} {100 * a:.2f} %" for i, a in enumerate(m["per_cluster_accuracy"]))
-    return (f"test accuracy {100 * m['test_accuracy']:.2f} % ({len(result.test_idx)} segments; "
-            f"the paper: 95.45 %)\nper cluster: {per}\n{confusion_table(result.confusion)}")
+    return (
+        f"test accuracy {100 * m['test_accuracy']:.2f} % ({len(result.test_idx)} segments; "
+        f"the paper: 95.45 %)\nper cluster: {per}\n{confusion_table(result.confusion)}"
+    )
 
 
 #: The text file of a training report folder.
@@ -236,13 +262,29 @@ def _write_report_files(result: TrainResult, out: Path) -> list[Path]:
     emit("anfis_response.png", tplots.plot_anfis_response, result.fit.params, x[tr], labels[tr], FEATURE_NAMES)
     emit("planes.png", tplots.plot_planes, result.planes, result.table.raw[:, 0], x[:, 2], labels)
     c = result.document["clustering"]
-    lines = ["# dsgen training report", "", "## ANFIS classifier (test split)", "", "```",
-             result_summary(result), "```", "", "## Clusters", "",
-             "| cluster | segments | THW_RMS mean (s) | THW_RMS sd (s) |", "|---|---|---|---|"]
+    lines = [
+        "# dsgen training report",
+        "",
+        "## ANFIS classifier (test split)",
+        "",
+        "```",
+        result_summary(result),
+        "```",
+        "",
+        "## Clusters",
+        "",
+        "| cluster | segments | THW_RMS mean (s) | THW_RMS sd (s) |",
+        "|---|---|---|---|",
+    ]
     for i, st in enumerate(c["stats"]):
         lines.append(f"| {i + 1} | {st['count']} | {st['thw_rms_mean']:.3f} | {st['thw_rms_sd']:.3f} |")
-    lines += ["", f"k-means stability (adjusted Rand index across seeds): {c['stability_ari']:.3f}", "",
-              "## Plots", ""] + [f"![{p.stem}]({p.name})" for p in written]
+    lines += [
+        "",
+        f"k-means stability (adjusted Rand index across seeds): {c['stability_ari']:.3f}",
+        "",
+        "## Plots",
+        "",
+    ] + [f"![{p.stem}]({p.name})" for p in written]
     report = out / REPORT_FILE
     atomic_write_text(report, "\n".join(lines) + "\n")
     return [report, *written]

@@ -38,18 +38,42 @@ from dsgen.spec.design import DesignSpec
 from dsgen.spec.fixed import FixFormat, FixRound, FixSaturate
 
 __all__ = [
-    "CoreTrace", "AcceleratorTrace", "ArchStages", "arch_stages",
-    "normalize", "quantize_inputs", "mf_rom", "rule_product_stages", "rule_product",
-    "sum_of_products", "DividerCases", "divider_cases", "divider", "divider_fast", "argmax", "argmax_cores",
-    "anfis_core", "accelerator", "classify", "y_to_float",
-    "MAX_SWEEP_BITS", "sweep_fits", "check_sweep_fits", "grid_layout", "GridBlock", "GridEvaluator", "evaluate_grid",
+    "CoreTrace",
+    "AcceleratorTrace",
+    "ArchStages",
+    "arch_stages",
+    "normalize",
+    "quantize_inputs",
+    "mf_rom",
+    "rule_product_stages",
+    "rule_product",
+    "sum_of_products",
+    "DividerCases",
+    "divider_cases",
+    "divider",
+    "divider_fast",
+    "argmax",
+    "argmax_cores",
+    "anfis_core",
+    "accelerator",
+    "classify",
+    "y_to_float",
+    "MAX_SWEEP_BITS",
+    "sweep_fits",
+    "check_sweep_fits",
+    "grid_layout",
+    "GridBlock",
+    "GridEvaluator",
+    "evaluate_grid",
 ]
 
 
 def _check(fmt: FixFormat, values: np.ndarray, what: str) -> None:
     if not fmt.fits(values):
-        raise OverflowError(f"{what} leaves its format {fmt}: [{values.min()}, {values.max()}] "
-                            f"not within [{fmt.min_int}, {fmt.max_int}] (a range-analysis bug)")
+        raise OverflowError(
+            f"{what} leaves its format {fmt}: [{values.min()}, {values.max()}] "
+            f"not within [{fmt.min_int}, {fmt.max_int}] (a range-analysis bug)"
+        )
 
 
 # ---- stage 0: PS side ------------------------------------------------------------------------
@@ -170,9 +194,15 @@ def divider_cases(spec: DesignSpec) -> DividerCases:
     a_shift = min(e, _MAX_RSHIFT) if e >= 0 else None
     d_shift = -e if e < 0 and -e < _MAX_CEIL_SHIFT else None
     y_fmt = spec.y_fmt
-    return DividerCases(ovf_a_shift=a_shift, ovf_d_shift=d_shift, ovf_any=a_shift is None and d_shift is None,
-                        dividend_shift=s if s >= 0 else -min(-s, _MAX_RSHIFT),
-                        y_max=y_fmt.max_int, y_min=y_fmt.min_int, quotient_saturates=qb >= y_fmt.width)
+    return DividerCases(
+        ovf_a_shift=a_shift,
+        ovf_d_shift=d_shift,
+        ovf_any=a_shift is None and d_shift is None,
+        dividend_shift=s if s >= 0 else -min(-s, _MAX_RSHIFT),
+        y_max=y_fmt.max_int,
+        y_min=y_fmt.min_int,
+        quotient_saturates=qb >= y_fmt.width,
+    )
 
 
 def _divider_prepare(spec: DesignSpec, n_sum: np.ndarray, d_sum: np.ndarray):
@@ -393,8 +423,10 @@ def sweep_fits(spec: DesignSpec) -> bool:
 def check_sweep_fits(spec: DesignSpec) -> None:
     """Refuse an exhaustive sweep beyond :data:`MAX_SWEEP_BITS` (:class:`SpecError`)."""
     if not sweep_fits(spec):
-        raise SpecError(f"an exhaustive sweep of 2**{spec.n_inputs * spec.input_bits} codes is too large "
-                        f"(at most 2**{MAX_SWEEP_BITS}); use fewer inputs or input_bits")
+        raise SpecError(
+            f"an exhaustive sweep of 2**{spec.n_inputs * spec.input_bits} codes is too large "
+            f"(at most 2**{MAX_SWEEP_BITS}); use fewer inputs or input_bits"
+        )
 
 
 def grid_layout(spec: DesignSpec) -> tuple[int, int]:
@@ -422,12 +454,18 @@ def _float_exact(spec: DesignSpec) -> bool:
 def _check_paper_integers(spec: DesignSpec) -> None:
     """Refuse an architecture whose reference stages are not the paper's integers (:class:`SpecError`)."""
     st = arch_stages(spec)
-    paper = (st.mf_rom is mf_rom and st.rule_product_stages is rule_product_stages
-             and st.sum_of_products is sum_of_products and st.divider in (divider, divider_fast)
-             and st.argmax is argmax)
+    paper = (
+        st.mf_rom is mf_rom
+        and st.rule_product_stages is rule_product_stages
+        and st.sum_of_products is sum_of_products
+        and st.divider in (divider, divider_fast)
+        and st.argmax is argmax
+    )
     if not paper:
-        raise SpecError(f"arch {spec.arch!r} has reference stages of its own: the grid evaluator computes the "
-                        f"paper datapath's integers only")
+        raise SpecError(
+            f"arch {spec.arch!r} has reference stages of its own: the grid evaluator computes the "
+            f"paper datapath's integers only"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -535,18 +573,18 @@ class GridEvaluator:
             d_out[:] = nd[1]
             return
         A = P.shape[0]
-        Pf = P * 2.0**-self.spec.prod_shifts[-1]  # exact: a power-of-two scale of an integer < 2**53
+        Pf = P * 2.0 ** -self.spec.prod_shifts[-1]  # exact: a power-of-two scale of an integer < 2**53
         for r0 in range(0, Q, self._rows):
             r1 = min(Q, r0 + self._rows)
             size = (r1 - r0) * Q
-            w = self._buf[:R * size].reshape(R, size)  # contiguous views of the one buffer
-            nd = self._nd[:2 * size].reshape(2, size)
+            w = self._buf[: R * size].reshape(R, size)  # contiguous views of the one buffer
+            nd = self._nd[: 2 * size].reshape(2, size)
             b = w.reshape(A, m, r1 - r0, Q)
             np.multiply(Pf[:, None, r0:r1, None], T_last[None, :, None, :], out=b)
             np.floor(w, out=w)
             np.matmul(S, w, out=nd)
-            n_out[r0 * Q:r1 * Q] = nd[0]
-            d_out[r0 * Q:r1 * Q] = nd[1]
+            n_out[r0 * Q : r1 * Q] = nd[0]
+            d_out[r0 * Q : r1 * Q] = nd[1]
 
     def _sums_int(self, core: int, P: np.ndarray | None, n_out: np.ndarray, d_out: np.ndarray) -> None:
         T_last = self._mf[core, -1]  # (m, Q)
@@ -565,8 +603,9 @@ class GridEvaluator:
             n_out += c[r] * w[r]
             d_out += w[r]
 
-    def sums(self, core: int, prefix: Sequence[int], n_out: np.ndarray | None = None,
-             d_out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def sums(
+        self, core: int, prefix: Sequence[int], n_out: np.ndarray | None = None, d_out: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``N`` and ``D`` of core *core* on the block of *prefix*, int64 ``(block_size,)``
         each (written into *n_out*, *d_out* when given)."""
         if not 0 <= core < self.spec.n_cores:

@@ -19,15 +19,23 @@ def write_small_model(path: Path, *, n_inputs: int = 2) -> Path:
     from dsgen.model_file import SCHEMA, SCHEMA_VERSION, save_model
 
     cores = trained_like_cores(n_inputs=n_inputs, n_mfs=3, n_cores=3, seed=5)
-    names, lo, hi = (["thw_rms", "tith"], [0.0, 0.0], [3.0, 1.0]) if n_inputs == 2 else \
-        (list(FEATURE_NAMES), [0.5, 0.0, 0.0], [4.5, 1.0, 1.0])
+    names, lo, hi = (
+        (["thw_rms", "tith"], [0.0, 0.0], [3.0, 1.0])
+        if n_inputs == 2
+        else (list(FEATURE_NAMES), [0.5, 0.0, 0.0], [4.5, 1.0, 1.0])
+    )
     premises = Premises().to_dict() if n_inputs == 3 else {}
-    save_model({
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": names, "norm_lo": lo, "norm_hi": hi, "thw_star_s": 1.5, "premises": premises},
-        "anfis": {"n_inputs": n_inputs, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
-    }, path)
+    save_model(
+        {
+            "schema": SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            "dsgen_version": "0.1.0",
+            "features": {"names": names, "norm_lo": lo, "norm_hi": hi, "thw_star_s": 1.5, "premises": premises},
+            "anfis": {"n_inputs": n_inputs, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
+            "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
+        },
+        path,
+    )
     return path
 
 

@@ -31,9 +31,10 @@ def _as_labels(labels: np.ndarray, name: str, n_classes: int | None = None) -> n
     lab = np.asarray(labels)
     if lab.ndim != 1 or lab.size == 0:
         raise DsgenError(f"{name} must be a non-empty 1-D array, got shape {lab.shape}")
-    if not (np.issubdtype(lab.dtype, np.integer)
-            or (np.issubdtype(lab.dtype, np.floating) and np.all(np.isfinite(lab))
-                and np.all(lab == np.round(lab)))):
+    if not (
+        np.issubdtype(lab.dtype, np.integer)
+        or (np.issubdtype(lab.dtype, np.floating) and np.all(np.isfinite(lab)) and np.all(lab == np.round(lab)))
+    ):
         raise DsgenError(f"{name} must be integer cluster numbers 1..K")
     lab = lab.astype(np.int64)
     if n_classes is not None and (lab.min() < 1 or lab.max() > n_classes):
@@ -42,8 +43,7 @@ def _as_labels(labels: np.ndarray, name: str, n_classes: int | None = None) -> n
     return lab
 
 
-def split_indices(labels: np.ndarray, seed: int,
-                  test_fraction: float = TEST_FRACTION) -> tuple[np.ndarray, np.ndarray]:
+def split_indices(labels: np.ndarray, seed: int, test_fraction: float = TEST_FRACTION) -> tuple[np.ndarray, np.ndarray]:
     """Stratified, seeded train/test split: ``(train_idx, test_idx)``, both sorted int arrays.
 
     The test set has ``round(test_fraction * N)`` samples, shared among the clusters in
@@ -79,8 +79,7 @@ def one_vs_rest_targets(labels: np.ndarray, n_classes: int) -> np.ndarray:
     return (lab[None, :] == np.arange(1, n_classes + 1)[:, None]).astype(np.float64)
 
 
-def classify(params: tuple[AnfisParams, ...] | list[AnfisParams],
-             x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def classify(params: tuple[AnfisParams, ...] | list[AnfisParams], x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Float classification: ``(classes (N,), outputs (N, K))``.
 
     ``outputs[:, k - 1]`` is ANFIS ``k``'s output (:meth:`AnfisParams.evaluate`); the class is
@@ -134,18 +133,24 @@ class ClassifierFit(BatchFit):
         return classify(self.params, x)
 
 
-def train_classifier(x_train: np.ndarray, labels_train: np.ndarray, x_check: np.ndarray,
-                     labels_check: np.ndarray, *, n_classes: int = 3, n_mfs: int = 3,
-                     options: TrainOptions = TrainOptions(),
-                     progress: ProgressFn | None = None) -> ClassifierFit:
+def train_classifier(
+    x_train: np.ndarray,
+    labels_train: np.ndarray,
+    x_check: np.ndarray,
+    labels_check: np.ndarray,
+    *,
+    n_classes: int = 3,
+    n_mfs: int = 3,
+    options: TrainOptions = TrainOptions(),
+    progress: ProgressFn | None = None,
+) -> ClassifierFit:
     """Train the K one-vs-rest ANFIS of the driving-style classifier.
 
     ``x_train`` ``(N, n)`` normalized features, ``labels_train`` ``(N,)`` clusters 1..K; the
     checking pair selects each network's best epoch (the paper uses its 25 % test split).
     Every network starts from the same :func:`genfis1` grid over the training-data range.
     """
-    if isinstance(n_classes, bool) or not isinstance(n_classes, (int, np.integer)) \
-            or n_classes < 2:
+    if isinstance(n_classes, bool) or not isinstance(n_classes, (int, np.integer)) or n_classes < 2:
         raise DsgenError(f"n_classes must be an integer >= 2, got {n_classes!r}")
     lab = _as_labels(labels_train, "training labels", n_classes)
     lab_c = _as_labels(labels_check, "checking labels", n_classes)
@@ -159,6 +164,7 @@ def train_classifier(x_train: np.ndarray, labels_train: np.ndarray, x_check: np.
     if missing:
         raise DsgenError(f"cluster(s) {', '.join(map(str, missing))} have no training samples")
     init = genfis1(x, n_mfs)
-    fit = train_batch(x, one_vs_rest_targets(lab, n_classes), xc,
-                      one_vs_rest_targets(lab_c, n_classes), init, options, progress)
+    fit = train_batch(
+        x, one_vs_rest_targets(lab, n_classes), xc, one_vs_rest_targets(lab_c, n_classes), init, options, progress
+    )
     return ClassifierFit(**{f: getattr(fit, f) for f in fit.__dataclass_fields__})

@@ -48,8 +48,9 @@ def genfis1(x: np.ndarray, n_mfs: int = 3, ranges: np.ndarray | None = None) -> 
     empty = np.flatnonzero(hi <= lo)
     if empty.size:
         i = int(empty[0])
-        raise DsgenError(f"input {i + 1} has an empty range [{lo[i]!r}, {hi[i]!r}]; "
-                         "genfis1 needs hi > lo (give explicit ranges)")
+        raise DsgenError(
+            f"input {i + 1} has an empty range [{lo[i]!r}, {hi[i]!r}]; genfis1 needs hi > lo (give explicit ranges)"
+        )
     n = rng.shape[0]
     e = np.stack([np.linspace(lo[i], hi[i], m) for i in range(n)])
     a = np.repeat(((hi - lo) / (2.0 * (m - 1)))[:, None], m, axis=1)

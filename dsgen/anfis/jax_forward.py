@@ -24,12 +24,11 @@ import jax
 import jax.numpy as jnp
 
 
-
 def x64() -> ContextManager[object]:
     """Context manager enabling JAX float64 for the calls made inside it (not globally)."""
     if hasattr(jax, "enable_x64"):  # jax >= 0.5
         return jax.enable_x64(True)
-    from jax.experimental import enable_x64  # pragma: no cover - older jax
+    from jax.experimental import enable_x64  # type: ignore[attr-defined]  # pragma: no cover - older jax
 
     return enable_x64()  # pragma: no cover
 
@@ -76,9 +75,9 @@ def evaluate(a: jax.Array, b: jax.Array, e: jax.Array, c: jax.Array, x: jax.Arra
     return normalized_firing(a, b, e, x) @ c
 
 
-def normalized_firing_and_grad(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.Array
-                               ) -> tuple[jax.Array, Callable[[jax.Array, jax.Array],
-                                                              tuple[jax.Array, ...]]]:
+def normalized_firing_and_grad(
+    a: jax.Array, b: jax.Array, e: jax.Array, x: jax.Array
+) -> tuple[jax.Array, Callable[[jax.Array, jax.Array], tuple[jax.Array, ...]]]:
     """Normalized firing strengths and a function giving the premise gradient of the error.
 
     Returns ``(wn, grad)`` with ``wn`` ``(N, m**n)`` as :func:`normalized_firing` and
@@ -102,18 +101,16 @@ def normalized_firing_and_grad(a: jax.Array, b: jax.Array, e: jax.Array, x: jax.
         y = wn @ c
         g_w = (2.0 * (y - t) / d)[:, None] * (c[None, :] - y[:, None])
         g_t = g_w.reshape((n_samples,) + (n_mfs,) * n_inputs)
-        g_mu = []
+        g_mu_list = []
         for i in range(n_inputs):
             others = [k for k in range(n_inputs) if k != i]
-            spec = ("s" + letters + "".join(",s" + letters[k] for k in others)
-                    + "->s" + letters[i])
-            g_mu.append(jnp.einsum(spec, g_t, *[mu[:, k] for k in others]))
-        g_mu = jnp.stack(g_mu, axis=1)  # (N, n, m): dE/dmu
+            spec = "s" + letters + "".join(",s" + letters[k] for k in others) + "->s" + letters[i]
+            g_mu_list.append(jnp.einsum(spec, g_t, *[mu[:, k] for k in others]))
+        g_mu = jnp.stack(g_mu_list, axis=1)  # (N, n, m): dE/dmu
         s = g_mu * mu * (1.0 - mu)
         dx = x[:, :, None] - e[None]
         ga = jnp.sum(s * (2.0 * b / a)[None], axis=0)
-        ge = jnp.sum(jnp.where(nonzero, s * 2.0 * b[None] / jnp.where(nonzero, dx, 1.0), 0.0),
-                     axis=0)
+        ge = jnp.sum(jnp.where(nonzero, s * 2.0 * b[None] / jnp.where(nonzero, dx, 1.0), 0.0), axis=0)
         gb = -jnp.sum(s * log_z2, axis=0)
         return ga, gb, ge
 

@@ -48,8 +48,7 @@ class Plane:
     def unsaturated(self, thw_rms_s: np.ndarray | float, tith_norm: np.ndarray | float) -> Any:
         """``p0 + p1 * thw + p2 * tith`` without the floor (float or array)."""
         p0, p1, p2 = (float(v) for v in self.coefficients)
-        return p0 + p1 * np.asarray(thw_rms_s, dtype=np.float64) \
-            + p2 * np.asarray(tith_norm, dtype=np.float64)
+        return p0 + p1 * np.asarray(thw_rms_s, dtype=np.float64) + p2 * np.asarray(tith_norm, dtype=np.float64)
 
     def evaluate(self, thw_rms_s: np.ndarray | float, tith_norm: np.ndarray | float) -> Any:
         """Personalized THW in seconds, ``max(min_thw_s, plane)`` (float or array)."""
@@ -58,10 +57,12 @@ class Plane:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
-        return {"coefficients": [float(v) for v in self.coefficients],
-                "points": np.asarray(self.points, dtype=np.float64).tolist(),
-                "min_thw_s": float(self.min_thw_s),
-                "degenerate": bool(self.degenerate)}
+        return {
+            "coefficients": [float(v) for v in self.coefficients],
+            "points": np.asarray(self.points, dtype=np.float64).tolist(),
+            "min_thw_s": float(self.min_thw_s),
+            "degenerate": bool(self.degenerate),
+        }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Plane":
@@ -74,8 +75,9 @@ class Plane:
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"malformed plane: {exc}") from exc
         if coef.shape != (3,) or pts.shape != (3, 3):
-            raise ModelFileError(f"malformed plane: coefficients {coef.shape}, points {pts.shape}"
-                                 ", expected (3,) and (3, 3)")
+            raise ModelFileError(
+                f"malformed plane: coefficients {coef.shape}, points {pts.shape}, expected (3,) and (3, 3)"
+            )
         if not (np.all(np.isfinite(coef)) and np.all(np.isfinite(pts)) and np.isfinite(floor)):
             raise ModelFileError("malformed plane: non-finite value")
         if not isinstance(degenerate, bool):
@@ -89,13 +91,14 @@ def plane_points(thw_rms_s: np.ndarray, tith_norm: np.ndarray) -> np.ndarray:
     tith = np.asarray(tith_norm, dtype=np.float64)
     mean = float(thw.mean())
     sd = float(thw.std(ddof=SD_DDOF))
-    return np.array([[thw.min(), tith.max(), mean - sd],
-                     [thw.max(), tith.min(), mean + sd],
-                     [mean, float(tith.mean()), mean]])
+    return np.array(
+        [[thw.min(), tith.max(), mean - sd], [thw.max(), tith.min(), mean + sd], [mean, float(tith.mean()), mean]]
+    )
 
 
-def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
-              min_thw_s: float = MIN_SAFE_THW_S, *, on_collinear: str = "error") -> Plane:
+def fit_plane(
+    thw_rms_s: np.ndarray, tith_norm: np.ndarray, min_thw_s: float = MIN_SAFE_THW_S, *, on_collinear: str = "error"
+) -> Plane:
     """The plane of one cluster through :func:`plane_points` (solves the 3x3 system).
 
     The points are collinear (no unique plane) when, after scaling ``THW_RMS`` and ``TITH`` to
@@ -116,8 +119,7 @@ def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
     thw = np.asarray(thw_rms_s, dtype=np.float64)
     tith = np.asarray(tith_norm, dtype=np.float64)
     if thw.ndim != 1 or thw.shape != tith.shape:
-        raise DsgenError(f"THW_RMS and TITH must be 1-D of equal length, got {thw.shape} "
-                         f"and {tith.shape}")
+        raise DsgenError(f"THW_RMS and TITH must be 1-D of equal length, got {thw.shape} and {tith.shape}")
     if thw.size < 2:
         raise DsgenError(f"a plane needs at least 2 segments, got {thw.size}")
     if not (np.all(np.isfinite(thw)) and np.all(np.isfinite(tith))):
@@ -142,25 +144,34 @@ def fit_plane(thw_rms_s: np.ndarray, tith_norm: np.ndarray,
         reason = "the mean point lies on the line through the min/max points"
         keep = [0, 1, 2]
     if on_collinear == "error":
-        raise DsgenError(f"the three plane points are collinear: {reason}, so no unique plane "
-                         "exists (on_collinear='lstsq', `dsgen train --degenerate-planes lstsq`, fits a "
-                         "least-squares fallback without the TITH term)")
+        raise DsgenError(
+            f"the three plane points are collinear: {reason}, so no unique plane "
+            "exists (on_collinear='lstsq', `dsgen train --degenerate-planes lstsq`, fits a "
+            "least-squares fallback without the TITH term)"
+        )
     coef = np.zeros(3)
     coef[keep] = np.linalg.lstsq(m[:, keep], pts[:, 2], rcond=None)[0]
     return Plane(coefficients=coef, points=pts, min_thw_s=float(min_thw_s), degenerate=True)
 
 
-def fit_planes(thw_rms_s: np.ndarray, tith_norm: np.ndarray, labels: np.ndarray,
-               n_classes: int = 3, min_thw_s: float = MIN_SAFE_THW_S, *,
-               on_collinear: str = "error") -> tuple[Plane, ...]:
+def fit_planes(
+    thw_rms_s: np.ndarray,
+    tith_norm: np.ndarray,
+    labels: np.ndarray,
+    n_classes: int = 3,
+    min_thw_s: float = MIN_SAFE_THW_S,
+    *,
+    on_collinear: str = "error",
+) -> tuple[Plane, ...]:
     """One :func:`fit_plane` per cluster 1..K (index ``k - 1`` = cluster ``k``); errors name
     the cluster."""
     thw = np.asarray(thw_rms_s, dtype=np.float64)
     tith = np.asarray(tith_norm, dtype=np.float64)
     lab = np.asarray(labels)
     if lab.ndim != 1 or lab.shape != thw.shape or lab.shape != tith.shape:
-        raise DsgenError(f"labels, THW_RMS and TITH must be 1-D of equal length, got "
-                         f"{lab.shape}, {thw.shape}, {tith.shape}")
+        raise DsgenError(
+            f"labels, THW_RMS and TITH must be 1-D of equal length, got {lab.shape}, {thw.shape}, {tith.shape}"
+        )
     planes = []
     for k in range(1, n_classes + 1):
         sel = lab == k

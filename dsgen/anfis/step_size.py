@@ -68,8 +68,7 @@ def initial_state(step_size: float) -> StepState:
     )
 
 
-def update_step_size(state: StepState, error: jax.Array, decrease_rate: float,
-                     increase_rate: float) -> StepState:
+def update_step_size(state: StepState, error: jax.Array, decrease_rate: float, increase_rate: float) -> StepState:
     """Record the training *error* of epoch ``state.epoch`` and adapt the step for the next one.
 
     Pure (no side effects), ``jax.numpy`` only: usable eagerly, under ``jit``, ``vmap`` and
@@ -91,8 +90,9 @@ def update_step_size(state: StepState, error: jax.Array, decrease_rate: float,
     )
 
 
-def step_size_schedule(errors: np.ndarray, step_size: float = 0.01, decrease_rate: float = 0.9,
-                       increase_rate: float = 1.1) -> np.ndarray:
+def step_size_schedule(
+    errors: np.ndarray, step_size: float = 0.01, decrease_rate: float = 0.9, increase_rate: float = 1.1
+) -> np.ndarray:
     """Step size used in each epoch for a scripted sequence of training *errors*.
 
     Element ``k`` is the step size of epoch ``k + 1`` (the one that produced ``errors[k]``),
@@ -103,13 +103,11 @@ def step_size_schedule(errors: np.ndarray, step_size: float = 0.01, decrease_rat
     if errs.ndim != 1:
         raise ValueError("errors must be a 1-D sequence")
     with x64():
-        return np.asarray(_schedule(errs, np.float64(step_size), np.float64(decrease_rate),
-                                    np.float64(increase_rate)))
+        return np.asarray(_schedule(errs, np.float64(step_size), np.float64(decrease_rate), np.float64(increase_rate)))
 
 
 @jax.jit
-def _schedule(errors: jax.Array, step_size: jax.Array, decrease_rate: jax.Array,
-              increase_rate: jax.Array) -> jax.Array:
+def _schedule(errors: jax.Array, step_size: jax.Array, decrease_rate: jax.Array, increase_rate: jax.Array) -> jax.Array:
     def body(state: StepState, err: jax.Array) -> tuple[StepState, jax.Array]:
         return update_step_size(state, err, decrease_rate, increase_rate), state.step
 

@@ -74,23 +74,29 @@ class TrainOptions:
     lse_rcond: float = 1e-2
 
     def __post_init__(self) -> None:
-        if isinstance(self.epochs, bool) or not isinstance(self.epochs, (int, np.integer)) \
-                or self.epochs < 1:
+        if isinstance(self.epochs, bool) or not isinstance(self.epochs, (int, np.integer)) or self.epochs < 1:
             raise DsgenError(f"epochs must be an integer >= 1, got {self.epochs!r}")
         checks = {
             "step_size": (self.step_size, lambda v: v > 0, "> 0"),
             "decrease_rate": (self.decrease_rate, lambda v: 0 < v < 1, "in (0, 1)"),
             "increase_rate": (self.increase_rate, lambda v: v > 1, "> 1"),
             "error_goal": (self.error_goal, lambda v: v >= 0, ">= 0"),
-            "min_width": (self.min_width, lambda v: v >= MIN_ABS_WIDTH, f">= {MIN_ABS_WIDTH:g} (the model file's limit)"),
+            "min_width": (
+                self.min_width,
+                lambda v: v >= MIN_ABS_WIDTH,
+                f">= {MIN_ABS_WIDTH:g} (the model file's limit)",
+            ),
             "min_slope": (self.min_slope, lambda v: v >= MIN_SLOPE, f">= {MIN_SLOPE:g} (the model file's limit)"),
             "lse_rcond": (self.lse_rcond, lambda v: 0 < v < 1, "in (0, 1)"),
         }
         for name, (value, ok, expected) in checks.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
-                    or not math.isfinite(value) or not ok(value):
-                raise DsgenError(f"training option {name} must be a finite number {expected}, "
-                                 f"got {value!r}")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float, np.floating))
+                or not math.isfinite(value)
+                or not ok(value)
+            ):
+                raise DsgenError(f"training option {name} must be a finite number {expected}, got {value!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict of every option."""
@@ -109,6 +115,7 @@ class TrainOptions:
 # ---------------------------------------------------------------------------------------------
 # Least squares
 # ---------------------------------------------------------------------------------------------
+
 
 def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
     """Least-squares consequents ``c`` minimizing ``||wn @ c - t||`` (``wn`` ``(N, R)``).
@@ -140,14 +147,14 @@ def solve_consequents(wn: jax.Array, t: jax.Array, rcond: float) -> jax.Array:
     lam_max = jnp.maximum(lam[-1], 0.0)
     rho = rcond * rcond * lam_max
     deficient = (lam[0] < rho) | (n_rows < n_cols)
-    inv = jnp.where(deficient, 1.0 / (jnp.maximum(lam, 0.0) + rho),
-                    1.0 / jnp.where(lam > 0, lam, 1.0))
+    inv = jnp.where(deficient, 1.0 / (jnp.maximum(lam, 0.0) + rho), 1.0 / jnp.where(lam > 0, lam, 1.0))
     return v @ (inv * (v.T @ (wn.T @ t)))
 
 
 # ---------------------------------------------------------------------------------------------
 # One epoch, K networks, the scan
 # ---------------------------------------------------------------------------------------------
+
 
 class _Carry(NamedTuple):
     a: jax.Array
@@ -160,7 +167,7 @@ class _Carry(NamedTuple):
     best_e: jax.Array
     best_c: jax.Array
     best_epoch: jax.Array  # 1-based, 0 = none yet
-    done: jax.Array        # error goal reached or diverged: no more epochs
+    done: jax.Array  # error goal reached or diverged: no more epochs
 
 
 class _Hyper(NamedTuple):
@@ -173,16 +180,18 @@ class _Hyper(NamedTuple):
     lse_rcond: jax.Array
 
 
-def apply_guards(a: jax.Array, b: jax.Array, min_width: float | jax.Array,
-                 min_slope: float | jax.Array) -> tuple[jax.Array, jax.Array]:
+def apply_guards(
+    a: jax.Array, b: jax.Array, min_width: float | jax.Array, min_slope: float | jax.Array
+) -> tuple[jax.Array, jax.Array]:
     """Keep the MFs valid: ``|a| >= min_width`` (sign kept, ``0`` becomes ``+min_width``) and
     ``b >= min_slope``. Applied after every gradient step."""
     a = jnp.where(jnp.abs(a) < min_width, jnp.where(a < 0, -min_width, min_width), a)
     return a, jnp.maximum(b, min_slope)
 
 
-def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
-           hp: _Hyper) -> tuple[_Carry, tuple[jax.Array, jax.Array, jax.Array]]:
+def _epoch(
+    carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array, hp: _Hyper
+) -> tuple[_Carry, tuple[jax.Array, jax.Array, jax.Array]]:
     """One hybrid-learning epoch of ONE network (vmapped over the K networks)."""
     a, b, e = carry.a, carry.b, carry.e
     epoch = carry.step.epoch  # 0-based
@@ -225,13 +234,13 @@ def _epoch(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
         done=carry.done | (active & (goal | ~finite)),
     )
     nan = jnp.nan
-    hist = (jnp.where(active, trn, nan), jnp.where(active, chk, nan),
-            jnp.where(active, carry.step.step, nan))
+    hist = (jnp.where(active, trn, nan), jnp.where(active, chk, nan), jnp.where(active, carry.step.step, nan))
     return out, hist
 
 
-def _chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array,
-           hp: _Hyper, length: int) -> tuple[_Carry, tuple[jax.Array, ...]]:
+def _chunk(
+    carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Array, hp: _Hyper, length: int
+) -> tuple[_Carry, tuple[jax.Array, ...]]:
     """``length`` epochs of all K networks: ``lax.scan`` over the vmapped :func:`_epoch`."""
     epoch_k = jax.vmap(_epoch, in_axes=(0, None, 0, None, 0, None))
 
@@ -249,13 +258,15 @@ def _chunk(carry: _Carry, x: jax.Array, t: jax.Array, xc: jax.Array, tc: jax.Arr
 FAST_COMPILE_MAX_WORK = 1_000_000
 
 _run_chunk = jax.jit(_chunk, static_argnames=("length",))
-_run_chunk_fast_compile = jax.jit(_chunk, static_argnames=("length",),
-                                  compiler_options={"xla_backend_optimization_level": 0})
+_run_chunk_fast_compile = jax.jit(
+    _chunk, static_argnames=("length",), compiler_options={"xla_backend_optimization_level": 0}
+)
 
 
 # ---------------------------------------------------------------------------------------------
 # Public API
 # ---------------------------------------------------------------------------------------------
+
 
 def _rows(h: np.ndarray, runs: np.ndarray) -> list[list[float]]:
     return [h[k, : int(n)].tolist() for k, n in enumerate(runs)]
@@ -310,10 +321,8 @@ class TrainingHistory:
             raise ModelFileError(f"malformed training history: {exc}") from exc
         k = runs.size
         if runs.shape != (k,) or best.shape != (k,) or k == 0:
-            raise ModelFileError("training history: best_epoch and epochs_run must be equal-length "
-                                 "non-empty lists")
-        if n_epochs < 1 or np.any(runs < 1) or np.any(runs > n_epochs) or np.any(best < 1) \
-                or np.any(best > runs):
+            raise ModelFileError("training history: best_epoch and epochs_run must be equal-length non-empty lists")
+        if n_epochs < 1 or np.any(runs < 1) or np.any(runs > n_epochs) or np.any(best < 1) or np.any(best > runs):
             raise ModelFileError("training history: epochs / epochs_run / best_epoch out of range")
 
         def hist(name: str) -> np.ndarray:
@@ -323,16 +332,20 @@ class TrainingHistory:
             out = np.full((k, n_epochs), np.nan)
             for i, row in enumerate(rows):
                 if not isinstance(row, list) or len(row) != runs[i]:
-                    raise ModelFileError(f"training history: {name}[{i}] must have "
-                                         f"{int(runs[i])} values")
+                    raise ModelFileError(f"training history: {name}[{i}] must have {int(runs[i])} values")
                 try:
                     out[i, : runs[i]] = np.asarray(row, dtype=np.float64)
                 except (TypeError, ValueError) as exc:
                     raise ModelFileError(f"training history: {name}[{i}]: {exc}") from exc
             return out
 
-        return cls(train_rmse=hist("train_rmse"), check_rmse=hist("check_rmse"),
-                   step_size=hist("step_size"), best_epoch=best, epochs_run=runs)
+        return cls(
+            train_rmse=hist("train_rmse"),
+            check_rmse=hist("check_rmse"),
+            step_size=hist("step_size"),
+            best_epoch=best,
+            epochs_run=runs,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -357,9 +370,13 @@ class BatchFit:
     @property
     def history(self) -> TrainingHistory:
         """The per-epoch record as a :class:`TrainingHistory`."""
-        return TrainingHistory(train_rmse=self.train_rmse, check_rmse=self.check_rmse,
-                               step_size=self.step_size, best_epoch=self.best_epoch,
-                               epochs_run=self.epochs_run)
+        return TrainingHistory(
+            train_rmse=self.train_rmse,
+            check_rmse=self.check_rmse,
+            step_size=self.step_size,
+            best_epoch=self.best_epoch,
+            epochs_run=self.epochs_run,
+        )
 
     def history_dict(self) -> dict[str, Any]:
         """``self.history.to_dict()``: the histories alone, for ``model.json``."""
@@ -367,10 +384,12 @@ class BatchFit:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: parameters, initial parameters, options and the history."""
-        return {"params": [p.to_dict() for p in self.params],
-                "initial": [p.to_dict() for p in self.initial],
-                "options": self.options.to_dict(),
-                **self.history_dict()}
+        return {
+            "params": [p.to_dict() for p in self.params],
+            "initial": [p.to_dict() for p in self.initial],
+            "options": self.options.to_dict(),
+            **self.history_dict(),
+        }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BatchFit":
@@ -391,17 +410,24 @@ class BatchFit:
             options = TrainOptions.from_dict(d["options"])
         except DsgenError as exc:
             raise ModelFileError(f"training record: {exc.bare_message}") from exc
-        hist = TrainingHistory.from_dict({k: v for k, v in d.items()
-                                          if k not in ("params", "initial", "options")})
+        hist = TrainingHistory.from_dict({k: v for k, v in d.items() if k not in ("params", "initial", "options")})
         if len(params) != hist.epochs_run.size or len(initial) != len(params):
-            raise ModelFileError(f"training record: {len(params)} networks but "
-                                 f"{len(initial)} initial and {hist.epochs_run.size} histories")
+            raise ModelFileError(
+                f"training record: {len(params)} networks but "
+                f"{len(initial)} initial and {hist.epochs_run.size} histories"
+            )
         if hist.epochs != options.epochs:
-            raise ModelFileError(f"training record: history has {hist.epochs} epochs, options "
-                                 f"say {options.epochs}")
-        return cls(params=params, initial=initial, train_rmse=hist.train_rmse,
-                   check_rmse=hist.check_rmse, step_size=hist.step_size,
-                   best_epoch=hist.best_epoch, epochs_run=hist.epochs_run, options=options)
+            raise ModelFileError(f"training record: history has {hist.epochs} epochs, options say {options.epochs}")
+        return cls(
+            params=params,
+            initial=initial,
+            train_rmse=hist.train_rmse,
+            check_rmse=hist.check_rmse,
+            step_size=hist.step_size,
+            best_epoch=hist.best_epoch,
+            epochs_run=hist.epochs_run,
+            options=options,
+        )
 
 
 def _as_inputs(x: np.ndarray, name: str, n_inputs: int | None = None) -> np.ndarray:
@@ -426,10 +452,15 @@ def _as_targets(t: np.ndarray, name: str, n_samples: int) -> np.ndarray:
     return arr
 
 
-def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndarray,
-                targets_check: np.ndarray, initial: AnfisParams | tuple[AnfisParams, ...],
-                options: TrainOptions = TrainOptions(),
-                progress: ProgressFn | None = None) -> BatchFit:
+def train_batch(
+    x_train: np.ndarray,
+    targets_train: np.ndarray,
+    x_check: np.ndarray,
+    targets_check: np.ndarray,
+    initial: AnfisParams | tuple[AnfisParams, ...],
+    options: TrainOptions = TrainOptions(),
+    progress: ProgressFn | None = None,
+) -> BatchFit:
     """Train K networks on shared inputs with per-network targets, all in one JAX program.
 
     ``x_train`` ``(N, n)``, ``targets_train`` ``(K, N)``, ``x_check`` ``(M, n)``,
@@ -463,8 +494,7 @@ def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndar
             if not np.all(np.isfinite(getattr(p, name))):
                 raise DsgenError(f"initial network {k + 1}: {name} is not finite")
         if np.any(np.abs(p.a) < options.min_width) or np.any(p.b < options.min_slope):
-            raise DsgenError(f"initial network {k + 1}: needs |a| >= {options.min_width} "
-                             f"and b >= {options.min_slope}")
+            raise DsgenError(f"initial network {k + 1}: needs |a| >= {options.min_width} and b >= {options.min_slope}")
 
     n_epochs = int(options.epochs)
     chunk = -(-n_epochs // PROGRESS_CHUNKS)
@@ -475,19 +505,27 @@ def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndar
     e0 = np.stack([p.e for p in inits])
     st0 = initial_state(options.step_size)
     carry = _Carry(
-        a=a0, b=b0, e=e0,
+        a=a0,
+        b=b0,
+        e=e0,
         step=StepState(*(np.broadcast_to(v, (n_nets,) + np.shape(v)).copy() for v in st0)),
         best_chk=np.full((n_nets,), np.inf),
-        best_a=a0, best_b=b0, best_e=e0,
+        best_a=a0,
+        best_b=b0,
+        best_e=e0,
         best_c=np.zeros((n_nets, inits[0].n_rules)),
         best_epoch=np.zeros((n_nets,), dtype=np.int64),
         done=np.zeros((n_nets,), dtype=bool),
     )
-    hp = _Hyper(n_epochs=np.int64(n_epochs), decrease_rate=np.float64(options.decrease_rate),
-                increase_rate=np.float64(options.increase_rate),
-                error_goal=np.float64(options.error_goal),
-                min_width=np.float64(options.min_width), min_slope=np.float64(options.min_slope),
-                lse_rcond=np.float64(options.lse_rcond))
+    hp = _Hyper(
+        n_epochs=np.int64(n_epochs),
+        decrease_rate=np.float64(options.decrease_rate),
+        increase_rate=np.float64(options.increase_rate),
+        error_goal=np.float64(options.error_goal),
+        min_width=np.float64(options.min_width),
+        min_slope=np.float64(options.min_slope),
+        lse_rcond=np.float64(options.lse_rcond),
+    )
     work = n_nets * (x.shape[0] + xc.shape[0]) * n_epochs
     run_chunk = _run_chunk_fast_compile if work <= FAST_COMPILE_MAX_WORK else _run_chunk
     with jf.x64():
@@ -500,37 +538,64 @@ def train_batch(x_train: np.ndarray, targets_train: np.ndarray, x_check: np.ndar
                 last = min((i + 1) * chunk, n_epochs)
                 col = h[0][:, min(chunk, last - i * chunk) - 1]
                 cck = h[1][:, min(chunk, last - i * chunk) - 1]
-                progress(f"epoch {last}/{n_epochs} train rmse "
-                         + " ".join(f"{v:.6f}" for v in col)
-                         + " check rmse " + " ".join(f"{v:.6f}" for v in cck))
+                progress(
+                    f"epoch {last}/{n_epochs} train rmse "
+                    + " ".join(f"{v:.6f}" for v in col)
+                    + " check rmse "
+                    + " ".join(f"{v:.6f}" for v in cck)
+                )
         carry = jax.tree_util.tree_map(np.asarray, carry)
 
-    trn, chk, steps = (np.concatenate([h[j] for h in hists], axis=1)[:, :n_epochs]
-                       for j in range(3))
+    trn, chk, steps = (np.concatenate([h[j] for h in hists], axis=1)[:, :n_epochs] for j in range(3))
     runs = np.sum(~np.isnan(trn), axis=1).astype(np.int64)
     for k in range(n_nets):
         r = int(runs[k])
         if not (np.isfinite(trn[k, :r]).all() and np.isfinite(chk[k, :r]).all()):
             bad = int(np.flatnonzero(~(np.isfinite(trn[k, :r]) & np.isfinite(chk[k, :r])))[0])
-            raise DsgenError(f"ANFIS {k + 1} training diverged at epoch {bad + 1}: training "
-                             f"RMSE {trn[k, bad]!r}, checking RMSE {chk[k, bad]!r} (reduce "
-                             "step_size or check the data)")
+            raise DsgenError(
+                f"ANFIS {k + 1} training diverged at epoch {bad + 1}: training "
+                f"RMSE {trn[k, bad]!r}, checking RMSE {chk[k, bad]!r} (reduce "
+                "step_size or check the data)"
+            )
     # finite errors at every run epoch => best_epoch >= 1 and finite best parameters
-    best = tuple(AnfisParams(a=carry.best_a[k].copy(), b=carry.best_b[k].copy(),
-                             e=carry.best_e[k].copy(), c=carry.best_c[k].copy())
-                 for k in range(n_nets))
-    initial_out = tuple(AnfisParams(a=p.a.copy(), b=p.b.copy(), e=p.e.copy(),
-                                    c=np.zeros(p.n_rules)) for p in inits)
-    return BatchFit(params=best, initial=initial_out, train_rmse=trn, check_rmse=chk,
-                    step_size=steps, best_epoch=carry.best_epoch.astype(np.int64),
-                    epochs_run=runs, options=options)
+    best = tuple(
+        AnfisParams(
+            a=carry.best_a[k].copy(), b=carry.best_b[k].copy(), e=carry.best_e[k].copy(), c=carry.best_c[k].copy()
+        )
+        for k in range(n_nets)
+    )
+    initial_out = tuple(AnfisParams(a=p.a.copy(), b=p.b.copy(), e=p.e.copy(), c=np.zeros(p.n_rules)) for p in inits)
+    return BatchFit(
+        params=best,
+        initial=initial_out,
+        train_rmse=trn,
+        check_rmse=chk,
+        step_size=steps,
+        best_epoch=carry.best_epoch.astype(np.int64),
+        epochs_run=runs,
+        options=options,
+    )
 
 
-def train_anfis(x_train: np.ndarray, y_train: np.ndarray, x_check: np.ndarray,
-                y_check: np.ndarray, *, n_mfs: int = 3, initial: AnfisParams | None = None,
-                options: TrainOptions = TrainOptions(),
-                progress: ProgressFn | None = None) -> BatchFit:
+def train_anfis(
+    x_train: np.ndarray,
+    y_train: np.ndarray,
+    x_check: np.ndarray,
+    y_check: np.ndarray,
+    *,
+    n_mfs: int = 3,
+    initial: AnfisParams | None = None,
+    options: TrainOptions = TrainOptions(),
+    progress: ProgressFn | None = None,
+) -> BatchFit:
     """Train one ANFIS (``K = 1``) on targets ``y_train`` ``(N,)``; genfis1 start by default."""
     init = genfis1(_as_inputs(x_train, "training inputs"), n_mfs) if initial is None else initial
-    return train_batch(x_train, np.asarray(y_train, dtype=np.float64)[None, :], x_check,
-                       np.asarray(y_check, dtype=np.float64)[None, :], init, options, progress)
+    return train_batch(
+        x_train,
+        np.asarray(y_train, dtype=np.float64)[None, :],
+        x_check,
+        np.asarray(y_check, dtype=np.float64)[None, :],
+        init,
+        options,
+        progress,
+    )

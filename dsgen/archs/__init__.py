@@ -67,5 +67,15 @@ from dsgen.archs import stream as _stream  # noqa: E402
 register(_paper.ARCH, builtin=True)
 register(_stream.ARCH, builtin=True)
 
-__all__ = ["Architecture", "ConstantSpec", "Schedule", "TemplateSet", "check_schedule", "register", "unregister",
-           "get", "names", "builtin_ids"]
+__all__ = [
+    "Architecture",
+    "ConstantSpec",
+    "Schedule",
+    "TemplateSet",
+    "check_schedule",
+    "register",
+    "unregister",
+    "get",
+    "names",
+    "builtin_ids",
+]

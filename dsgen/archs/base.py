@@ -134,8 +134,17 @@ def pipeline_schedule(spec: "DesignSpec") -> Schedule:
     """The schedule of a core whose stages follow each other: mu valid after the ROM, w after
     the products, N and D after the sums, y after the divider (``paper`` and ``stream``)."""
     lat = spec.latency
-    t_mult = lat.mf_rom                      # mu valid
-    t_prod = t_mult + lat.rule_product       # w valid: products stored
-    t_div = t_prod + lat.sum_of_products     # N, D valid: the divider samples them
-    return check_schedule(spec, Schedule(t_rst=0, t_mult=t_mult, t_prod=t_prod, n_ce=lat.sum_of_products,
-                                         t_div=t_div, latency_core=t_div + lat.divider))
+    t_mult = lat.mf_rom  # mu valid
+    t_prod = t_mult + lat.rule_product  # w valid: products stored
+    t_div = t_prod + lat.sum_of_products  # N, D valid: the divider samples them
+    return check_schedule(
+        spec,
+        Schedule(
+            t_rst=0,
+            t_mult=t_mult,
+            t_prod=t_prod,
+            n_ce=lat.sum_of_products,
+            t_div=t_div,
+            latency_core=t_div + lat.divider,
+        ),
+    )

@@ -34,9 +34,13 @@ def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping
     """Cycles per stage (``docs/datapath.md``, Latency)."""
     from dsgen.spec.design import StageLatency
 
-    return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
-                        sum_of_products=len(halving_steps(n_rules)) + 2,
-                        divider=div_quotient_bits + 2, argmax=1)
+    return StageLatency(
+        mf_rom=1,
+        rule_product=max(n_inputs - 1, 1),
+        sum_of_products=len(halving_steps(n_rules)) + 2,
+        divider=div_quotient_bits + 2,
+        argmax=1,
+    )
 
 
 def schedule(spec: "DesignSpec") -> Schedule:
@@ -67,8 +71,17 @@ ARCH = Architecture(
     schedule=schedule,
     templates=TemplateSet(
         package="package",
-        entities=("mf_rom", "rule_product", "sum_of_products", "divider", "anfis_ctrl", "argmax",
-                  "anfis_core", "accelerator", "anfis_axi"),
+        entities=(
+            "mf_rom",
+            "rule_product",
+            "sum_of_products",
+            "divider",
+            "anfis_ctrl",
+            "argmax",
+            "anfis_core",
+            "accelerator",
+            "anfis_axi",
+        ),
         testbenches=("tb_accelerator", "tb_anfis_axi"),
         top="anfis_axi",
     ),

@@ -49,9 +49,13 @@ def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping
     """Cycles per stage: products, one register per adder-tree level, divider registers + 2."""
     from dsgen.spec.design import StageLatency
 
-    return StageLatency(mf_rom=1, rule_product=max(n_inputs - 1, 1),
-                        sum_of_products=len(sop_lengths(n_rules, params["sop_fan_in"])),
-                        divider=div_stages(div_quotient_bits, params["div_bits_per_stage"]) + 2, argmax=1)
+    return StageLatency(
+        mf_rom=1,
+        rule_product=max(n_inputs - 1, 1),
+        sum_of_products=len(sop_lengths(n_rules, params["sop_fan_in"])),
+        divider=div_stages(div_quotient_bits, params["div_bits_per_stage"]) + 2,
+        argmax=1,
+    )
 
 
 def schedule(spec: "DesignSpec") -> Schedule:
@@ -74,14 +78,23 @@ def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
     """The package constants of the adder tree and the multi-bit divider."""
     p = spec.arch_params
     lens = sop_lengths(spec.n_rules, p["sop_fan_in"])
-    return ("stream pipeline: sums through an adder tree, a multi-bit divider", (
-        ConstantSpec("stream_sop_fan_in_c", "positive", p["sop_fan_in"], "registers summed per tree register"),
-        ConstantSpec("stream_sop_levels_c", "natural", len(lens) - 1, "adder-tree levels after the products"),
-        ConstantSpec("stream_sop_len_c", "vector", lens, "registers per level (level 0: the products)"),
-        ConstantSpec("stream_div_bits_c", "positive", p["div_bits_per_stage"], "quotient bits per divider register"),
-        ConstantSpec("stream_div_stages_c", "positive", div_stages(spec.div_quotient_bits, p["div_bits_per_stage"]),
-                     "divider quotient registers"),
-    ))
+    return (
+        "stream pipeline: sums through an adder tree, a multi-bit divider",
+        (
+            ConstantSpec("stream_sop_fan_in_c", "positive", p["sop_fan_in"], "registers summed per tree register"),
+            ConstantSpec("stream_sop_levels_c", "natural", len(lens) - 1, "adder-tree levels after the products"),
+            ConstantSpec("stream_sop_len_c", "vector", lens, "registers per level (level 0: the products)"),
+            ConstantSpec(
+                "stream_div_bits_c", "positive", p["div_bits_per_stage"], "quotient bits per divider register"
+            ),
+            ConstantSpec(
+                "stream_div_stages_c",
+                "positive",
+                div_stages(spec.div_quotient_bits, p["div_bits_per_stage"]),
+                "divider quotient registers",
+            ),
+        ),
+    )
 
 
 ARCH = Architecture(
@@ -94,8 +107,16 @@ ARCH = Architecture(
     schedule=schedule,
     templates=TemplateSet(
         package="package",
-        entities=("mf_rom", "rule_product", "argmax", "stream/stream_sop", "stream/stream_divider",
-                  "stream/stream_core", "stream/accelerator", "anfis_axi"),
+        entities=(
+            "mf_rom",
+            "rule_product",
+            "argmax",
+            "stream/stream_sop",
+            "stream/stream_divider",
+            "stream/stream_core",
+            "stream/accelerator",
+            "anfis_axi",
+        ),
         testbenches=("tb_accelerator", "tb_anfis_axi", "stream/tb_stream"),
         top="anfis_axi",
     ),

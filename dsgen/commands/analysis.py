@@ -17,14 +17,26 @@ import click
 from dsgen.cluster import SEED_RANGE, Clustering, cluster_segments, format_clustering, stability_ari
 from dsgen.commands.common import input_format_from, input_format_options
 from dsgen.data.csv_io import InputFormat, read_trips_csv
-from dsgen.features import (FeatureTable, Premises, extract_features, format_summary, is_features_csv,
-                            read_features_csv, summary, write_features_csv)
+from dsgen.features import (
+    FeatureTable,
+    Premises,
+    extract_features,
+    format_summary,
+    is_features_csv,
+    read_features_csv,
+    summary,
+    write_features_csv,
+)
 from dsgen.io_util import atomic_write_json, check_outputs, staged_files
 
 
-def features_from_trips_file(trips_path: str | os.PathLike[str], out: str | os.PathLike[str],
-                             json_path: str | os.PathLike[str] | None = None, fmt: InputFormat | None = None,
-                             premises: Premises = Premises()) -> tuple[FeatureTable, dict[str, Any]]:
+def features_from_trips_file(
+    trips_path: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    json_path: str | os.PathLike[str] | None = None,
+    fmt: InputFormat | None = None,
+    premises: Premises = Premises(),
+) -> tuple[FeatureTable, dict[str, Any]]:
     """Read a trip CSV, extract the segment features, write the features CSV (and a JSON summary).
 
     Returns the table and its :func:`dsgen.features.summary`.
@@ -36,13 +48,21 @@ def features_from_trips_file(trips_path: str | os.PathLike[str], out: str | os.P
     summ = summary(table)
     write_features_csv(table, out)
     if json_path is not None:
-        atomic_write_json(json_path, {"summary": summ, "premises": premises.to_dict(),
-                                      "norm_lo": table.norm_lo.tolist(), "norm_hi": table.norm_hi.tolist()})
+        atomic_write_json(
+            json_path,
+            {
+                "summary": summ,
+                "premises": premises.to_dict(),
+                "norm_lo": table.norm_lo.tolist(),
+                "norm_hi": table.norm_hi.tolist(),
+            },
+        )
     return table, summ
 
 
-def load_feature_table(path: str | os.PathLike[str], fmt: InputFormat | None = None,
-                       premises: Premises = Premises()) -> FeatureTable:
+def load_feature_table(
+    path: str | os.PathLike[str], fmt: InputFormat | None = None, premises: Premises = Premises()
+) -> FeatureTable:
     """A features CSV (recognized by its header) as is, or a trip CSV through :func:`extract_features`."""
     if is_features_csv(path):
         return read_features_csv(path)
@@ -59,9 +79,15 @@ class ClusterRun:
     plots: tuple[Path, ...] = ()
 
 
-def cluster_file(path: str | os.PathLike[str], seed: int = 0, n_clusters: int = 3,
-                 plots_dir: str | os.PathLike[str] | None = None, json_path: str | os.PathLike[str] | None = None,
-                 fmt: InputFormat | None = None, premises: Premises = Premises()) -> ClusterRun:
+def cluster_file(
+    path: str | os.PathLike[str],
+    seed: int = 0,
+    n_clusters: int = 3,
+    plots_dir: str | os.PathLike[str] | None = None,
+    json_path: str | os.PathLike[str] | None = None,
+    fmt: InputFormat | None = None,
+    premises: Premises = Premises(),
+) -> ClusterRun:
     """k-means (paper numbering) of a features or trip CSV; optional plots and JSON.
 
     The JSON holds :meth:`Clustering.to_dict`, the stability ARI (minimum over seeds 0-9) and
@@ -76,24 +102,38 @@ def cluster_file(path: str | os.PathLike[str], seed: int = 0, n_clusters: int = 
 
         d = Path(plots_dir)
         with staged_files(d) as tmp:  # both plots or neither
-            for name, fn in (("clusters_3d.png", plot_clusters_3d), ("cluster_histograms.png", plot_cluster_histograms)):
+            for name, fn in (
+                ("clusters_3d.png", plot_clusters_3d),
+                ("cluster_histograms.png", plot_cluster_histograms),
+            ):
                 fn(table, clustering, tmp / name)
                 written.append(d / name)
     if json_path is not None:
-        atomic_write_json(json_path, {**clustering.to_dict(), "stability_ari": ari,
-                                      "labels": clustering.labels.tolist()})
+        atomic_write_json(
+            json_path, {**clustering.to_dict(), "stability_ari": ari, "labels": clustering.labels.tolist()}
+        )
     return ClusterRun(table, clustering, ari, tuple(written))
 
 
 @click.command("features")
 @click.argument("trips", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Features CSV to write (one row per segment).")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Also write the summary, premises and normalization range as JSON.")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="Features CSV to write (one row per segment).",
+)
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the summary, premises and normalization range as JSON.",
+)
 @input_format_options
-def features_cmd(trips: Path, out: Path, json_path: Path | None, column_specs, unit_specs, range_rate_sign,
-                 delimiter) -> None:
+def features_cmd(
+    trips: Path, out: Path, json_path: Path | None, column_specs, unit_specs, range_rate_sign, delimiter
+) -> None:
     """Steady car-following segments of a trip CSV and their THW_RMS, TETH, TITH."""
     check_outputs([trips], files={"--out": out, "--json": json_path})
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
@@ -106,13 +146,32 @@ def features_cmd(trips: Path, out: Path, json_path: Path | None, column_specs, u
 @click.argument("features_or_trips", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True, help="k-means random_state.")
 @click.option("--clusters", "n_clusters", type=click.IntRange(1, 20), default=3, show_default=True)
-@click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for clusters_3d.png and cluster_histograms.png.")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write centres, per-cluster statistics, stability and labels as JSON.")
+@click.option(
+    "--plots",
+    "plots_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Folder for clusters_3d.png and cluster_histograms.png.",
+)
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write centres, per-cluster statistics, stability and labels as JSON.",
+)
 @input_format_options
-def cluster_cmd(features_or_trips: Path, seed: int, n_clusters: int, plots_dir: Path | None, json_path: Path | None,
-                column_specs, unit_specs, range_rate_sign, delimiter) -> None:
+def cluster_cmd(
+    features_or_trips: Path,
+    seed: int,
+    n_clusters: int,
+    plots_dir: Path | None,
+    json_path: Path | None,
+    column_specs,
+    unit_specs,
+    range_rate_sign,
+    delimiter,
+) -> None:
     """k-means driving styles (1 aggressive, 2 least aggressive, 3 medium) of a features or trip CSV."""
     check_outputs([features_or_trips], files={"--json": json_path}, folders={"--plots": plots_dir})
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)

@@ -26,47 +26,71 @@ def _keep(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
 def input_format_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--column``, ``--units``, ``--range-rate-sign``, ``--delimiter``, ``--sample-period``,
     ``--resample`` and ``--limit`` to a command; read them with :func:`input_format_from`."""
-    limits = ", ".join(f"{q}={PLAUSIBLE_MAX[c]:g}" for q, c in (("time", "time_s"), ("speed", "speed_mps"),
-                                                                ("range", "range_m"),
-                                                                ("range_rate", "range_rate_mps")))
+    limits = ", ".join(
+        f"{q}={PLAUSIBLE_MAX[c]:g}"
+        for q, c in (("time", "time_s"), ("speed", "speed_mps"), ("range", "range_m"), ("range_rate", "range_rate_mps"))
+    )
     func = click.option(
-        "--limit", "limit_specs", multiple=True, metavar="QTY=MAX[,...]", expose_value=False, callback=_keep,
+        "--limit",
+        "limit_specs",
+        multiple=True,
+        metavar="QTY=MAX[,...]",
+        expose_value=False,
+        callback=_keep,
         help=f"Largest plausible value in SI units (s, m/s, m; magnitude for time and range_rate); larger "
-             f"values are refused. Defaults: {limits}.",
+        f"values are refused. Defaults: {limits}.",
     )(func)
     func = click.option(
-        "--resample", is_flag=True, expose_value=False, callback=_keep,
+        "--resample",
+        is_flag=True,
+        expose_value=False,
+        callback=_keep,
         help=f"Resample every trip from its own measured period onto the {SAMPLE_PERIOD_S:g} s grid "
-             f"(linear interpolation, no interpolation across radar dropouts or time gaps).",
+        f"(linear interpolation, no interpolation across radar dropouts or time gaps).",
     )(func)
     func = click.option(
-        "--sample-period", "sample_period_s", type=float, default=None, metavar="SECONDS", expose_value=False,
+        "--sample-period",
+        "sample_period_s",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        expose_value=False,
         callback=_keep,
         help=f"Sample period of the file (default {SAMPLE_PERIOD_S:g} s = {1 / SAMPLE_PERIOD_S:g} Hz); every "
-             f"trip's measured period (median time step) must match it within {100 * PERIOD_TOLERANCE:g} %, and "
-             f"another period is resampled onto the {SAMPLE_PERIOD_S:g} s grid (at most "
-             f"{MAX_UPSAMPLING * SAMPLE_PERIOD_S:g} s). Example: --sample-period 0.01 for 100 Hz.",
+        f"trip's measured period (median time step) must match it within {100 * PERIOD_TOLERANCE:g} %, and "
+        f"another period is resampled onto the {SAMPLE_PERIOD_S:g} s grid (at most "
+        f"{MAX_UPSAMPLING * SAMPLE_PERIOD_S:g} s). Example: --sample-period 0.01 for 100 Hz.",
     )(func)
     func = click.option("--delimiter", default=",", show_default=True, help="Field separator of the trip CSV.")(func)
     func = click.option(
-        "--range-rate-sign", type=click.Choice(["+1", "-1"]), default="+1", show_default=True,
+        "--range-rate-sign",
+        type=click.Choice(["+1", "-1"]),
+        default="+1",
+        show_default=True,
         help="+1 when the file's range rate is lead minus host speed (canonical), -1 when host minus lead.",
     )(func)
     func = click.option(
-        "--units", "unit_specs", multiple=True, metavar="QTY=UNIT[,...]",
+        "--units",
+        "unit_specs",
+        multiple=True,
+        metavar="QTY=UNIT[,...]",
         help="Units of the file: time=s|ms|us, speed=m/s|km/h|mph|ft/s, range=m|ft|km|yd, range_rate=(speed units). "
-             "Example: --units speed=mph,range=ft,range_rate=ft/s",
+        "Example: --units speed=mph,range=ft,range_rate=ft/s",
     )(func)
     func = click.option(
-        "--column", "column_specs", multiple=True, metavar="CANONICAL=SOURCE",
+        "--column",
+        "column_specs",
+        multiple=True,
+        metavar="CANONICAL=SOURCE",
         help="Map a canonical column to the file's column name, e.g. --column speed_mps=Speed. "
-             "--column target_valid= means the file has none (valid where a range is present).",
+        "--column target_valid= means the file has none (valid where a range is present).",
     )(func)
     return func
 
 
-def input_format_from(column_specs: tuple[str, ...], unit_specs: tuple[str, ...], range_rate_sign: str,
-                      delimiter: str) -> InputFormat:
+def input_format_from(
+    column_specs: tuple[str, ...], unit_specs: tuple[str, ...], range_rate_sign: str, delimiter: str
+) -> InputFormat:
     """The :class:`InputFormat` the options of :func:`input_format_options` describe.
 
     ``--sample-period``, ``--resample`` and ``--limit`` come from the current click context
@@ -74,10 +98,15 @@ def input_format_from(column_specs: tuple[str, ...], unit_specs: tuple[str, ...]
     """
     ctx = click.get_current_context(silent=True)
     extra = dict(ctx.meta.get(_DATA_OPTIONS, {})) if ctx is not None else {}
-    return InputFormat.from_options(column_specs, unit_specs, int(range_rate_sign), delimiter,
-                                    sample_period_s=extra.get("sample_period_s"),
-                                    resample=bool(extra.get("resample", False)),
-                                    limit_specs=extra.get("limit_specs", ()))
+    return InputFormat.from_options(
+        column_specs,
+        unit_specs,
+        int(range_rate_sign),
+        delimiter,
+        sample_period_s=extra.get("sample_period_s"),
+        resample=bool(extra.get("resample", False)),
+        limit_specs=extra.get("limit_specs", ()),
+    )
 
 
 def echo_progress(message: str) -> None:
@@ -89,19 +118,23 @@ def echo_progress(message: str) -> None:
 
 
 #: Help of every command's ``--spec`` option.
-SPEC_HELP: str = ("A saved design spec (JSON, from 'dsgen spec' of this model) to use instead of building one from "
-                  "the model with the default options; a spec of another model is refused.")
+SPEC_HELP: str = (
+    "A saved design spec (JSON, from 'dsgen spec' of this model) to use instead of building one from "
+    "the model with the default options; a spec of another model is refused."
+)
 
 
 def spec_option(func: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--spec`` (parameter ``spec_json``); resolve it with :func:`dsgen.spec.resolve.spec_for_model`."""
-    return click.option("--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                        help=SPEC_HELP)(func)
+    return click.option(
+        "--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=SPEC_HELP
+    )(func)
 
 
 #: ``--force`` of the commands that write a whole folder.
-force_option = click.option("--force", is_flag=True,
-                            help="Replace --out even when it is a non-empty folder that dsgen did not write.")
+force_option = click.option(
+    "--force", is_flag=True, help="Replace --out even when it is a non-empty folder that dsgen did not write."
+)
 
 
 def arch_option(when: str, *, multiple: bool = False, default: str | None = None) -> Callable[..., Any]:
@@ -110,6 +143,13 @@ def arch_option(when: str, *, multiple: bool = False, default: str | None = None
     from dsgen import archs
 
     listed = "; ".join(f"{n}: {archs.get(n).summary}" for n in archs.names())
-    kwargs: dict[str, Any] = {"multiple": True} if multiple else {"default": default, "show_default": default is not None}
-    return click.option("--arch", "archs" if multiple else "arch", type=click.Choice(list(archs.names())),
-                        help=f"{when} ({listed}).", **kwargs)
+    kwargs: dict[str, Any] = (
+        {"multiple": True} if multiple else {"default": default, "show_default": default is not None}
+    )
+    return click.option(
+        "--arch",
+        "archs" if multiple else "arch",
+        type=click.Choice(list(archs.names())),
+        help=f"{when} ({listed}).",
+        **kwargs,
+    )

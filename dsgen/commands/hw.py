@@ -13,17 +13,21 @@ from dsgen.cluster import SEED_RANGE
 from dsgen.commands.common import arch_option, echo_progress, force_option, spec_option
 
 
-
 @click.command("emit-vhdl")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Folder to write the VHDL into (created if missing).")
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Folder to write the VHDL into (created if missing).",
+)
 @spec_option
 @click.option("--design", default="dsgen", show_default=True, help="Design name: the package is <design>_pkg.")
 @arch_option("Architecture when no --spec is given (default paper)")
 @force_option
-def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None,
-                  force: bool) -> None:
+def emit_vhdl_cmd(
+    model_json: Path, out: Path, spec_json: Path | None, design: str, arch: str | None, force: bool
+) -> None:
     """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
     testbenches and a SHA-256 manifest. Compile order: sources.f (then tb_sources.f).
 
@@ -36,33 +40,71 @@ def emit_vhdl_cmd(model_json: Path, out: Path, spec_json: Path | None, design: s
     check_not_input(out, (model_json, spec_json), folder=True)
     spec = spec_for_model(load_model(model_json), spec_json, model_source=str(model_json), arch=arch)
     paths = emit_vhdl(spec, out, design=design, force=force)
-    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, arch {spec.arch}, top anfis_axi, "
-               f"latency {spec.latency_cycles} cycles)")
+    click.echo(
+        f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, arch {spec.arch}, top anfis_axi, "
+        f"latency {spec.latency_cycles} cycles)"
+    )
 
 
 @click.command("verify")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--vhdl", "vhdl_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="The folder written by 'dsgen emit-vhdl' for this model: simulate it with GHDL.")
-@click.option("--c", "c_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="The folder written by 'dsgen emit-c' for this model: build it with gcc and run it.")
+@click.option(
+    "--vhdl",
+    "vhdl_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="The folder written by 'dsgen emit-vhdl' for this model: simulate it with GHDL.",
+)
+@click.option(
+    "--c",
+    "c_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="The folder written by 'dsgen emit-c' for this model: build it with gcc and run it.",
+)
 @spec_option
-@click.option("--vectors", "n_vectors", type=click.IntRange(1, 10_000_000), default=10000, show_default=True,
-              help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random), "
-                   "the same for GHDL and the C.")
-@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True,
-              help="Seed of the random vectors.")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write (or update) the 'vhdl' and 'c' sections of this JSON report.")
-@click.option("--wave", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Waveform of the accelerator testbench: FILE.vcd (VCD) or FILE.ghw (GHW).")
-@click.option("--jobs", type=click.IntRange(1, 64), default=None,
-              help="Simulator processes (default: one per CPU, at most 2).")
+@click.option(
+    "--vectors",
+    "n_vectors",
+    type=click.IntRange(1, 10_000_000),
+    default=10000,
+    show_default=True,
+    help="Test vectors (corner codes, smallest-D inputs, MF centres, then seeded random), the same for GHDL and the C.",
+)
+@click.option(
+    "--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True, help="Seed of the random vectors."
+)
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write (or update) the 'vhdl' and 'c' sections of this JSON report.",
+)
+@click.option(
+    "--wave",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Waveform of the accelerator testbench: FILE.vcd (VCD) or FILE.ghw (GHW).",
+)
+@click.option(
+    "--jobs", type=click.IntRange(1, 64), default=None, help="Simulator processes (default: one per CPU, at most 2)."
+)
 @click.option("--no-fidelity", is_flag=True, help="Skip the fidelity sweep against the float model.")
 @arch_option("Architecture when no --spec is given (default: the one recorded in the --vhdl folder, else paper)")
-def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec_json: Path | None, n_vectors: int,
-               seed: int, json_path: Path | None, wave: Path | None, jobs: int | None, no_fidelity: bool,
-               arch: str | None) -> None:
+def verify_cmd(
+    model_json: Path,
+    vhdl_dir: Path | None,
+    c_dir: Path | None,
+    spec_json: Path | None,
+    n_vectors: int,
+    seed: int,
+    json_path: Path | None,
+    wave: Path | None,
+    jobs: int | None,
+    no_fidelity: bool,
+    arch: str | None,
+) -> None:
     """Verify the generated hardware (--vhdl) and software (--c) against the bit-accurate reference.
 
     --vhdl: simulate with GHDL and compare every stage (mu, w, N, D, y, dz, class, latency);
@@ -97,8 +139,17 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
     if vhdl_dir is not None:
         from dsgen.verify.run import verify_vhdl
 
-        report = verify_vhdl(spec, vhdl_dir, n_vectors=n_vectors, seed=seed, wave=wave, progress=echo_progress,
-                             cores=None if no_fidelity else model.anfis, jobs=jobs, spec_origin=origin)
+        report = verify_vhdl(
+            spec,
+            vhdl_dir,
+            n_vectors=n_vectors,
+            seed=seed,
+            wave=wave,
+            progress=echo_progress,
+            cores=None if no_fidelity else model.anfis,
+            jobs=jobs,
+            spec_origin=origin,
+        )
         click.echo(report.to_text())
         if json_path is not None:
             write_json_section(json_path, "vhdl", report.to_dict())
@@ -109,8 +160,9 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
     if c_dir is not None:
         from dsgen.verify.c_run import verify_c
 
-        c_report = verify_c(spec, model, c_dir, vectors=make_vectors(spec, n_vectors, seed=seed),
-                            progress=echo_progress)
+        c_report = verify_c(
+            spec, model, c_dir, vectors=make_vectors(spec, n_vectors, seed=seed), progress=echo_progress
+        )
         click.echo(c_report.to_text())
         if json_path is not None:
             write_json_section(json_path, "c", c_report.to_dict())
@@ -122,5 +174,8 @@ def verify_cmd(model_json: Path, vhdl_dir: Path | None, c_dir: Path | None, spec
         click.echo(f"wrote {json_path}")
     if failed:
         raise VerificationError("; ".join(failed))
-    click.echo("verification passed: " + " and ".join(
-        n for n, d in (("VHDL (GHDL)", vhdl_dir), ("C (gcc)", c_dir)) if d is not None) + " bit-exact")
+    click.echo(
+        "verification passed: "
+        + " and ".join(n for n, d in (("VHDL (GHDL)", vhdl_dir), ("C (gcc)", c_dir)) if d is not None)
+        + " bit-exact"
+    )

@@ -14,29 +14,78 @@ from dsgen.model_file import MAX_THW_S
 
 @click.command("train")
 @click.argument("trips_csv", required=False, type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=Path("model.json"),
-              show_default=True, help="Model file to write.")
-@click.option("--seed", type=click.IntRange(*SEED_RANGE), default=0, show_default=True,
-              help="Seed of k-means and the train/test split.")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("model.json"),
+    show_default=True,
+    help="Model file to write.",
+)
+@click.option(
+    "--seed",
+    type=click.IntRange(*SEED_RANGE),
+    default=0,
+    show_default=True,
+    help="Seed of k-means and the train/test split.",
+)
 @click.option("--epochs", type=click.IntRange(1, 100000), default=None, help="Training epochs (default: TrainOptions).")
 @click.option("--step-size", type=click.FloatRange(min=0, min_open=True), default=None, help="Initial step size.")
-@click.option("--increase-rate", type=click.FloatRange(min=1.0, min_open=True), default=None,
-              help="Step-size increase rate (> 1).")
-@click.option("--decrease-rate", type=click.FloatRange(0, 1, min_open=True, max_open=True),
-              default=None, help="Step-size decrease rate (in (0, 1)).")
-@click.option("--error-goal", type=click.FloatRange(min=0), default=None, help="Stop when the training RMSE reaches it.")
+@click.option(
+    "--increase-rate",
+    type=click.FloatRange(min=1.0, min_open=True),
+    default=None,
+    help="Step-size increase rate (> 1).",
+)
+@click.option(
+    "--decrease-rate",
+    type=click.FloatRange(0, 1, min_open=True, max_open=True),
+    default=None,
+    help="Step-size decrease rate (in (0, 1)).",
+)
+@click.option(
+    "--error-goal", type=click.FloatRange(min=0), default=None, help="Stop when the training RMSE reaches it."
+)
 @click.option("--mfs", "n_mfs", type=click.IntRange(2, 5), default=3, show_default=True, help="MFs per input.")
-@click.option("--min-thw", type=click.FloatRange(0, MAX_THW_S, min_open=True), default=MIN_SAFE_THW_S, show_default=True,
-              help="Minimum safe THW (s): lower saturation of the personalization planes.")
-@click.option("--degenerate-planes", type=click.Choice(["error", "lstsq"]), default="error", show_default=True,
-              help="When a cluster's three plane points are collinear (e.g. all its TITH are 0): fail, or fit a "
-                   "least-squares THW_RMS line instead.")
-@click.option("--report", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for the training report (Table 2, plots).")
+@click.option(
+    "--min-thw",
+    type=click.FloatRange(0, MAX_THW_S, min_open=True),
+    default=MIN_SAFE_THW_S,
+    show_default=True,
+    help="Minimum safe THW (s): lower saturation of the personalization planes.",
+)
+@click.option(
+    "--degenerate-planes",
+    type=click.Choice(["error", "lstsq"]),
+    default="error",
+    show_default=True,
+    help="When a cluster's three plane points are collinear (e.g. all its TITH are 0): fail, or fit a "
+    "least-squares THW_RMS line instead.",
+)
+@click.option(
+    "--report",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Folder for the training report (Table 2, plots).",
+)
 @input_format_options
-def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, increase_rate, decrease_rate,
-              error_goal, n_mfs: int, min_thw: float, degenerate_planes: str, report: Path | None, column_specs, unit_specs,
-              range_rate_sign, delimiter) -> None:
+def train_cmd(
+    trips_csv: Path | None,
+    out: Path,
+    seed: int,
+    epochs,
+    step_size,
+    increase_rate,
+    decrease_rate,
+    error_goal,
+    n_mfs: int,
+    min_thw: float,
+    degenerate_planes: str,
+    report: Path | None,
+    column_specs,
+    unit_specs,
+    range_rate_sign,
+    delimiter,
+) -> None:
     """Train the three-cluster ANFIS classifier and the THW planes; write model.json.
 
     TRIPS_CSV omitted: train on the embedded synthetic default (`dsgen data synth`).
@@ -50,10 +99,24 @@ def train_cmd(trips_csv: Path | None, out: Path, seed: int, epochs, step_size, i
 
     check_outputs([trips_csv], files={"--out": out}, folders={"--report": report})
 
-    overrides = {k: v for k, v in dict(epochs=epochs, step_size=step_size, increase_rate=increase_rate,
-                                       decrease_rate=decrease_rate, error_goal=error_goal).items() if v is not None}
-    config = TrainConfig(seed=seed, n_mfs=n_mfs, min_thw_s=min_thw, options=replace(TrainOptions(), **overrides),
-                         degenerate_planes=degenerate_planes)
+    overrides = {
+        k: v
+        for k, v in dict(
+            epochs=epochs,
+            step_size=step_size,
+            increase_rate=increase_rate,
+            decrease_rate=decrease_rate,
+            error_goal=error_goal,
+        ).items()
+        if v is not None
+    }
+    config = TrainConfig(
+        seed=seed,
+        n_mfs=n_mfs,
+        min_thw_s=min_thw,
+        options=replace(TrainOptions(), **overrides),
+        degenerate_planes=degenerate_planes,
+    )
     fmt = input_format_from(column_specs, unit_specs, range_rate_sign, delimiter)
     loaded = load_trips(trips_csv, fmt)
     result = train(loaded, config, progress=echo_progress)
@@ -91,5 +154,6 @@ def classify_cmd(model_json: Path, features_csv: Path) -> None:
         ys = ",".join(f"{v:.6f}" for v in outputs[i])
         click.echo(f"{table.trip_names[i]},{table.driver_ids[i]},{table.start_s[i]:.1f},{int(classes[i])},{ys}")
     counts = np.bincount(classes, minlength=k + 1)[1:]
-    click.echo(f"# {len(classes)} segments: " + ", ".join(f"cluster {j + 1}: {int(c)}" for j, c in enumerate(counts)),
-               err=True)
+    click.echo(
+        f"# {len(classes)} segments: " + ", ".join(f"cluster {j + 1}: {int(c)}" for j, c in enumerate(counts)), err=True
+    )

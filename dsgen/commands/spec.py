@@ -15,8 +15,9 @@ _DEFAULTS = SpecOptions()
 def _int_option(name: str, help_text: str):
     """The ``dsgen spec`` option of integer :class:`SpecOptions` field *name*: its range is
     ``INT_RANGES[name]``, the validator's (click shows it in --help and in the refusal)."""
-    return click.option(f"--{name.replace('_', '-')}", type=click.IntRange(*INT_RANGES[name]), default=None,
-                        help=help_text)
+    return click.option(
+        f"--{name.replace('_', '-')}", type=click.IntRange(*INT_RANGES[name]), default=None, help=help_text
+    )
 
 
 @click.command("spec")
@@ -25,13 +26,18 @@ def _int_option(name: str, help_text: str):
 @arch_option("Hardware architecture", default=_DEFAULTS.arch)
 @_int_option("input_bits", f"Width of the input codes (default {_DEFAULTS.input_bits}).")
 @_int_option("mu_bits", "Width of the MF ROM words (default: derived).")
-@click.option("--mu-normalize", type=click.Choice(list(MU_NORMALIZE)), default=None,
-              help=f"Scaling of the MF ROM words (default {_DEFAULTS.mu_normalize}; none = the paper's literal tables).")
+@click.option(
+    "--mu-normalize",
+    type=click.Choice(list(MU_NORMALIZE)),
+    default=None,
+    help=f"Scaling of the MF ROM words (default {_DEFAULTS.mu_normalize}; none = the paper's literal tables).",
+)
 @_int_option("prod_bits", "Width of the rule-product stages (default: derived).")
 @_int_option("c_bits", f"Width of the signed consequents (default {_DEFAULTS.c_bits}).")
 @_int_option("y_bits", f"Width of the signed output y (default {_DEFAULTS.y_bits}).")
-def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_normalize, prod_bits, c_bits,
-             y_bits) -> None:
+def spec_cmd(
+    model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_normalize, prod_bits, c_bits, y_bits
+) -> None:
     """Quantize MODEL_JSON into an immutable, hashed design spec (formats, tables, register map).
 
     Widths left out are derived by range analysis so nothing can overflow; an override that
@@ -45,8 +51,15 @@ def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_nor
     from dsgen.spec.design import save_spec
     from dsgen.spec.options import SpecOptions
 
-    given = dict(arch=arch, input_bits=input_bits, mu_bits=mu_bits, mu_normalize=mu_normalize,
-                 prod_bits=prod_bits, c_bits=c_bits, y_bits=y_bits)
+    given = dict(
+        arch=arch,
+        input_bits=input_bits,
+        mu_bits=mu_bits,
+        mu_normalize=mu_normalize,
+        prod_bits=prod_bits,
+        c_bits=c_bits,
+        y_bits=y_bits,
+    )
     options = replace(SpecOptions(), **{k: v for k, v in given.items() if v is not None})
     check_outputs([model_json], files={"--out": out})
     spec = spec_from_model(load_model(model_json), options)
@@ -58,8 +71,13 @@ def spec_cmd(model_json: Path, out: Path, arch: str, input_bits, mu_bits, mu_nor
 @click.command("fidelity")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @spec_option
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the fidelity figures as JSON.")
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the fidelity figures as JSON.",
+)
 def fidelity_cmd(model_json: Path, spec_json: Path | None, json_path: Path | None) -> None:
     """Fixed point against floating point over every input code (2^24 for the default model)."""
     from dsgen.errors import VerificationError
@@ -74,8 +92,10 @@ def fidelity_cmd(model_json: Path, spec_json: Path | None, json_path: Path | Non
     report = fidelity(spec, model.anfis, progress=echo_progress)
     click.echo(report.summary())
     ok = report.meets()
-    click.echo(f"targets (max error <= {TARGET_MAX_ABS_ERROR:g}, class agreement >= "
-               f"{100 * TARGET_CLASS_AGREEMENT:g} %): {'met' if ok else 'NOT met'}")
+    click.echo(
+        f"targets (max error <= {TARGET_MAX_ABS_ERROR:g}, class agreement >= "
+        f"{100 * TARGET_CLASS_AGREEMENT:g} %): {'met' if ok else 'NOT met'}"
+    )
     if json_path is not None:
         atomic_write_json(json_path, {"spec_hash": spec.spec_hash, **report.to_dict(), "targets_met": ok})
     if not ok:

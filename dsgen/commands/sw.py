@@ -37,23 +37,44 @@ class _BaseAddress(click.ParamType):
         return address
 
 
-
 @click.command("emit-c")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Folder to write the C application into (created if missing).")
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    required=True,
+    help="Folder to write the C application into (created if missing).",
+)
 @spec_option
-@click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
-              help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
-@click.option("--poll-limit", type=click.IntRange(*POLL_LIMIT_RANGE), default=None,
-              help=f"STATUS reads before the driver times out (default: {POLL_LIMIT_PER_LATENCY_CYCLE} x the latency "
-                   f"in cycles).")
-@click.option("--base-address", type=_BaseAddress(), default=None,
-              help=f"AXI4-Lite base address of the accelerator in xparameters.h, decimal or 0x hex: {address_rule()}, "
-                   f"outside the vehicle-bus mailbox's block and the DDR image (default 0x{DEFAULT_BASE_ADDRESS:08X}).")
+@click.option(
+    "--learning-segments",
+    type=click.IntRange(*LEARNING_SEGMENTS_RANGE),
+    default=None,
+    help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).",
+)
+@click.option(
+    "--poll-limit",
+    type=click.IntRange(*POLL_LIMIT_RANGE),
+    default=None,
+    help=f"STATUS reads before the driver times out (default: {POLL_LIMIT_PER_LATENCY_CYCLE} x the latency in cycles).",
+)
+@click.option(
+    "--base-address",
+    type=_BaseAddress(),
+    default=None,
+    help=f"AXI4-Lite base address of the accelerator in xparameters.h, decimal or 0x hex: {address_rule()}, "
+    f"outside the vehicle-bus mailbox's block and the DDR image (default 0x{DEFAULT_BASE_ADDRESS:08X}).",
+)
 @force_option
-def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_segments: int | None,
-               poll_limit: int | None, base_address: int | None, force: bool) -> None:
+def emit_c_cmd(
+    model_json: Path,
+    out: Path,
+    spec_json: Path | None,
+    learning_segments: int | None,
+    poll_limit: int | None,
+    base_address: int | None,
+    force: bool,
+) -> None:
     """Write the bare-metal C application for MODEL_JSON: AXI driver, vehicle-bus HAL, streaming
     features, THW planes, main loop, host mocks and a Makefile (make host / make target).
 
@@ -83,16 +104,39 @@ def emit_c_cmd(model_json: Path, out: Path, spec_json: Path | None, learning_seg
 
 @click.command("personalize")
 @click.argument("trips_csv", required=False, type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--model", "model_json", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="The trained model (model.json).")
-@click.option("--log", "log_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the classification log (the C host program's format) to this CSV.")
+@click.option(
+    "--model",
+    "model_json",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="The trained model (model.json).",
+)
+@click.option(
+    "--log",
+    "log_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the classification log (the C host program's format) to this CSV.",
+)
 @spec_option
-@click.option("--learning-segments", type=click.IntRange(*LEARNING_SEGMENTS_RANGE), default=None,
-              help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).")
+@click.option(
+    "--learning-segments",
+    type=click.IntRange(*LEARNING_SEGMENTS_RANGE),
+    default=None,
+    help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).",
+)
 @input_format_options
-def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | None, spec_json: Path | None,
-                    learning_segments: int | None, column_specs, unit_specs, range_rate_sign, delimiter) -> None:
+def personalize_cmd(
+    trips_csv: Path | None,
+    model_json: Path,
+    log_path: Path | None,
+    spec_json: Path | None,
+    learning_segments: int | None,
+    column_specs,
+    unit_specs,
+    range_rate_sign,
+    delimiter,
+) -> None:
     """Replay TRIPS_CSV through the PS application's logic in Python: streaming segments,
     bit-accurate classification, personalized THW per drive (one drive per trip).
 
@@ -102,17 +146,16 @@ def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | N
     """
     from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model, require_driving_style
-    from dsgen.spec.resolve import spec_for_model
     from dsgen.personalize import personalize, write_log
     from dsgen.pipeline import load_trips
+    from dsgen.spec.resolve import spec_for_model
 
     check_outputs([trips_csv, model_json, spec_json], files={"--log": log_path})
     model = load_model(model_json)
     require_driving_style(model, "personalize")
     spec = spec_for_model(model, spec_json, model_source=str(model_json))
     loaded = load_trips(trips_csv, input_format_from(column_specs, unit_specs, range_rate_sign, delimiter))
-    result = personalize(loaded.trips, model, spec,
-                         learning_segments=learning_segments or DEFAULT_LEARNING_SEGMENTS)
+    result = personalize(loaded.trips, model, spec, learning_segments=learning_segments or DEFAULT_LEARNING_SEGMENTS)
     if log_path is not None:
         write_log(result, log_path)
     trips = loaded.trips
@@ -124,6 +167,9 @@ def personalize_cmd(trips_csv: Path | None, model_json: Path, log_path: Path | N
         rows = per_trip.get(name, [])
         last = rows[-1].cls if rows else 0
         click.echo(f"{name},{trips.driver_of_trip[k]},{len(rows)},{last},{result.final_thw_s[k]:.3f}")
-    click.echo(f"# {result.n_drives} drives, {len(result.rows)} segments classified, {result.n_sent} THW values sent"
-               + (f"; log {log_path}" if log_path else ""), err=True)
+    click.echo(
+        f"# {result.n_drives} drives, {len(result.rows)} segments classified, {result.n_sent} THW values sent"
+        + (f"; log {log_path}" if log_path else ""),
+        err=True,
+    )
     echo_progress(f"personalize: model {model_json}, spec {spec.spec_hash[:12]}")

@@ -47,22 +47,55 @@ def _emit_for_model(model_json: Path, archs: tuple[str, ...], root: Path) -> lis
 
 @click.command("synth")
 @click.argument("vhdl_dirs", nargs=-1, type=click.Path(file_okay=False, path_type=Path))
-@click.option("--model", "model_json", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
-              help="Emit this model.json's VHDL for each --arch and synthesize it (instead of VHDL_DIRS).")
+@click.option(
+    "--model",
+    "model_json",
+    type=click.Path(dir_okay=False, exists=True, path_type=Path),
+    default=None,
+    help="Emit this model.json's VHDL for each --arch and synthesize it (instead of VHDL_DIRS).",
+)
 @arch_option("With --model: the architectures to emit and compare (repeatable; default all)", multiple=True)
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Also write the report as JSON (byte-stable: no timings; with several designs a list).")
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the report as JSON (byte-stable: no timings; with several designs a list).",
+)
 @click.option("--top", default=None, help="Top entity of the whole-design run (default: the architecture's top).")
-@click.option("--cores", "cores_opt", default="all", show_default=True,
-              help="Cores to synthesize on their own: 'all', 'none' or numbers like 0,2.")
+@click.option(
+    "--cores",
+    "cores_opt",
+    default="all",
+    show_default=True,
+    help="Cores to synthesize on their own: 'all', 'none' or numbers like 0,2.",
+)
 @click.option("--no-top", is_flag=True, help="Skip the whole-top synthesis (the longest run).")
-@click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Units synthesized at the same time (each Yosys run uses one CPU and up to a few GB).")
-@click.option("--work-dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Keep the intermediate files (emitted VHDL with --model, GHDL Verilog, fixed Verilog, Yosys "
-                   "scripts, logs, netlists) here.")
-def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple[str, ...], json_path: Path | None,
-              top: str | None, cores_opt: str, no_top: bool, jobs: int, work_dir: Path | None) -> None:
+@click.option(
+    "--jobs",
+    type=click.IntRange(1, 64),
+    default=1,
+    show_default=True,
+    help="Units synthesized at the same time (each Yosys run uses one CPU and up to a few GB).",
+)
+@click.option(
+    "--work-dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Keep the intermediate files (emitted VHDL with --model, GHDL Verilog, fixed Verilog, Yosys "
+    "scripts, logs, netlists) here.",
+)
+def synth_cmd(
+    vhdl_dirs: tuple[Path, ...],
+    model_json: Path | None,
+    archs: tuple[str, ...],
+    json_path: Path | None,
+    top: str | None,
+    cores_opt: str,
+    no_top: bool,
+    jobs: int,
+    work_dir: Path | None,
+) -> None:
     """Estimate the FPGA resources of VHDL_DIRS (folders written by 'dsgen emit-vhdl'), or of
     --model's design for each --arch, with 'ghdl --synth' and Yosys 'synth_xilinx -family xc7':
     LUT, FF, DSP48E1, RAMB18E1/RAMB36E1, CARRY4 and logic levels per core and for the whole top,
@@ -92,8 +125,7 @@ def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple
     check_outputs([model_json, *vhdl_dirs], files={"--json": json_path}, folders={"--work-dir": work_dir})
     with tempfile.TemporaryDirectory(prefix="dsgen-synth-cli-") as tmp:
         root = work_dir if work_dir is not None else Path(tmp)
-        dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or registered_archs(),
-                                                                           root)
+        dirs = list(vhdl_dirs) if model_json is None else _emit_for_model(model_json, archs or registered_archs(), root)
         reports = []
         for i, d in enumerate(dirs):
             wdir = None
@@ -102,8 +134,17 @@ def synth_cmd(vhdl_dirs: tuple[Path, ...], model_json: Path | None, archs: tuple
                     wdir = d.parent / "units"
                 else:
                     wdir = work_dir if len(dirs) == 1 else work_dir / f"design-{i}"
-            reports.append(synthesize_resources(d, top=top, progress=echo_progress, cores=_cores(cores_opt),
-                                                include_top=not no_top, work_dir=wdir, jobs=jobs))
+            reports.append(
+                synthesize_resources(
+                    d,
+                    top=top,
+                    progress=echo_progress,
+                    cores=_cores(cores_opt),
+                    include_top=not no_top,
+                    work_dir=wdir,
+                    jobs=jobs,
+                )
+            )
             click.echo(reports[-1].text_table(timings=True))
         if len(reports) > 1:
             click.echo(comparison_text(reports), nl=False)

@@ -26,7 +26,7 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -63,8 +63,17 @@ _SIGNED = ("time_s", "range_rate_mps")
 #: sample period (their spacing passes 0.1 ms), and differences and grid indices stay finite.
 MAX_LIMIT: float = 1e12
 
-__all__ = ["InputFormat", "QUANTITIES", "parse_trips_csv", "printable", "read_text_file", "read_trips_csv",
-           "snap_to_csv_grid", "trips_to_csv_bytes", "write_trips_csv"]
+__all__ = [
+    "InputFormat",
+    "QUANTITIES",
+    "parse_trips_csv",
+    "printable",
+    "read_text_file",
+    "read_trips_csv",
+    "snap_to_csv_grid",
+    "trips_to_csv_bytes",
+    "write_trips_csv",
+]
 
 
 def _quantity_of(canonical: str) -> str | None:
@@ -84,14 +93,16 @@ def _pairs(specs: Iterable[str], option: str, form: str, example: str, split: bo
     (in one option or in two) is an error naming it and both values."""
     out: dict[str, str] = {}
     for spec in specs:
-        for part in (spec.split(",") if split else [spec]):
+        for part in spec.split(",") if split else [spec]:
             key, sep, value = part.partition("=")
             if not sep:
                 raise DataError(f"{option} '{printable(part)}' is not of the form {form}, e.g. {option} {example}")
             key, value = key.strip(), value.strip()
             if key in out:
-                raise DataError(f"'{printable(key)}' is given twice in {option} ({_shown(out[key])} and "
-                                f"{_shown(value)}); give it once")
+                raise DataError(
+                    f"'{printable(key)}' is given twice in {option} ({_shown(out[key])} and "
+                    f"{_shown(value)}); give it once"
+                )
             out[key] = value
     return out
 
@@ -137,23 +148,28 @@ class InputFormat:
         for canon in _NUMERIC:
             name = self.source_name(canon)
             if name and name in sources:
-                raise DataError(f"'{sources[name]}' and '{canon}' both map to the column '{printable(name)}'; "
-                                f"each numeric column needs its own")
+                raise DataError(
+                    f"'{sources[name]}' and '{canon}' both map to the column '{printable(name)}'; "
+                    f"each numeric column needs its own"
+                )
             sources[name] = canon
         for qty, unit in self.units.items():
             if qty not in QUANTITIES:
-                raise DataError(f"unknown quantity '{printable(qty)}' in the units "
-                                f"(expected one of {', '.join(QUANTITIES)})")
+                raise DataError(
+                    f"unknown quantity '{printable(qty)}' in the units (expected one of {', '.join(QUANTITIES)})"
+                )
             table = QUANTITIES[qty][1]
             if unit not in table:
                 raise DataError(f"unknown unit '{printable(unit)}' for {qty} (expected one of {', '.join(table)})")
         for qty, value in self.limits.items():
             if qty not in QUANTITIES:
-                raise DataError(f"unknown quantity '{printable(qty)}' in the limits "
-                                f"(expected one of {', '.join(QUANTITIES)})")
+                raise DataError(
+                    f"unknown quantity '{printable(qty)}' in the limits (expected one of {', '.join(QUANTITIES)})"
+                )
             if not _positive_finite(value) or value > MAX_LIMIT:
-                raise DataError(f"the limit of {qty} is {value!r}, expected a finite number > 0 and at most "
-                                f"{MAX_LIMIT:g}")
+                raise DataError(
+                    f"the limit of {qty} is {value!r}, expected a finite number > 0 and at most {MAX_LIMIT:g}"
+                )
         if self.sample_period_s is not None and not _positive_finite(self.sample_period_s):
             raise DataError(f"the sample period is {self.sample_period_s!r}, expected a finite number > 0 (seconds)")
         if self.range_rate_sign not in (1, -1):
@@ -188,9 +204,16 @@ class InputFormat:
         return self.resample or (self.sample_period_s is not None and self.sample_period_s != SAMPLE_PERIOD_S)
 
     @classmethod
-    def from_options(cls, column_specs: Iterable[str] = (), unit_specs: Iterable[str] = (),
-                     range_rate_sign: int = 1, delimiter: str = ",", sample_period_s: float | None = None,
-                     resample: bool = False, limit_specs: Iterable[str] = ()) -> "InputFormat":
+    def from_options(
+        cls,
+        column_specs: Iterable[str] = (),
+        unit_specs: Iterable[str] = (),
+        range_rate_sign: int = 1,
+        delimiter: str = ",",
+        sample_period_s: float | None = None,
+        resample: bool = False,
+        limit_specs: Iterable[str] = (),
+    ) -> "InputFormat":
         """Build from CLI-style ``canonical=source``, ``quantity=unit`` and ``quantity=MAX`` strings.
 
         A column, quantity or limit given twice (in one option or in two) is an error.
@@ -203,17 +226,24 @@ class InputFormat:
                 limits[qty] = float(text)
             except ValueError:
                 raise DataError(f"--limit {printable(qty)}: '{printable(text)}' is not a number") from None
-        return cls(columns=columns, units=units, range_rate_sign=range_rate_sign, delimiter=delimiter,
-                   sample_period_s=sample_period_s, resample=resample, limits=limits)
+        return cls(
+            columns=columns,
+            units=units,
+            range_rate_sign=range_rate_sign,
+            delimiter=delimiter,
+            sample_period_s=sample_period_s,
+            resample=resample,
+            limits=limits,
+        )
 
 
 def _positive_finite(value: object) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-            and value > 0)
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
 
 
-def _parse_floats(values: list[str], column: str, source: str, first_line: int,
-                  allow_nan: np.ndarray | None) -> np.ndarray:
+def _parse_floats(
+    values: list[str], column: str, source: str, first_line: int, allow_nan: np.ndarray | None
+) -> np.ndarray:
     """Vectorized float parse; on failure, find and report the first bad value."""
     cleaned = ["nan" if v.strip() == "" else v for v in values]
     try:
@@ -223,8 +253,9 @@ def _parse_floats(values: list[str], column: str, source: str, first_line: int,
             try:
                 float(v)
             except ValueError:
-                raise DataError(f"'{printable(values[i])}' is not a number", source=source, line=first_line + i,
-                                column=column) from None
+                raise DataError(
+                    f"'{printable(values[i])}' is not a number", source=source, line=first_line + i, column=column
+                ) from None
         raise  # pragma: no cover - numpy and float() disagree
     bad = ~np.isfinite(arr)
     if allow_nan is not None:
@@ -232,9 +263,12 @@ def _parse_floats(values: list[str], column: str, source: str, first_line: int,
     if bad.any():
         i = int(np.argmax(bad))
         what = "is empty" if values[i].strip() == "" else f"is '{printable(values[i])}'"
-        extra = " (missing range and range rate are only allowed where target_valid is 0)" if allow_nan is not None else ""
-        raise DataError(f"value {what}, expected a finite number{extra}", source=source,
-                        line=first_line + i, column=column)
+        extra = (
+            " (missing range and range rate are only allowed where target_valid is 0)" if allow_nan is not None else ""
+        )
+        raise DataError(
+            f"value {what}, expected a finite number{extra}", source=source, line=first_line + i, column=column
+        )
     return arr
 
 
@@ -279,8 +313,7 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     try:
         header = next(reader)
     except StopIteration:
-        raise DataError("the file is empty (expected a header line and at least one data row)",
-                        source=source) from None
+        raise DataError("the file is empty (expected a header line and at least one data row)", source=source) from None
     except csv.Error as exc:
         raise DataError(f"malformed CSV: {exc}", source=source, line=1) from None
     header = [h.strip() for h in header]
@@ -294,12 +327,18 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
             raise DataError(
                 f"missing column '{printable(name)}'{hint}; the header has: "
                 f"{', '.join(printable(h) for h in header) or '(nothing)'}",
-                source=source, line=1)
+                source=source,
+                line=1,
+            )
         fields_of = [str(k + 1) for k, h in enumerate(header) if h == name]
         if len(fields_of) > 1:
-            raise DataError(f"appears {len(fields_of)} times in the header (fields {_and(fields_of)}); "
-                            f"which one holds the data is ambiguous", source=source, line=1,
-                            column=printable(name))
+            raise DataError(
+                f"appears {len(fields_of)} times in the header (fields {_and(fields_of)}); "
+                f"which one holds the data is ambiguous",
+                source=source,
+                line=1,
+                column=printable(name),
+            )
         index[canon] = header.index(name)
     width = len(header)
     rows: list[list[str]] = []
@@ -308,8 +347,7 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
             if not row or (len(row) == 1 and row[0].strip() == ""):
                 raise DataError("empty line inside the data", source=source, line=reader.line_num)
             if len(row) != width:
-                raise DataError(f"has {len(row)} fields, the header has {width}", source=source,
-                                line=reader.line_num)
+                raise DataError(f"has {len(row)} fields, the header has {width}", source=source, line=reader.line_num)
             rows.append(row)
     except csv.Error as exc:
         raise DataError(f"malformed CSV: {exc}", source=source, line=reader.line_num) from None
@@ -321,8 +359,9 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     driver_raw = [v.strip() for v in cols[index["driver_id"]]]
     for name, vals in (("trip_id", trip_raw), ("driver_id", driver_raw)):
         if "" in vals:
-            raise DataError("empty identifier", source=source, line=first + vals.index(""),
-                            column=printable(fmt.source_name(name)))
+            raise DataError(
+                "empty identifier", source=source, line=first + vals.index(""), column=printable(fmt.source_name(name))
+            )
 
     def col(canon: str) -> list[str]:
         return list(cols[index[canon]])
@@ -333,8 +372,12 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         bad = (tv != 0) & (tv != 1)
         if bad.any():
             i = int(np.argmax(bad))
-            raise DataError(f"is '{printable(tv_vals[i])}', expected 0 or 1", source=source, line=first + i,
-                            column=printable(fmt.source_name("target_valid")))
+            raise DataError(
+                f"is '{printable(tv_vals[i])}', expected 0 or 1",
+                source=source,
+                line=first + i,
+                column=printable(fmt.source_name("target_valid")),
+            )
         valid = tv == 1
     else:
         valid = np.array([v.strip() not in ("", "nan", "NaN") for v in col("range_m")])
@@ -350,8 +393,12 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         neg = arrays[canon] < 0
         if neg.any():
             i = int(np.argmax(neg))
-            raise DataError(f"negative value {printable(col(canon)[i].strip())}, expected >= 0", source=source,
-                            line=first + i, column=printable(fmt.source_name(canon)))
+            raise DataError(
+                f"negative value {printable(col(canon)[i].strip())}, expected >= 0",
+                source=source,
+                line=first + i,
+                column=printable(fmt.source_name(canon)),
+            )
     for canon, arr in arrays.items():
         _check_plausible(arr, col(canon), canon, fmt, valid if canon in _RADAR else None, source, first)
     # Invalid radar samples carry no range information, whatever the file says.
@@ -378,7 +425,10 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         raise DataError(
             f"trip '{printable(trip)}' has mixed drivers ('{printable(drivers[j - 1])}' and "
             f"'{printable(drivers[j])}'); a trip belongs to one driver",
-            source=source, line=first + int(perm[j]), column=printable(fmt.source_name("driver_id")))
+            source=source,
+            line=first + int(perm[j]),
+            column=printable(fmt.source_name("driver_id")),
+        )
     t = arrays["time_s"][perm]
     dt = np.diff(t)
     not_inc = same_trip & (dt <= 0)
@@ -388,7 +438,11 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
         what = "duplicate time stamp" if dt[j - 1] == 0 else "time goes backwards"
         raise DataError(
             f"{what} in trip '{printable(trip)}': {t[j]:g} s after {t[j - 1]:g} s (time must strictly increase "
-            f"within a trip)", source=source, line=first + int(perm[j]), column=printable(fmt.source_name("time_s")))
+            f"within a trip)",
+            source=source,
+            line=first + int(perm[j]),
+            column=printable(fmt.source_name("time_s")),
+        )
     driver_of_trip = tuple(str(drivers[starts[k]]) for k in range(len(trip_names)))
     trips = Trips(
         trip_names=trip_names,
@@ -404,8 +458,15 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     return _onto_the_grid(trips, fmt, first + perm, printable(fmt.source_name("time_s")))
 
 
-def _check_plausible(arr: np.ndarray, text: list[str], canon: str, fmt: InputFormat, where: np.ndarray | None,
-                     source: str, first_line: int) -> None:
+def _check_plausible(
+    arr: np.ndarray,
+    text: list[str],
+    canon: str,
+    fmt: InputFormat,
+    where: np.ndarray | None,
+    source: str,
+    first_line: int,
+) -> None:
     """Values of *canon* (SI) beyond :meth:`InputFormat.limit` (only *where* given) are a DataError."""
     bound = fmt.limit(canon)
     bad = np.abs(arr) > bound
@@ -417,18 +478,26 @@ def _check_plausible(arr: np.ndarray, text: list[str], canon: str, fmt: InputFor
     unit, si = fmt.unit(canon)
     value = f"'{printable(text[i].strip())}' {unit}" + (f" = {arr[i]:g} {si}" if unit != si else "")
     allowed = f"between {-bound:g} and {bound:g} {si}" if canon in _SIGNED else f"<= {bound:g} {si}"
-    raise DataError(f"{value} is not plausible, expected {allowed} (another bound: --limit "
-                    f"{_quantity_of(canon)}=MAX, in {si})", source=source, line=first_line + i,
-                    column=printable(fmt.source_name(canon)))
+    raise DataError(
+        f"{value} is not plausible, expected {allowed} (another bound: --limit {_quantity_of(canon)}=MAX, in {si})",
+        source=source,
+        line=first_line + i,
+        column=printable(fmt.source_name(canon)),
+    )
 
 
 def _onto_the_grid(trips: Trips, fmt: InputFormat, lines: np.ndarray, column: str) -> Trips:
     """Check every trip's sample period, and resample onto the canonical grid if *fmt* asks for it."""
     if fmt.sample_period_s is not None or not fmt.resample:
         sampling.check_sample_period(
-            trips, SAMPLE_PERIOD_S if fmt.sample_period_s is None else fmt.sample_period_s,
-            strict=not fmt.resamples, lines=lines, column=column,
-            rate_hint=sampling.CLI_RATE_HINT, irregular_hint=sampling.CLI_IRREGULAR_HINT)
+            trips,
+            SAMPLE_PERIOD_S if fmt.sample_period_s is None else fmt.sample_period_s,
+            strict=not fmt.resamples,
+            lines=lines,
+            column=column,
+            rate_hint=sampling.CLI_RATE_HINT,
+            irregular_hint=sampling.CLI_IRREGULAR_HINT,
+        )
     if not fmt.resamples:
         return trips
     return sampling.resample(trips, SAMPLE_PERIOD_S, fmt.sample_period_s, lines=lines, column=column)
@@ -447,8 +516,9 @@ def _fmt_column(values: np.ndarray, decimals: int) -> np.ndarray:
     nan = np.isnan(values)
     k = np.rint(np.where(nan, 0.0, values) * 10.0**decimals).astype(np.int64)
     a = np.abs(k)
-    text = np.strings.add(np.strings.add((a // 10**decimals).astype(str), "."),
-                          np.strings.zfill((a % 10**decimals).astype(str), decimals))
+    text = np.strings.add(
+        np.strings.add((a // 10**decimals).astype(str), "."), np.strings.zfill((a % 10**decimals).astype(str), decimals)
+    )
     text = np.where(k < 0, np.strings.add("-", text), text)
     return np.where(nan, "", text)
 
@@ -460,10 +530,11 @@ def snap_to_csv_grid(trips: Trips) -> Trips:
     parsing its ``%.{d}f`` text gives, so ``parse(trips_to_csv_bytes(t))`` and
     ``snap_to_csv_grid(t)`` hold identical arrays (tested), without the text round trip.
     """
+
     def snap(v: np.ndarray, d: int) -> np.ndarray:
         return np.round(v * 10.0**d) / 10.0**d + 0.0
 
-    snapped = {c: snap(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()}
+    snapped: dict[str, Any] = {c: snap(getattr(trips, c), d) for c, d in CSV_DECIMALS.items()}
     for c in _RADAR:
         snapped[c] = np.where(trips.target_valid, snapped[c], np.nan)
     return replace(trips, **snapped)
@@ -494,4 +565,3 @@ def trips_to_csv_bytes(trips: Trips) -> bytes:
 def write_trips_csv(trips: Trips, path: str | os.PathLike[str]) -> None:
     """Write *trips* as a canonical trip CSV, atomically."""
     atomic_write_bytes(path, trips_to_csv_bytes(trips))
-

@@ -34,8 +34,8 @@ import numpy as np
 
 from dsgen.data.schema import SAMPLE_PERIOD_S, Trips
 from dsgen.errors import DsgenError
-from dsgen.seeds import check_seed
 from dsgen.progress import ProgressFn, silent
+from dsgen.seeds import check_seed
 
 #: The seed of the embedded default data set.
 DEFAULT_SEED: int = 2019
@@ -87,14 +87,14 @@ class SynthConfig:
     style_thw_logsd: tuple[float, float, float] = (0.239, 0.1298, 0.05577)
     episode_thw_logsd: tuple[float, float, float] = (0.2, 0.02, 0.1166)  # per-episode factor, by style
     osc_thw_logsd: tuple[float, float, float] = (0.1625, 0.1573, 0.04768)  # headway oscillation (log sd), by style
-    osc_period_s: tuple[float, float] = (45.0, 67.27)                # per driver
+    osc_period_s: tuple[float, float] = (45.0, 67.27)  # per driver
     osc_damping: float = 0.3
-    loose_episode_p: tuple[float, float, float] = (0.0, 0.0, 0.1285)   # loose following episodes, by style
-    loose_factor: tuple[float, float] = (1.2, 1.579)                   # x headway in a loose episode
+    loose_episode_p: tuple[float, float, float] = (0.0, 0.0, 0.1285)  # loose following episodes, by style
+    loose_factor: tuple[float, float] = (1.2, 1.579)  # x headway in a loose episode
     standstill_gap_m: tuple[float, float] = (1.5, 3.0)
-    gap_gain: tuple[float, float] = (0.06, 0.14)         # k1, 1/s^2
-    speed_gain: tuple[float, float] = (0.35, 0.70)       # k2, 1/s
-    free_gain: float = 0.25                              # 1/s, towards the desired speed
+    gap_gain: tuple[float, float] = (0.06, 0.14)  # k1, 1/s^2
+    speed_gain: tuple[float, float] = (0.35, 0.70)  # k2, 1/s
+    free_gain: float = 0.25  # 1/s, towards the desired speed
     reaction_lag_s: tuple[float, float] = (0.5, 1.0)
     desired_speed_factor: tuple[float, float] = (1.02, 1.15)  # x road speed
     max_accel_mps2: float = 2.5
@@ -104,32 +104,32 @@ class SynthConfig:
     trip_s: tuple[float, float] = (180.0, 1500.0)
     p_urban: float = 0.5
     highway_frac: tuple[float, float] = (0.45, 0.85)
-    highway_start: tuple[float, float] = (0.2, 0.8)       # share of the street time before the highway
-    initial_speed_factor: float = 0.6                     # x desired speed at the trip start
+    highway_start: tuple[float, float] = (0.2, 0.8)  # share of the street time before the highway
+    initial_speed_factor: float = 0.6  # x desired speed at the trip start
     street_speed_mps: tuple[float, float] = (11.0, 16.7)
     highway_speed_mps: tuple[float, float] = (24.0, 33.0)
     # episodes: probabilities of (follow, stop, jam, free_none, free_far, slow)
     p_street: tuple[float, ...] = (0.40, 0.25, 0.08, 0.15, 0.07, 0.05)
     p_highway: tuple[float, ...] = (0.55, 0.00, 0.06, 0.12, 0.12, 0.15)
-    follow_dur_s: tuple[float, float] = (10.0, 50.29)      # median on (street, highway)
+    follow_dur_s: tuple[float, float] = (10.0, 50.29)  # median on (street, highway)
     follow_dur_logsd: tuple[float, float] = (0.35, 0.5898)
     other_dur_s: tuple[float, ...] = (0.0, 20.0, 60.0, 35.0, 30.0, 25.0)  # by type (follow unused)
     dur_logsd: float = 0.6
     dur_clip_s: tuple[float, float] = (6.0, 400.0)
     # lead vehicle
-    lead_speed_factor: tuple[float, float] = (0.72, 0.98)   # x road speed while followed
+    lead_speed_factor: tuple[float, float] = (0.72, 0.98)  # x road speed while followed
     lead_tau_s: float = 4.0
-    lead_ou_sd_mps: tuple[float, ...] = (0.45, 0.05, 1.2, 0.3, 0.5, 0.6)   # by type
+    lead_ou_sd_mps: tuple[float, ...] = (0.45, 0.05, 1.2, 0.3, 0.5, 0.6)  # by type
     lead_ou_tau_s: float = 8.0
     jam_speed_mps: tuple[float, float] = (0.5, 4.5)
     slow_speed_factor: tuple[float, float] = (0.35, 0.7)
     far_lead_extra_mps: tuple[float, float] = (1.5, 5.0)
     p_cut_in: float = 0.1959
     cut_in_gap_factor: tuple[float, float] = (0.4, 0.8)
-    cut_in_speed_factor: tuple[float, float] = (0.95, 1.08)   # x the previous lead's speed
-    new_lead_gap_offset_m: float = 5.0                        # gap = headway * v + offset
+    cut_in_speed_factor: tuple[float, float] = (0.95, 1.08)  # x the previous lead's speed
+    new_lead_gap_offset_m: float = 5.0  # gap = headway * v + offset
     new_lead_headway_s: tuple[float, float] = (1.2, 5.0)
-    p_keep_lead: float = 0.7           # follow after stop/jam/slow keeps the same lead
+    p_keep_lead: float = 0.7  # follow after stop/jam/slow keeps the same lead
     far_lead_gap_m: tuple[float, float] = (60.0, 150.0)
     # radar
     radar_max_range_m: float = 180.0
@@ -139,7 +139,7 @@ class SynthConfig:
     dropout_rate_hz: float = 0.007679
     dropout_mean_samples: float = 4.0
     speed_noise_mps: float = 0.02
-    output_decimals: int = 3            # resolution of speed, range and range rate (1 mm, 1 mm/s)
+    output_decimals: int = 3  # resolution of speed, range and range rate (1 mm, 1 mm/s)
     # simulation
     chunk_trips: int = 128
 
@@ -161,13 +161,34 @@ def _u(rng: np.random.Generator, lohi: tuple[float, float], size) -> np.ndarray:
     return rng.uniform(lohi[0], lohi[1], size)
 
 
-def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urban: np.ndarray,
-              hw_lo: np.ndarray, hw_hi: np.ndarray, ep_logsd: np.ndarray,
-              loose_p: np.ndarray) -> dict[str, np.ndarray]:
+def _episodes(
+    rng: np.random.Generator,
+    cfg: SynthConfig,
+    dur_s: np.ndarray,
+    urban: np.ndarray,
+    hw_lo: np.ndarray,
+    hw_hi: np.ndarray,
+    ep_logsd: np.ndarray,
+    loose_p: np.ndarray,
+) -> dict[str, np.ndarray]:
     """Draw the episode sequence of every trip, vectorized over trips; ``(n, E)`` arrays."""
     n = len(dur_s)
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in (
-        "start", "type", "road_v", "lead_v", "thw_mult", "ev_a", "ev_b", "ev_c", "reset", "reset_v", "reset_f")}
+    cols: dict[str, list[np.ndarray]] = {
+        k: []
+        for k in (
+            "start",
+            "type",
+            "road_v",
+            "lead_v",
+            "thw_mult",
+            "ev_a",
+            "ev_b",
+            "ev_c",
+            "reset",
+            "reset_v",
+            "reset_f",
+        )
+    }
     t = np.zeros(n)
     prev = np.full(n, FREE_NONE)
     lead = np.zeros(n, dtype=bool)
@@ -177,8 +198,11 @@ def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urb
     while np.any(t < dur_s):
         highway = ~urban & (t >= hw_lo) & (t < hw_hi)
         r = rng.random(n)
-        typ = np.where(highway, np.searchsorted(cum_hw / cum_hw[-1], r, side="right"),
-                       np.searchsorted(cum_st / cum_st[-1], r, side="right")).astype(np.int64)
+        typ = np.where(
+            highway,
+            np.searchsorted(cum_hw / cum_hw[-1], r, side="right"),
+            np.searchsorted(cum_st / cum_st[-1], r, side="right"),
+        ).astype(np.int64)
         typ = np.minimum(typ, SLOW)
         # stop / slow / jam only make sense behind a lead; without one, follow a new lead
         typ = np.where(~lead & ((typ == STOP) | (typ == SLOW)), FOLLOW, typ)
@@ -222,9 +246,19 @@ def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urb
         ev_a = np.where(far_new, 0.0, ev_a)
         ev_c = np.where(far_new, far_gap, ev_c)
         reset = np.where(far_new, 1, reset)
-        for k, v in (("start", t.copy()), ("type", typ), ("road_v", road_v), ("lead_v", lead_v),
-                     ("thw_mult", thw_mult), ("ev_a", ev_a), ("ev_b", ev_b), ("ev_c", ev_c), ("reset", reset),
-                     ("reset_v", reset_v), ("reset_f", reset_f)):
+        for k, v in (
+            ("start", t.copy()),
+            ("type", typ),
+            ("road_v", road_v),
+            ("lead_v", lead_v),
+            ("thw_mult", thw_mult),
+            ("ev_a", ev_a),
+            ("ev_b", ev_b),
+            ("ev_c", ev_c),
+            ("reset", reset),
+            ("reset_v", reset_v),
+            ("reset_f", reset_f),
+        ):
             cols[k].append(v)
         t = t + dur
         prev = typ
@@ -232,8 +266,9 @@ def _episodes(rng: np.random.Generator, cfg: SynthConfig, dur_s: np.ndarray, urb
     return {k: np.stack(v, axis=1) for k, v in cols.items()}
 
 
-def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict[str, np.ndarray],
-                    drv: np.ndarray) -> tuple[np.ndarray, list[dict[str, np.ndarray]]]:
+def _simulate_chunk(
+    rng: np.random.Generator, cfg: SynthConfig, drv_params: dict[str, np.ndarray], drv: np.ndarray
+) -> tuple[np.ndarray, list[dict[str, np.ndarray]]]:
     """Simulate the trips of one chunk; returns per-trip sample counts and column arrays."""
     dt = SAMPLE_PERIOD_S
     n = len(drv)
@@ -247,19 +282,30 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     hw_lo = dur_s * (1.0 - frac) * _u(rng, cfg.highway_start, n)
     hw_hi = hw_lo + dur_s * frac
     style = drv_params["style"][drv]
-    ep = _episodes(rng, cfg, dur_s, urban, hw_lo, hw_hi, np.asarray(cfg.episode_thw_logsd)[style],
-                   np.asarray(cfg.loose_episode_p)[style])
+    ep = _episodes(
+        rng,
+        cfg,
+        dur_s,
+        urban,
+        hw_lo,
+        hw_hi,
+        np.asarray(cfg.episode_thw_logsd)[style],
+        np.asarray(cfg.loose_episode_p)[style],
+    )
     big_t = int(n_steps.max())
 
     # Episode index of every step, and the first step of each episode.
-    start_step = np.ceil(ep["start"] / dt - 1e-9).astype(np.int64)            # (n, E)
+    start_step = np.ceil(ep["start"] / dt - 1e-9).astype(np.int64)  # (n, E)
     steps = np.arange(big_t)
     # one searchsorted for all trips: trip k's starts are offset by k * (big_t + 1)
     n_ep = start_step.shape[1]
     off = np.arange(n, dtype=np.int64) * (big_t + 1)
     flat = (np.minimum(start_step, big_t) + off[:, None]).ravel()
-    idx = (np.searchsorted(flat, (steps[:, None] + off[None, :]).ravel(), side="right").reshape(big_t, n)
-           - 1 - np.arange(n, dtype=np.int64)[None, :] * n_ep)
+    idx = (
+        np.searchsorted(flat, (steps[:, None] + off[None, :]).ravel(), side="right").reshape(big_t, n)
+        - 1
+        - np.arange(n, dtype=np.int64)[None, :] * n_ep
+    )
     cols = np.arange(n)
 
     def per_step(name: str) -> np.ndarray:
@@ -291,7 +337,7 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     reset = np.where(first, per_step("reset"), 0)
     reset_v = per_step("reset_v")
     reset_f = per_step("reset_f")
-    any_reset = reset.any(axis=1)
+    any_reset = np.asarray(reset.any(axis=1))
     state = np.zeros((2, n))
     state[0] = ep["lead_v"][:, 0]
     state[1] = rng.standard_normal(n)
@@ -310,13 +356,16 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
         osc[t] = osc_x
     lead_sd = np.asarray(cfg.lead_ou_sd_mps)[typ]
     vl_all = np.maximum(ex[:, 0, :] + lead_sd * ex[:, 1, :], 0.0)
-    thw_des = (drv_params["thw"][drv][None, :] * per_step("thw_mult")
-               * np.exp(np.asarray(cfg.osc_thw_logsd)[style][None, :] * osc))
+    thw_des = (
+        drv_params["thw"][drv][None, :]
+        * per_step("thw_mult")
+        * np.exp(np.asarray(cfg.osc_thw_logsd)[style][None, :] * osc)
+    )
     v0_all = per_step("road_v") * drv_params["vfac"][drv][None, :]
     ev_a = per_step("ev_a")
     ev_b = per_step("ev_b")
     ev_c = per_step("ev_c")
-    any_ev = first.any(axis=1)
+    any_ev = np.asarray(first.any(axis=1))
 
     # Host dynamics: Helly-type follower, free-speed controller, first-order reaction lag:
     #   cmd = min(k1 (s - s0 - T v) + k2 (vl - v), kf (v0 - v)), clipped to [-bmax, amax]
@@ -393,9 +442,14 @@ def _simulate_chunk(rng: np.random.Generator, cfg: SynthConfig, drv_params: dict
     per_trip = []
     for k in range(n):
         m = int(n_steps[k])
-        per_trip.append({
-            "speed": speed[:m, k], "range": range_m[:m, k], "rr": range_rate[:m, k], "valid": valid[:m, k],
-        })
+        per_trip.append(
+            {
+                "speed": speed[:m, k],
+                "range": range_m[:m, k],
+                "rr": range_rate[:m, k],
+                "valid": valid[:m, k],
+            }
+        )
     return n_steps, per_trip
 
 
@@ -416,8 +470,13 @@ def _driver_params(rng: np.random.Generator, cfg: SynthConfig, n_drivers: int) -
     }
 
 
-def synthesize(seed: int = DEFAULT_SEED, n_trips: int = 48, n_drivers: int = 40,
-               progress: ProgressFn | None = None, config: SynthConfig = SynthConfig()) -> Trips:
+def synthesize(
+    seed: int = DEFAULT_SEED,
+    n_trips: int = 48,
+    n_drivers: int = 40,
+    progress: ProgressFn | None = None,
+    config: SynthConfig = SynthConfig(),
+) -> Trips:
     """Simulate *n_trips* naturalistic trips of *n_drivers* drivers at 10 Hz.
 
     Every driver gets one trip, the extra trips go to distinct drivers while possible (the
@@ -431,8 +490,10 @@ def synthesize(seed: int = DEFAULT_SEED, n_trips: int = 48, n_drivers: int = 40,
     if n_trips < 1 or n_drivers < 1:
         raise DsgenError(f"need at least one trip and one driver (got trips={n_trips}, drivers={n_drivers})")
     if n_drivers > n_trips:
-        raise DsgenError(f"{n_drivers} drivers need at least {n_drivers} trips (every driver drives at least one), "
-                         f"got {n_trips} trips; give fewer drivers or more trips")
+        raise DsgenError(
+            f"{n_drivers} drivers need at least {n_drivers} trips (every driver drives at least one), "
+            f"got {n_trips} trips; give fewer drivers or more trips"
+        )
     check_seed(seed)
     progress = progress or silent
     rng = np.random.Generator(np.random.PCG64(seed))

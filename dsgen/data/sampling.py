@@ -52,8 +52,10 @@ MAX_UPSAMPLING: int = 10
 _ON_SAMPLE = 1e-4
 
 #: What to tell the user of the CLI: format fields ``period`` (measured) and ``grid``.
-CLI_RATE_HINT = ("; if that is the file's rate, give --sample-period {period} (or --resample) to resample it "
-                 "onto the {grid} s grid; if the time is not in seconds, give its unit with --units time=ms|us")
+CLI_RATE_HINT = (
+    "; if that is the file's rate, give --sample-period {period} (or --resample) to resample it "
+    "onto the {grid} s grid; if the time is not in seconds, give its unit with --units time=ms|us"
+)
 CLI_IRREGULAR_HINT = "; give --resample to interpolate it onto the {grid} s grid"
 #: The same for a caller of the Python API.
 API_RATE_HINT = "; resample it onto the grid of the expected period with dsgen.data.sampling.resample()"
@@ -88,7 +90,7 @@ def _per_trip(trips: Trips, values: np.ndarray) -> np.ndarray:
 def trip_periods(trips: Trips) -> np.ndarray:
     """Median time step of every trip (s); NaN for a trip of fewer than two samples."""
     d = _steps(trips)
-    sorted_d = d[np.lexsort((d, trips.trip_index))]          # NaN last within each trip
+    sorted_d = d[np.lexsort((d, trips.trip_index))]  # NaN last within each trip
     counts = np.maximum(np.diff(trips.trip_starts) - 1, 0)
     out = np.full(trips.n_trips, np.nan)
     has = counts > 0
@@ -106,9 +108,16 @@ def _line(lines: np.ndarray | None, sample: int) -> int | None:
     return None if lines is None else int(lines[sample])
 
 
-def check_sample_period(trips: Trips, period_s: float = SAMPLE_PERIOD_S, *, strict: bool = True,
-                        lines: np.ndarray | None = None, column: str = "time_s",
-                        rate_hint: str = API_RATE_HINT, irregular_hint: str = API_IRREGULAR_HINT) -> None:
+def check_sample_period(
+    trips: Trips,
+    period_s: float = SAMPLE_PERIOD_S,
+    *,
+    strict: bool = True,
+    lines: np.ndarray | None = None,
+    column: str = "time_s",
+    rate_hint: str = API_RATE_HINT,
+    irregular_hint: str = API_IRREGULAR_HINT,
+) -> None:
     """Refuse trips not sampled every *period_s* seconds (see the module docstring).
 
     Args:
@@ -138,20 +147,27 @@ def check_sample_period(trips: Trips, period_s: float = SAMPLE_PERIOD_S, *, stri
         m = float(periods[k])
         raise DataError(
             f"trip '{printable(trips.trip_names[k])}' is sampled every {m:.6g} s ({_hz(m)}, the median time step), "
-            f"expected {period_s:g} s ({_hz(period_s)})" + rate_hint.format(period=f"{m:.6g}", grid=f"{SAMPLE_PERIOD_S:g}"),
-            source=trips.source, line=_line(lines, int(trips.trip_starts[k])), column=column)
+            f"expected {period_s:g} s ({_hz(period_s)})"
+            + rate_hint.format(period=f"{m:.6g}", grid=f"{SAMPLE_PERIOD_S:g}"),
+            source=trips.source,
+            line=_line(lines, int(trips.trip_starts[k])),
+            column=column,
+        )
     if not strict:
         return
     hint = irregular_hint.format(grid=f"{SAMPLE_PERIOD_S:g}")
     short = d < MIN_STEP_PERIODS * period_s
     if short.any():
-        i = int(np.argmax(short)) + 1                                       # the later sample
+        i = int(np.argmax(short)) + 1  # the later sample
         k = int(np.searchsorted(trips.trip_starts, i, side="right")) - 1
         raise DataError(
             f"time step of {d[i - 1]:.6g} s in trip '{printable(trips.trip_names[k])}' ({trips.time_s[i]:g} s after "
             f"{trips.time_s[i - 1]:g} s) is shorter than half the sample period {period_s:g} s: the trip is not "
             f"sampled at {_hz(period_s)}" + hint,
-            source=trips.source, line=_line(lines, i), column=column)
+            source=trips.source,
+            line=_line(lines, i),
+            column=column,
+        )
     one = d <= GAP_PERIODS * period_s
     n_one = _per_trip(trips, one)
     mean = _per_trip(trips, np.where(one, d, 0.0)) / np.maximum(n_one, 1)
@@ -162,16 +178,20 @@ def check_sample_period(trips: Trips, period_s: float = SAMPLE_PERIOD_S, *, stri
             f"the {n_one[k]} time steps of trip '{printable(trips.trip_names[k])}' up to {GAP_PERIODS * period_s:g} s "
             f"average {mean[k]:.4g} s, expected {period_s:g} s within {100 * PERIOD_TOLERANCE:g} %: counting samples "
             f"would misstate durations by {100 * abs(mean[k] / period_s - 1):.1f} %" + hint,
-            source=trips.source, line=_line(lines, int(trips.trip_starts[k])), column=column)
+            source=trips.source,
+            line=_line(lines, int(trips.trip_starts[k])),
+            column=column,
+        )
 
 
-def _resample_trip(t: np.ndarray, cols: dict[str, np.ndarray], valid: np.ndarray, gap_s: float,
-                   period_s: float) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+def _resample_trip(
+    t: np.ndarray, cols: dict[str, np.ndarray], valid: np.ndarray, gap_s: float, period_s: float
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     """One trip onto the grid ``k * period_s``: times, interpolated columns and validity."""
     eps = _ON_SAMPLE
     brk = np.flatnonzero(np.diff(t) > gap_s) + 1
     run_lo = np.concatenate([[0], brk]).astype(np.int64)
-    run_hi = np.concatenate([brk, [len(t)]]).astype(np.int64) - 1              # inclusive
+    run_hi = np.concatenate([brk, [len(t)]]).astype(np.int64) - 1  # inclusive
     k_lo = np.ceil(t[run_lo] / period_s - eps).astype(np.int64)
     k_hi = np.floor(t[run_hi] / period_s + eps).astype(np.int64)
     count = np.maximum(k_hi - k_lo + 1, 0)
@@ -191,8 +211,14 @@ def _resample_trip(t: np.ndarray, cols: dict[str, np.ndarray], valid: np.ndarray
     return g, out, ok
 
 
-def resample(trips: Trips, period_s: float = SAMPLE_PERIOD_S, source_period_s: float | None = None, *,
-             lines: np.ndarray | None = None, column: str = "time_s") -> Trips:
+def resample(
+    trips: Trips,
+    period_s: float = SAMPLE_PERIOD_S,
+    source_period_s: float | None = None,
+    *,
+    lines: np.ndarray | None = None,
+    column: str = "time_s",
+) -> Trips:
     """*trips* on the grid of multiples of *period_s* (see the module docstring for the rules).
 
     Args:
@@ -216,10 +242,14 @@ def resample(trips: Trips, period_s: float = SAMPLE_PERIOD_S, source_period_s: f
             f"trip '{printable(trips.trip_names[k])}' is sampled every {m:.6g} s ({_hz(m)}); dsgen resamples data "
             f"sampled every at most {MAX_UPSAMPLING * period_s:g} s ({_hz(MAX_UPSAMPLING * period_s)}) onto the "
             f"{period_s:g} s grid: slower data would be mostly made-up samples",
-            source=trips.source, line=_line(lines, int(trips.trip_starts[k])), column=column)
+            source=trips.source,
+            line=_line(lines, int(trips.trip_starts[k])),
+            column=column,
+        )
     names, drivers, counts = [], [], []
-    parts: dict[str, list[np.ndarray]] = {c: [] for c in ("time_s", "speed_mps", "range_m", "range_rate_mps",
-                                                          "target_valid")}
+    parts: dict[str, list[np.ndarray]] = {
+        c: [] for c in ("time_s", "speed_mps", "range_m", "range_rate_mps", "target_valid")
+    }
     for k in range(trips.n_trips):
         sl = trips.trip_slice(k)
         if sl.stop == sl.start:
@@ -240,7 +270,8 @@ def resample(trips: Trips, period_s: float = SAMPLE_PERIOD_S, source_period_s: f
     if not counts:
         raise DataError(f"no sample of any trip falls on the {period_s:g} s grid", source=trips.source)
     return Trips(
-        trip_names=tuple(names), driver_of_trip=tuple(drivers),
+        trip_names=tuple(names),
+        driver_of_trip=tuple(drivers),
         trip_starts=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
         source=trips.source,
         **{c: np.concatenate(v) for c, v in parts.items()},

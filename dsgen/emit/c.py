@@ -39,9 +39,19 @@ from dsgen.templates import environment
 #: Compiler flags of the generated Makefile.
 WARN_FLAGS: tuple[str, ...] = ("-Wall", "-Wextra", "-Werror", "-pedantic")
 HOST_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-fno-math-errno", "-ffp-contract=off")
-ARM_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-mcpu=cortex-a9", "-mfpu=vfpv3", "-mfloat-abi=hard", "-marm",
-                              "-ffreestanding", "-fno-math-errno", "-ffp-contract=off",
-                              "-ffunction-sections", "-fdata-sections")
+ARM_FLAGS: tuple[str, ...] = (
+    "-std=c99",
+    "-O2",
+    "-mcpu=cortex-a9",
+    "-mfpu=vfpv3",
+    "-mfloat-abi=hard",
+    "-marm",
+    "-ffreestanding",
+    "-fno-math-errno",
+    "-ffp-contract=off",
+    "-ffunction-sections",
+    "-fdata-sections",
+)
 ARM_LD_FLAGS: tuple[str, ...] = ("-nostdlib", "-nostartfiles", "-Wl,--gc-sections")
 
 
@@ -96,8 +106,9 @@ FILES: tuple[CFile, ...] = (
 )
 
 #: The board application's sources (driver, features, planes, main loop).
-APP_SOURCES: tuple[str, ...] = tuple(f"src/{LOWER}{s}.c" for s in ("", "_g", "_sinit", "_selftest", "_params",
-                                                                     "_features", "_planes", "_app"))
+APP_SOURCES: tuple[str, ...] = tuple(
+    f"src/{LOWER}{s}.c" for s in ("", "_g", "_sinit", "_selftest", "_params", "_features", "_planes", "_app")
+)
 #: The driver's sources (embeddedsw layout: the driver, _g.c, _sinit.c, _selftest.c).
 DRIVER_SOURCES: tuple[str, ...] = APP_SOURCES[:4]
 TARGET_SOURCES: tuple[str, ...] = ("target/startup.S", "target/main.c", "target/hal_mailbox.c")
@@ -111,7 +122,9 @@ ACCEL_PROGRAMS: dict[str, tuple[str, ...]] = {
 #: Host programs of the application (emitted with a model).
 APP_PROGRAMS: dict[str, tuple[str, ...]] = {
     f"{LOWER}_host": APP_SOURCES + MOCK_SOURCES + ("host/mock_hal.c", "host/main.c"),
-    f"{LOWER}_bench": DRIVER_SOURCES + (f"src/{LOWER}_params.c", f"src/{LOWER}_features.c") + MOCK_SOURCES
+    f"{LOWER}_bench": DRIVER_SOURCES
+    + (f"src/{LOWER}_params.c", f"src/{LOWER}_features.c")
+    + MOCK_SOURCES
     + ("host/bench.c",),
 }
 HOST_PROGRAMS: dict[str, tuple[str, ...]] = {**ACCEL_PROGRAMS, **APP_PROGRAMS}
@@ -152,22 +165,35 @@ def render_c(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions 
         out[f.path] = env.get_template(f.template).render(**ctx)
     # regmap.json and dsgen.svd (what a debugger of the PS software loads) at the board's base address
     from dsgen.emit.regdesc import register_descriptions
+
     out.update(register_descriptions(spec, LOWER, base_address=options.board.base_address))
     return out
 
 
-def emitted_files(spec: DesignSpec, model: TrainedModel | None,
-                  options: CAppOptions = CAppOptions()) -> dict[str, str]:
+def emitted_files(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()) -> dict[str, str]:
     """Every file :func:`emit_c` writes: :func:`render_c`, then :data:`EMIT_INFO` and the manifest."""
     files = render_c(spec, model, options)
-    files[EMIT_INFO] = folder_info_text("c", spec, files, model_sha256=model.file_sha256 if model else None,
-                                        with_app=model is not None, options=asdict(options))
+    files[EMIT_INFO] = folder_info_text(
+        "c",
+        spec,
+        files,
+        model_sha256=model.file_sha256 if model else None,
+        with_app=model is not None,
+        options=asdict(options),
+    )
     files[MANIFEST_NAME] = manifest_of(spec, files, kind="c")
     return files
 
 
-def emit_c(spec: DesignSpec, model: TrainedModel | None, out_dir: str | os.PathLike[str], *,
-           options: CAppOptions = CAppOptions(), progress: ProgressFn = silent, force: bool = False) -> list[Path]:
+def emit_c(
+    spec: DesignSpec,
+    model: TrainedModel | None,
+    out_dir: str | os.PathLike[str],
+    *,
+    options: CAppOptions = CAppOptions(),
+    progress: ProgressFn = silent,
+    force: bool = False,
+) -> list[Path]:
     """Write the C application for *spec* and *model* into *out_dir*; return the written paths.
 
     *model* ``None`` writes only the accelerator part (see :func:`render_c`). The folder is

@@ -15,15 +15,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from dsgen.data.schema import CANONICAL_COLUMNS
 from dsgen.errors import DsgenError, SpecError
 from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.model_file import TrainedModel, require_driving_style
-from dsgen.personalize import (DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE, LogColumn, log_columns,
-                               premises_of)
+from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE, LogColumn, log_columns, premises_of
 from dsgen.reference import divider_cases
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import ADDRESS_BLOCK_BYTES, DEFAULT_BASE_ADDRESS, check_base_address
-from dsgen.data.schema import CANONICAL_COLUMNS
 
 #: Macro prefix of the register map and the C names (``DSGEN_ID_OFFSET``, ``dsgen_app_t``).
 PREFIX: str = "DSGEN"
@@ -33,8 +32,14 @@ DESIGN: str = "Dsgen"
 LOWER: str = "dsgen"
 #: The Xilinx BSP status codes the driver returns (values of xstatus.h).
 XSTATUS: dict[str, int] = {
-    "XST_SUCCESS": 0, "XST_FAILURE": 1, "XST_DEVICE_NOT_FOUND": 2, "XST_INVALID_VERSION": 4,
-    "XST_NO_DATA": 13, "XST_INVALID_PARAM": 15, "XST_DEVICE_BUSY": 21, "XST_TIMEOUT": 31,
+    "XST_SUCCESS": 0,
+    "XST_FAILURE": 1,
+    "XST_DEVICE_NOT_FOUND": 2,
+    "XST_INVALID_VERSION": 4,
+    "XST_NO_DATA": 13,
+    "XST_INVALID_PARAM": 15,
+    "XST_DEVICE_BUSY": 21,
+    "XST_TIMEOUT": 31,
 }
 #: Default status reads before the driver times out, per cycle of accelerator latency.
 POLL_LIMIT_PER_LATENCY_CYCLE: int = 16
@@ -58,8 +63,14 @@ class Digest:
 
     def c(self) -> dict[str, str]:
         """The constants as C literals."""
-        return {"seed": f"0x{self.seed:016X}ULL", "m1": f"0x{self.m1:016X}ULL", "m2": f"0x{self.m2:016X}ULL",
-                "s1": str(self.s1), "s2": str(self.s2), "s3": str(self.s3)}
+        return {
+            "seed": f"0x{self.seed:016X}ULL",
+            "m1": f"0x{self.m1:016X}ULL",
+            "m2": f"0x{self.m2:016X}ULL",
+            "s1": str(self.s1),
+            "s2": str(self.s2),
+            "s3": str(self.s3),
+        }
 
 
 DIGEST = Digest()
@@ -89,14 +100,17 @@ class BoardOptions:
         for name in ("base_address", "vbus_address"):
             check_base_address(getattr(self, name), name)
         if self.base_address == self.vbus_address:
-            raise SpecError(f"base_address 0x{self.base_address:08X} is the vehicle-bus mailbox's address block "
-                            f"(vbus_address)")
+            raise SpecError(
+                f"base_address 0x{self.base_address:08X} is the vehicle-bus mailbox's address block (vbus_address)"
+            )
         ddr_end = self.ddr_origin + self.ddr_length
         for name in ("base_address", "vbus_address"):
             start = getattr(self, name)
             if start < ddr_end and self.ddr_origin < start + ADDRESS_BLOCK_BYTES:
-                raise SpecError(f"{name} 0x{start:08X} lies in the DDR region the image is linked to "
-                                f"(0x{self.ddr_origin:08X}..0x{ddr_end - 1:08X})")
+                raise SpecError(
+                    f"{name} 0x{start:08X} lies in the DDR region the image is linked to "
+                    f"(0x{self.ddr_origin:08X}..0x{ddr_end - 1:08X})"
+                )
 
 
 @dataclass(frozen=True)
@@ -118,8 +132,11 @@ class CAppOptions:
     board: BoardOptions = field(default_factory=BoardOptions)
 
     def __post_init__(self) -> None:
-        for name, (lo, hi) in (("learning_segments", LEARNING_SEGMENTS_RANGE),
-                               ("mock_cycles_per_access", MOCK_CYCLES_RANGE), ("poll_limit", POLL_LIMIT_RANGE)):
+        for name, (lo, hi) in (
+            ("learning_segments", LEARNING_SEGMENTS_RANGE),
+            ("mock_cycles_per_access", MOCK_CYCLES_RANGE),
+            ("poll_limit", POLL_LIMIT_RANGE),
+        ):
             v = getattr(self, name)
             if name == "poll_limit" and v is None:
                 continue
@@ -161,8 +178,10 @@ def check_spec_for_c(spec: DesignSpec) -> None:
     if spec.y_fmt.width > 32:
         raise SpecError(f"y_fmt {spec.y_fmt} is wider than the 32-bit OUTPUT registers")
     if divider_cases(spec).quotient_saturates:
-        raise SpecError(f"a {spec.div_quotient_bits}-bit quotient can exceed y_fmt {spec.y_fmt}; the C model's "
-                        "divider saturates only on overflow (build the spec with div_quotient_bits < y width)")
+        raise SpecError(
+            f"a {spec.div_quotient_bits}-bit quotient can exceed y_fmt {spec.y_fmt}; the C model's "
+            "divider saturates only on overflow (build the spec with div_quotient_bits < y width)"
+        )
 
 
 def _divider_decls(spec: DesignSpec) -> dict[str, Any]:
@@ -171,11 +190,16 @@ def _divider_decls(spec: DesignSpec) -> dict[str, Any]:
     ``div_ovf_all``), the saturation values ``y_max`` / ``y_min`` and the dividend shift."""
     cases = divider_cases(spec)
     d_shift = cases.ovf_d_shift
-    return {"div_shift": cases.dividend_shift, "div_quotient_bits": spec.div_quotient_bits,
-            "div_ovf_shift": cases.ovf_a_shift, "div_ovf_all": cases.ovf_any,
-            "div_ovf_round": f"{cases.ovf_d_round}ULL" if d_shift is not None else None,
-            "div_ovf_rshift": d_shift,
-            "y_max": str(cases.y_max), "y_min": f"({cases.y_min + 1} - 1)"}
+    return {
+        "div_shift": cases.dividend_shift,
+        "div_quotient_bits": spec.div_quotient_bits,
+        "div_ovf_shift": cases.ovf_a_shift,
+        "div_ovf_all": cases.ovf_any,
+        "div_ovf_round": f"{cases.ovf_d_round}ULL" if d_shift is not None else None,
+        "div_ovf_rshift": d_shift,
+        "y_max": str(cases.y_max),
+        "y_min": f"({cases.y_min + 1} - 1)",
+    }
 
 
 #: Pseudo-random code vectors tried for the self-test's known answer after the mid and MF-peak codes.
@@ -222,43 +246,59 @@ def selftest_decls(spec: DesignSpec) -> dict[str, Any]:
         cands.append(("seeded random codes", [int(c) for c in row]))
     codes = np.array([c for _, c in cands], dtype=np.int64)
     tr = reference.accelerator(spec, codes)
-    score = [(bool(tr.y[j, 0] != 0 and not tr.dz[j, 0]), bool(not tr.dz[j].any()), int(np.count_nonzero(tr.y[j])))
-             for j in range(len(cands))]
+    score = [
+        (bool(tr.y[j, 0] != 0 and not tr.dz[j, 0]), bool(not tr.dz[j].any()), int(np.count_nonzero(tr.y[j])))
+        for j in range(len(cands))
+    ]
     best = max(range(len(cands)), key=lambda j: (score[j], -j))
     dz = int(sum(int(bool(tr.dz[best, k])) << k for k in range(K)))
-    return {"codes": [f"{c}U" for c in cands[best][1]], "outputs": [c_s32(v) for v in tr.y[best]],
-            "cls": f"{int(tr.cls[best])}U", "dz_mask": f"0x{dz:X}U", "kind": cands[best][0],
-            "y_real": [f"{float(v) * 2.0 ** -spec.y_fmt.frac_bits:.6g}" for v in tr.y[best]]}
+    return {
+        "codes": [f"{c}U" for c in cands[best][1]],
+        "outputs": [c_s32(v) for v in tr.y[best]],
+        "cls": f"{int(tr.cls[best])}U",
+        "dz_mask": f"0x{dz:X}U",
+        "kind": cands[best][0],
+        "y_real": [f"{float(v) * 2.0**-spec.y_fmt.frac_bits:.6g}" for v in tr.y[best]],
+    }
 
 
 def _rows(values: list[int], per_row: int, fmt=str) -> list[str]:
-    return [", ".join(fmt(v) for v in values[i:i + per_row]) for i in range(0, len(values), per_row)]
+    return [", ".join(fmt(v) for v in values[i : i + per_row]) for i in range(0, len(values), per_row)]
 
 
 def _log_c(columns: tuple[LogColumn, ...]) -> list[dict[str, str]]:
     """printf format and C expression of every log column (the C side of :func:`log_columns`)."""
     exprs = {
-        "trip_id": ("%s", "id"), "segment": ("%lu", "(unsigned long)c->segment"),
-        "start_s": ("%.17g", "c->start_s"), "n_samples": ("%lu", "(unsigned long)c->n_samples"),
-        "raw": ("%.17g", "c->raw[{i}]"), "norm": ("%.17g", "c->norm[{i}]"),
-        "code": ("%lu", "(unsigned long)c->code[{i}]"), "y": ("%ld", "(long)c->y[{i}]"),
-        "dz": ("%lu", "(unsigned long)c->dz_mask"), "class": ("%lu", "(unsigned long)c->cls"),
-        "status": ("%d", "c->status"), "n_learned": ("%lu", "(unsigned long)c->n_learned"),
-        "thw_rms_mean_s": ("%.17g", "c->thw_rms_mean_s"), "tith_n_mean": ("%.17g", "c->tith_norm_mean"),
-        "thw_s": ("%.17g", "c->thw_s"), "sent": ("%lu", "(unsigned long)c->sent"),
+        "trip_id": ("%s", "id"),
+        "segment": ("%lu", "(unsigned long)c->segment"),
+        "start_s": ("%.17g", "c->start_s"),
+        "n_samples": ("%lu", "(unsigned long)c->n_samples"),
+        "raw": ("%.17g", "c->raw[{i}]"),
+        "norm": ("%.17g", "c->norm[{i}]"),
+        "code": ("%lu", "(unsigned long)c->code[{i}]"),
+        "y": ("%ld", "(long)c->y[{i}]"),
+        "dz": ("%lu", "(unsigned long)c->dz_mask"),
+        "class": ("%lu", "(unsigned long)c->cls"),
+        "status": ("%d", "c->status"),
+        "n_learned": ("%lu", "(unsigned long)c->n_learned"),
+        "thw_rms_mean_s": ("%.17g", "c->thw_rms_mean_s"),
+        "tith_n_mean": ("%.17g", "c->tith_norm_mean"),
+        "thw_s": ("%.17g", "c->thw_s"),
+        "sent": ("%lu", "(unsigned long)c->sent"),
     }
     out = []
     for n, col in enumerate(columns):
         fmt, expr = exprs[col.kind]
-        out.append({"fmt": fmt, "expr": expr.format(i=col.index),
-                    "sep": "\\n" if n == len(columns) - 1 else ","})
+        out.append({"fmt": fmt, "expr": expr.format(i=col.index), "sep": "\\n" if n == len(columns) - 1 else ","})
     return out
 
 
 def _premise_decls(p: Premises) -> list[dict[str, str]]:
     if p.min_stretch_samples > 2 * p.piece_samples:
-        raise DsgenError(f"premise min_stretch_s = {p.min_stretch_s} is longer than two pieces: the streaming "
-                         f"split emits a piece once {2 * p.piece_samples} samples are seen")
+        raise DsgenError(
+            f"premise min_stretch_s = {p.min_stretch_s} is longer than two pieces: the streaming "
+            f"split emits a piece once {2 * p.piece_samples} samples are seen"
+        )
     return [
         {"name": "MAX_RANGE_M", "value": c_double(p.max_range_m), "doc": "range_m <= this (m)"},
         {"name": "MIN_SPEED_MPS", "value": c_double(p.min_speed_mps), "doc": "speed_mps >= this (m/s)"},
@@ -266,7 +306,11 @@ def _premise_decls(p: Premises) -> list[dict[str, str]]:
         {"name": "MAX_GAP_S", "value": c_double(p.max_gap_s), "doc": "a larger time step ends a stretch (s)"},
         {"name": "MIN_STRETCH_SAMPLES", "value": f"{p.min_stretch_samples}U", "doc": "shortest kept stretch"},
         {"name": "PIECE_SAMPLES", "value": f"{p.piece_samples}U", "doc": "samples per piece P (the last: P..2P-1)"},
-        {"name": "MAX_THW_RMS_S", "value": c_double(p.max_thw_rms_s), "doc": "pieces with a larger THW_RMS are dropped (s)"},
+        {
+            "name": "MAX_THW_RMS_S",
+            "value": c_double(p.max_thw_rms_s),
+            "doc": "pieces with a larger THW_RMS are dropped (s)",
+        },
         {"name": "THW_STAR_S", "value": c_double(p.thw_star_s), "doc": "THW* of TETH and TITH (s)"},
         {"name": "SAMPLE_PERIOD_S", "value": c_double(p.sample_period_s), "doc": "tau_s (s)"},
     ]
@@ -275,17 +319,24 @@ def _premise_decls(p: Premises) -> list[dict[str, str]]:
 def check_model_matches_spec(spec: DesignSpec, model: TrainedModel) -> None:
     """Raise :class:`DsgenError` when *model* is not the model *spec* was built from."""
     if (spec.n_inputs, spec.n_cores) != (model.n_inputs, model.n_clusters):
-        raise DsgenError(f"the spec has {spec.n_inputs} inputs x {spec.n_cores} cores, the model "
-                         f"{model.n_inputs} x {model.n_clusters}")
+        raise DsgenError(
+            f"the spec has {spec.n_inputs} inputs x {spec.n_cores} cores, the model "
+            f"{model.n_inputs} x {model.n_clusters}"
+        )
     if spec.model_sha256 and model.file_sha256 and spec.model_sha256 != model.file_sha256:
-        raise DsgenError(f"the spec was built from model {spec.model_sha256[:12]}..., not from this model "
-                         f"({model.file_sha256[:12]}...)")
-    if tuple(spec.norm_lo) != tuple(float(v) for v in model.norm_lo) or \
-            tuple(spec.norm_hi) != tuple(float(v) for v in model.norm_hi):
+        raise DsgenError(
+            f"the spec was built from model {spec.model_sha256[:12]}..., not from this model "
+            f"({model.file_sha256[:12]}...)"
+        )
+    if tuple(spec.norm_lo) != tuple(float(v) for v in model.norm_lo) or tuple(spec.norm_hi) != tuple(
+        float(v) for v in model.norm_hi
+    ):
         raise DsgenError("the spec's normalization ranges differ from the model's")
 
 
-def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()) -> dict[str, Any]:
+def c_declarations(
+    spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()
+) -> dict[str, Any]:
     """Everything the C templates render: names, literals, tables.
 
     With *model* ``None`` only the accelerator's declarations (driver, bit-exact model, mock):
@@ -306,16 +357,37 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
     board = options.board
     total_bits = n * spec.input_bits
     decls: dict[str, Any] = {
-        "prefix": PREFIX, "design": DESIGN, "lower": LOWER, "with_app": model is not None,
-        "n_inputs": n, "n_mfs": spec.n_mfs, "n_rules": spec.n_rules, "n_cores": K,
-        "n_codes": 1 << spec.input_bits, "input_bits": spec.input_bits, "code_max": spec.code_max,
-        "mu_fmt": str(spec.mu_fmt), "c_fmt": str(spec.c_fmt), "n_fmt": str(spec.n_fmt),
-        "d_fmt": str(spec.d_fmt), "y_fmt": str(spec.y_fmt),
+        "prefix": PREFIX,
+        "design": DESIGN,
+        "lower": LOWER,
+        "with_app": model is not None,
+        "n_inputs": n,
+        "n_mfs": spec.n_mfs,
+        "n_rules": spec.n_rules,
+        "n_cores": K,
+        "n_codes": 1 << spec.input_bits,
+        "input_bits": spec.input_bits,
+        "code_max": spec.code_max,
+        "mu_fmt": str(spec.mu_fmt),
+        "c_fmt": str(spec.c_fmt),
+        "n_fmt": str(spec.n_fmt),
+        "d_fmt": str(spec.d_fmt),
+        "y_fmt": str(spec.y_fmt),
         **_divider_decls(spec),
-        "mf_rom": [[[", ".join(f"{int(v)}U" for v in mf[k, i, :, q]) for q in range(1 << spec.input_bits)]
-                    for i in range(n)] for k in range(K)],
-        "levels": [{"input": i, "prev": "mu0" if i == 1 else f"p{i - 1}", "width_in": spec.n_mfs**i,
-                    "width_out": spec.n_mfs**(i + 1), "shift": spec.prod_shifts[i - 1]} for i in range(1, n)],
+        "mf_rom": [
+            [[", ".join(f"{int(v)}U" for v in mf[k, i, :, q]) for q in range(1 << spec.input_bits)] for i in range(n)]
+            for k in range(K)
+        ],
+        "levels": [
+            {
+                "input": i,
+                "prev": "mu0" if i == 1 else f"p{i - 1}",
+                "width_in": spec.n_mfs**i,
+                "width_out": spec.n_mfs ** (i + 1),
+                "shift": spec.prod_shifts[i - 1],
+            }
+            for i in range(1, n)
+        ],
         "w_name": "mu0" if n == 1 else f"p{n - 1}",
         "c_rom": [_rows([int(v) for v in spec.c_rom[k]], 6, c_int64) for k in range(K)],
         "feature_offsets": [f"{PREFIX}_FEATURE_{i}_OFFSET" for i in range(n)],
@@ -323,12 +395,17 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
         "poll_limit": options.poll_limit or POLL_LIMIT_PER_LATENCY_CYCLE * spec.latency_cycles,
         "mock_cycles_per_access": options.mock_cycles_per_access,
         "xstatus": XSTATUS,
-        "digest": DIGEST.c(), "total_bits": total_bits, "default_block_bits": min(SWEEP_BLOCK_BITS, total_bits),
-        "board": {"base_address": f"0x{board.base_address:08X}U",
-                  "high_address": f"0x{board.base_address + rm.span_bytes - 1:08X}U",
-                  "vbus_address": f"0x{board.vbus_address:08X}U",
-                  "ddr_origin": f"0x{board.ddr_origin:08X}", "ddr_length": f"0x{board.ddr_length:08X}",
-                  "stack_bytes": f"0x{board.stack_bytes:X}"},
+        "digest": DIGEST.c(),
+        "total_bits": total_bits,
+        "default_block_bits": min(SWEEP_BLOCK_BITS, total_bits),
+        "board": {
+            "base_address": f"0x{board.base_address:08X}U",
+            "high_address": f"0x{board.base_address + rm.span_bytes - 1:08X}U",
+            "vbus_address": f"0x{board.vbus_address:08X}U",
+            "ddr_origin": f"0x{board.ddr_origin:08X}",
+            "ddr_length": f"0x{board.ddr_length:08X}",
+            "stack_bytes": f"0x{board.stack_bytes:X}",
+        },
     }
     decls["selftest"] = selftest_decls(spec)
     if model is None:
@@ -338,21 +415,25 @@ def c_declarations(spec: DesignSpec, model: TrainedModel | None, options: CAppOp
     planes = []
     for k, pl in enumerate(model.planes):
         p0, p1, p2 = (c_double(v, f"planes[{k}].coefficients") for v in pl["coefficients"])
-        planes.append({"p0": p0, "p_thw": p1, "p_tith": p2,
-                       "min_thw_s": c_double(pl["min_thw_s"], f"planes[{k}].min_thw_s")})
+        planes.append(
+            {"p0": p0, "p_thw": p1, "p_tith": p2, "min_thw_s": c_double(pl["min_thw_s"], f"planes[{k}].min_thw_s")}
+        )
     columns = log_columns(n, K)
     docs = {"thw_rms": "THW_RMS (s)", "teth": "TETH (s)", "tith": "TITH (s^2)"}
-    decls.update({
-        "code_max_literal": c_double(float(spec.code_max)), "half_literal": c_double(0.5),
-        "learning_segments": options.learning_segments,
-        "features": [{"name": f, "index": i, "doc": docs.get(f, f)} for i, f in enumerate(FEATURE_NAMES)],
-        "premises": _premise_decls(premises),
-        "norm_lo": [c_double(v, "norm_lo") for v in spec.norm_lo],
-        "norm_hi": [c_double(v, "norm_hi") for v in spec.norm_hi],
-        "planes": planes,
-        "sample_rate_hz": f"{1.0 / premises.sample_period_s:g}",
-        "trip_columns": list(CANONICAL_COLUMNS),
-        "log_header": ",".join(c.name for c in columns),
-        "log_c": _log_c(columns),
-    })
+    decls.update(
+        {
+            "code_max_literal": c_double(float(spec.code_max)),
+            "half_literal": c_double(0.5),
+            "learning_segments": options.learning_segments,
+            "features": [{"name": f, "index": i, "doc": docs.get(f, f)} for i, f in enumerate(FEATURE_NAMES)],
+            "premises": _premise_decls(premises),
+            "norm_lo": [c_double(v, "norm_lo") for v in spec.norm_lo],
+            "norm_hi": [c_double(v, "norm_hi") for v in spec.norm_hi],
+            "planes": planes,
+            "sample_rate_hz": f"{1.0 / premises.sample_period_s:g}",
+            "trip_columns": list(CANONICAL_COLUMNS),
+            "log_header": ",".join(c.name for c in columns),
+            "log_c": _log_c(columns),
+        }
+    )
     return decls

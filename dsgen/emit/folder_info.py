@@ -29,14 +29,21 @@ WRITERS: dict[str, str] = {"vhdl": "dsgen emit-vhdl", "c": "dsgen emit-c"}
 def folder_info_text(kind: str, spec: DesignSpec, files: Iterable[str], **fields: Any) -> str:
     """The canonical JSON of a folder of *kind* emitted for *spec* holding *files* (relative
     POSIX paths; the description and the manifest are not listed), with extra *fields*."""
+    from dsgen.emit.banner import banner_lines
     from dsgen.emit.manifest import MANIFEST_NAME
 
-    from dsgen.emit.banner import banner_lines
-
-    doc = {"banner": banner_lines(spec), "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "kind": kind,
-           "dsgen_version": spec.dsgen_version,
-           "spec_hash": spec.spec_hash, "model_sha256": spec.model_sha256 or None, "arch": spec.arch,
-           "files": sorted(f for f in files if f not in (FOLDER_INFO, MANIFEST_NAME)), **fields}
+    doc = {
+        "banner": banner_lines(spec),
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "kind": kind,
+        "dsgen_version": spec.dsgen_version,
+        "spec_hash": spec.spec_hash,
+        "model_sha256": spec.model_sha256 or None,
+        "arch": spec.arch,
+        "files": sorted(f for f in files if f not in (FOLDER_INFO, MANIFEST_NAME)),
+        **fields,
+    }
     return dumps_json(doc)
 
 
@@ -57,11 +64,15 @@ def read_folder_info(folder: str | os.PathLike[str], kind: str) -> dict[str, Any
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         raise DsgenError(f"not a dsgen folder description (expected schema {SCHEMA!r})", source=str(path))
     if doc.get("schema_version") != SCHEMA_VERSION:
-        raise DsgenError(f"folder description version {doc.get('schema_version')!r}, this dsgen reads "
-                         f"{SCHEMA_VERSION}: emit the folder again", source=str(path))
+        raise DsgenError(
+            f"folder description version {doc.get('schema_version')!r}, this dsgen reads "
+            f"{SCHEMA_VERSION}: emit the folder again",
+            source=str(path),
+        )
     if doc.get("kind") != kind:
-        raise DsgenError(f"a {doc.get('kind')!r} folder, expected a {kind!r} folder written by `{writer}`",
-                         source=str(path))
+        raise DsgenError(
+            f"a {doc.get('kind')!r} folder, expected a {kind!r} folder written by `{writer}`", source=str(path)
+        )
     for key in ("spec_hash", "arch", "files"):
         if key not in doc:
             raise DsgenError(f"field '{key}' missing; emit the folder again", source=str(path))

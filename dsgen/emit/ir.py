@@ -137,10 +137,16 @@ def multiplier_count(spec: DesignSpec) -> dict[str, int]:
     """
     n, m, R = spec.n_inputs, spec.n_mfs, spec.n_rules
     reps = prefix_representatives(n, m)
-    rule = sum(len(set(reps[s * R:(s + 1) * R])) for s in range(1, n)) if n > 1 else 0
+    rule = sum(len(set(reps[s * R : (s + 1) * R])) for s in range(1, n)) if n > 1 else 0
     per_core = rule + R
-    return {"rule_product": rule, "sum_n": R, "sum_d": 0, "divider": 0, "per_core": per_core,
-            "total": per_core * spec.n_cores}
+    return {
+        "rule_product": rule,
+        "sum_n": R,
+        "sum_d": 0,
+        "divider": 0,
+        "per_core": per_core,
+        "total": per_core * spec.n_cores,
+    }
 
 
 # ---- constants ------------------------------------------------------------------------------------
@@ -166,65 +172,103 @@ def package_constants(spec: DesignSpec, sched: Schedule) -> tuple[ConstGroup, ..
     arch = archs.get(spec.arch)
     pos, nat = "positive", "natural"
     groups = [
-        ConstGroup("dimensions", (
-            Const("n_inputs_c", pos, n, "n"),
-            Const("n_mfs_c", pos, m, "m, MFs per input"),
-            Const("n_rules_c", pos, R, "R = m**n"),
-            Const("n_cores_c", pos, K, "K, one core per cluster"),
-            Const("input_bits_c", pos, spec.input_bits, f"Wx, in_fmt {spec.in_fmt}"),
-        )),
-        ConstGroup("word widths (formats (S,I,F) of docs/datapath.md)", (
-            Const("mu_width_c", pos, spec.mu_fmt.width, f"mu_fmt {spec.mu_fmt}"),
-            Const("w_width_c", pos, spec.w_fmt.width, f"w_fmt {spec.w_fmt}"),
-            Const("c_width_c", pos, spec.c_fmt.width, f"c_fmt {spec.c_fmt}"),
-            Const("n_width_c", pos, spec.n_fmt.width, f"n_fmt {spec.n_fmt}"),
-            Const("d_width_c", pos, spec.d_fmt.width, f"d_fmt {spec.d_fmt}"),
-            Const("y_width_c", pos, spec.y_fmt.width, f"y_fmt {spec.y_fmt}"),
-            Const("y_frac_bits_c", "integer", spec.y_fmt.frac_bits, "y = word * 2**-y_frac_bits_c"),
-            Const("class_width_c", pos, spec.class_bits, "class 1..K"),
-        )),
-        ConstGroup("rule products: p_1 = mu, p_k = (p_(k-1) * mu) >> shift, k = 2..n", (
-            Const("prod_stages_c", pos, stages, "registered product stages, max(n - 1, 1)"),
-            Const("prod_max_width_c", pos, max(widths), "widest stage"),
-            Const("stage_width_c", "vector", tuple(widths),
-                  "width of p_1 .. p_n" if n > 1 else "n = 1: mu through one register"),
-            Const("stage_shift_c", "vector", tuple(shifts), "right shift of p_k (index 0 unused)"),
-            Const("rule_mf_c", "vector", rule_mf, "MF index of input i in rule r at r * n + i (last input fastest)",
-                  per_line=3 * n),
-            Const("rule_prefix_c", "vector", prefix_representatives(n, m),
-                  "at s * R + r: the rule whose register holds rule r's p_(s+1) (shared prefixes)",
-                  per_line=max(m, 9)),
-        )),
-        ConstGroup("sum of products", (
-            Const("sop_steps_c", nat, len(half), "halving accumulations, ceil(log2 R)"),
-            Const("sop_half_c", "vector", half, "partner offset of each accumulation"),
-        )),
-        ConstGroup("divider", (
-            Const("div_shift_c", "integer", spec.div_shift, "y = trunc(|N| * 2**div_shift_c / D)"),
-            Const("div_quotient_bits_c", pos, spec.div_quotient_bits, "one pipeline stage per bit"),
-            Const("div_dividend_bits_c", pos, spec.div_dividend_bits, "width of |N| * 2**div_shift_c"),
-        )),
-        ConstGroup("latency (cycles) and the controller schedule (start accepted in cycle 0)", (
-            Const("lat_mf_rom_c", pos, lat.mf_rom),
-            Const("lat_rule_product_c", pos, lat.rule_product),
-            Const("lat_sum_of_products_c", pos, lat.sum_of_products),
-            Const("lat_divider_c", pos, lat.divider),
-            Const("lat_argmax_c", pos, lat.argmax),
-            Const("latency_core_c", pos, sched.latency_core, "start to a core's done"),
-            Const("latency_c", pos, spec.latency_cycles, "start to the accelerator's done (LATENCY)"),
-            Const("initiation_interval_c", pos, arch.initiation_interval(spec.latency_cycles),
-                  "cycles between accepted feature vectors"),
-            Const("t_rst_c", nat, sched.t_rst, "rst"),
-            Const("t_mult_c", pos, sched.t_mult, "first CE_mult"),
-            Const("t_prod_c", pos, sched.t_prod, "CE with is_prod"),
-            Const("n_ce_c", pos, sched.n_ce, "cycles of CE"),
-            Const("t_div_c", pos, sched.t_div, "CE_div"),
-        )),
-        ConstGroup("identification", (
-            Const("spec_hash_c", "string", spec.spec_hash, "SHA-256 of the design spec"),
-            Const("spec_hash32_c", "word32", spec.spec_hash32, "the SPEC_HASH register"),
-            Const("rom_dir_default_c", "string", f"{ROM_SUBDIR}/", "default folder of the ROM init files"),
-        )),
+        ConstGroup(
+            "dimensions",
+            (
+                Const("n_inputs_c", pos, n, "n"),
+                Const("n_mfs_c", pos, m, "m, MFs per input"),
+                Const("n_rules_c", pos, R, "R = m**n"),
+                Const("n_cores_c", pos, K, "K, one core per cluster"),
+                Const("input_bits_c", pos, spec.input_bits, f"Wx, in_fmt {spec.in_fmt}"),
+            ),
+        ),
+        ConstGroup(
+            "word widths (formats (S,I,F) of docs/datapath.md)",
+            (
+                Const("mu_width_c", pos, spec.mu_fmt.width, f"mu_fmt {spec.mu_fmt}"),
+                Const("w_width_c", pos, spec.w_fmt.width, f"w_fmt {spec.w_fmt}"),
+                Const("c_width_c", pos, spec.c_fmt.width, f"c_fmt {spec.c_fmt}"),
+                Const("n_width_c", pos, spec.n_fmt.width, f"n_fmt {spec.n_fmt}"),
+                Const("d_width_c", pos, spec.d_fmt.width, f"d_fmt {spec.d_fmt}"),
+                Const("y_width_c", pos, spec.y_fmt.width, f"y_fmt {spec.y_fmt}"),
+                Const("y_frac_bits_c", "integer", spec.y_fmt.frac_bits, "y = word * 2**-y_frac_bits_c"),
+                Const("class_width_c", pos, spec.class_bits, "class 1..K"),
+            ),
+        ),
+        ConstGroup(
+            "rule products: p_1 = mu, p_k = (p_(k-1) * mu) >> shift, k = 2..n",
+            (
+                Const("prod_stages_c", pos, stages, "registered product stages, max(n - 1, 1)"),
+                Const("prod_max_width_c", pos, max(widths), "widest stage"),
+                Const(
+                    "stage_width_c",
+                    "vector",
+                    tuple(widths),
+                    "width of p_1 .. p_n" if n > 1 else "n = 1: mu through one register",
+                ),
+                Const("stage_shift_c", "vector", tuple(shifts), "right shift of p_k (index 0 unused)"),
+                Const(
+                    "rule_mf_c",
+                    "vector",
+                    rule_mf,
+                    "MF index of input i in rule r at r * n + i (last input fastest)",
+                    per_line=3 * n,
+                ),
+                Const(
+                    "rule_prefix_c",
+                    "vector",
+                    prefix_representatives(n, m),
+                    "at s * R + r: the rule whose register holds rule r's p_(s+1) (shared prefixes)",
+                    per_line=max(m, 9),
+                ),
+            ),
+        ),
+        ConstGroup(
+            "sum of products",
+            (
+                Const("sop_steps_c", nat, len(half), "halving accumulations, ceil(log2 R)"),
+                Const("sop_half_c", "vector", half, "partner offset of each accumulation"),
+            ),
+        ),
+        ConstGroup(
+            "divider",
+            (
+                Const("div_shift_c", "integer", spec.div_shift, "y = trunc(|N| * 2**div_shift_c / D)"),
+                Const("div_quotient_bits_c", pos, spec.div_quotient_bits, "one pipeline stage per bit"),
+                Const("div_dividend_bits_c", pos, spec.div_dividend_bits, "width of |N| * 2**div_shift_c"),
+            ),
+        ),
+        ConstGroup(
+            "latency (cycles) and the controller schedule (start accepted in cycle 0)",
+            (
+                Const("lat_mf_rom_c", pos, lat.mf_rom),
+                Const("lat_rule_product_c", pos, lat.rule_product),
+                Const("lat_sum_of_products_c", pos, lat.sum_of_products),
+                Const("lat_divider_c", pos, lat.divider),
+                Const("lat_argmax_c", pos, lat.argmax),
+                Const("latency_core_c", pos, sched.latency_core, "start to a core's done"),
+                Const("latency_c", pos, spec.latency_cycles, "start to the accelerator's done (LATENCY)"),
+                Const(
+                    "initiation_interval_c",
+                    pos,
+                    arch.initiation_interval(spec.latency_cycles),
+                    "cycles between accepted feature vectors",
+                ),
+                Const("t_rst_c", nat, sched.t_rst, "rst"),
+                Const("t_mult_c", pos, sched.t_mult, "first CE_mult"),
+                Const("t_prod_c", pos, sched.t_prod, "CE with is_prod"),
+                Const("n_ce_c", pos, sched.n_ce, "cycles of CE"),
+                Const("t_div_c", pos, sched.t_div, "CE_div"),
+            ),
+        ),
+        ConstGroup(
+            "identification",
+            (
+                Const("spec_hash_c", "string", spec.spec_hash, "SHA-256 of the design spec"),
+                Const("spec_hash32_c", "word32", spec.spec_hash32, "the SPEC_HASH register"),
+                Const("rom_dir_default_c", "string", f"{ROM_SUBDIR}/", "default folder of the ROM init files"),
+            ),
+        ),
     ]
     if arch.constants is not None:
         title, consts = arch.constants(spec)
@@ -302,6 +346,10 @@ def build_ir(spec: DesignSpec) -> DesignIR:
     if not spec.spec_hash:
         raise SpecError("the design spec has no spec_hash (build it with build_spec)")
     sched = archs.get(spec.arch).schedule(spec)
-    return DesignIR(arch=spec.arch, schedule=sched, groups=package_constants(spec, sched),
-                    registers=tuple(register_binding(spec, r) for r in spec.regmap),
-                    rom_files={f"{ROM_SUBDIR}/{p}": t for p, t in rom_mod.rom_files(spec).items()})
+    return DesignIR(
+        arch=spec.arch,
+        schedule=sched,
+        groups=package_constants(spec, sched),
+        registers=tuple(register_binding(spec, r) for r in spec.regmap),
+        rom_files={f"{ROM_SUBDIR}/{p}": t for p, t in rom_mod.rom_files(spec).items()},
+    )

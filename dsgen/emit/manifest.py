@@ -19,9 +19,14 @@ from dsgen.spec.design import DesignSpec
 MANIFEST_NAME: str = "MANIFEST.sha256"
 
 
-def manifest_text(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
-                  files: Iterable[str | os.PathLike[str]], *, kind: str = "",
-                  meta: Mapping[str, str] | None = None) -> str:
+def manifest_text(
+    spec: DesignSpec | None,
+    out_dir: str | os.PathLike[str],
+    files: Iterable[str | os.PathLike[str]],
+    *,
+    kind: str = "",
+    meta: Mapping[str, str] | None = None,
+) -> str:
     """The manifest text for *files* (absolute or relative to *out_dir*), sorted by path."""
     root = Path(out_dir).resolve()
     rows: dict[str, str] = {}
@@ -38,8 +43,9 @@ def manifest_text(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
     return _manifest(spec, rows, kind, meta)
 
 
-def manifest_of(spec: DesignSpec | None, files: Mapping[str, str], *, kind: str = "",
-                meta: Mapping[str, str] | None = None) -> str:
+def manifest_of(
+    spec: DesignSpec | None, files: Mapping[str, str], *, kind: str = "", meta: Mapping[str, str] | None = None
+) -> str:
     """The manifest text of in-memory *files* (``{relative POSIX path: text}``, UTF-8)."""
     rows = {rel: sha256_bytes(text.encode("utf-8")) for rel, text in files.items() if rel != MANIFEST_NAME}
     return _manifest(spec, rows, kind, meta)
@@ -54,9 +60,14 @@ def _manifest(spec: DesignSpec | None, rows: Mapping[str, str], kind: str, meta:
     return head + "".join(f"{rows[r]}  {r}\n" for r in sorted(rows))
 
 
-def write_manifest(spec: DesignSpec | None, out_dir: str | os.PathLike[str],
-                   files: Iterable[str | os.PathLike[str]], *, kind: str = "",
-                   name: str = MANIFEST_NAME) -> Path:
+def write_manifest(
+    spec: DesignSpec | None,
+    out_dir: str | os.PathLike[str],
+    files: Iterable[str | os.PathLike[str]],
+    *,
+    kind: str = "",
+    name: str = MANIFEST_NAME,
+) -> Path:
     """Write the manifest of *files* into ``out_dir/name`` (atomically); return its path."""
     path = Path(out_dir) / name
     atomic_write_text(path, manifest_text(spec, out_dir, files, kind=kind))

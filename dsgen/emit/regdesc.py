@@ -67,8 +67,13 @@ def svd_name(design: str) -> str:
 
 def regmap_json(spec: DesignSpec, design: str, *, base_address: int | None = None, banner: tuple[str, ...] = ()) -> str:
     """``regmap.json`` of *spec* for *design* (``base_address`` None: no bus address recorded)."""
-    return spec.regmap.to_json(name=design, dsgen_version=spec.dsgen_version, spec_hash=spec.spec_hash,
-                               base_address=base_address, banner=banner)
+    return spec.regmap.to_json(
+        name=design,
+        dsgen_version=spec.dsgen_version,
+        spec_hash=spec.spec_hash,
+        base_address=base_address,
+        banner=banner,
+    )
 
 
 def _comment(lines: list[str]) -> str:
@@ -83,8 +88,16 @@ def _sub(parent: ET.Element, tag: str, text: str | int | None = None) -> ET.Elem
     return el
 
 
-def render_svd(regmap: RegisterMap, *, name: str, version: str, description: str,
-               base_address: int = DEFAULT_BASE_ADDRESS, spec_hash: str = "", banner: tuple[str, ...] = ()) -> str:
+def render_svd(
+    regmap: RegisterMap,
+    *,
+    name: str,
+    version: str,
+    description: str,
+    base_address: int = DEFAULT_BASE_ADDRESS,
+    spec_hash: str = "",
+    banner: tuple[str, ...] = (),
+) -> str:
     """The CMSIS-SVD 1.3 text of *regmap*: a device *name* with one peripheral ``NAME`` at *base_address*.
 
     *banner* lines open the file as an XML comment. Element order follows the CMSIS-SVD 1.3
@@ -93,8 +106,10 @@ def render_svd(regmap: RegisterMap, *, name: str, version: str, description: str
     if not _IDENTIFIER.match(name):
         raise SpecError(f"SVD: device name {name!r} is not a C identifier")
     check_base_address(base_address)
-    dev = ET.Element("device", {"schemaVersion": SVD_SCHEMA_VERSION, "xmlns:xs": _XSI,
-                                "xs:noNamespaceSchemaLocation": "CMSIS-SVD.xsd"})
+    dev = ET.Element(
+        "device",
+        {"schemaVersion": SVD_SCHEMA_VERSION, "xmlns:xs": _XSI, "xs:noNamespaceSchemaLocation": "CMSIS-SVD.xsd"},
+    )
     _sub(dev, "name", name)
     _sub(dev, "version", version or "0")
     _sub(dev, "description", description)
@@ -147,14 +162,24 @@ def render_svd(regmap: RegisterMap, *, name: str, version: str, description: str
     return head + ET.tostring(dev, encoding="unicode") + "\n"
 
 
-def design_svd(spec: DesignSpec, design: str, *, base_address: int = DEFAULT_BASE_ADDRESS,
-               banner: tuple[str, ...] = ()) -> str:
+def design_svd(
+    spec: DesignSpec, design: str, *, base_address: int = DEFAULT_BASE_ADDRESS, banner: tuple[str, ...] = ()
+) -> str:
     """The SVD of *spec*'s accelerator named *design* at *base_address* (:func:`render_svd`)."""
-    desc = (f"dsgen ANFIS driving-style accelerator, AXI4-Lite slave ({spec.arch} architecture, "
-            f"{spec.n_inputs} inputs, {spec.n_cores} cores, latency {spec.latency_cycles} cycles; "
-            f"spec {spec.spec_hash[:16]})")
-    return render_svd(spec.regmap, name=design, version=spec.dsgen_version, description=desc,
-                      base_address=base_address, spec_hash=spec.spec_hash, banner=banner)
+    desc = (
+        f"dsgen ANFIS driving-style accelerator, AXI4-Lite slave ({spec.arch} architecture, "
+        f"{spec.n_inputs} inputs, {spec.n_cores} cores, latency {spec.latency_cycles} cycles; "
+        f"spec {spec.spec_hash[:16]})"
+    )
+    return render_svd(
+        spec.regmap,
+        name=design,
+        version=spec.dsgen_version,
+        description=desc,
+        base_address=base_address,
+        spec_hash=spec.spec_hash,
+        banner=banner,
+    )
 
 
 def register_descriptions(spec: DesignSpec, design: str, *, base_address: int | None = None) -> dict[str, str]:
@@ -164,11 +189,16 @@ def register_descriptions(spec: DesignSpec, design: str, *, base_address: int | 
     peripheral at :data:`~dsgen.spec.regmap.DEFAULT_BASE_ADDRESS`.
     """
     lines = tuple(banner_lines(spec))
-    svd_lines = lines + ("CMSIS-SVD 1.3 description of the accelerator's registers (the map of the VHDL "
-                         "decoder and the C _hw.h); regmap.json holds the same map.",)
-    return {REGMAP_JSON: regmap_json(spec, design, base_address=base_address, banner=lines),
-            svd_name(design): design_svd(spec, design, banner=svd_lines,
-                                         base_address=DEFAULT_BASE_ADDRESS if base_address is None else base_address)}
+    svd_lines = lines + (
+        "CMSIS-SVD 1.3 description of the accelerator's registers (the map of the VHDL "
+        "decoder and the C _hw.h); regmap.json holds the same map.",
+    )
+    return {
+        REGMAP_JSON: regmap_json(spec, design, base_address=base_address, banner=lines),
+        svd_name(design): design_svd(
+            spec, design, banner=svd_lines, base_address=DEFAULT_BASE_ADDRESS if base_address is None else base_address
+        ),
+    }
 
 
 # ---- reading an SVD back -------------------------------------------------------------------------
@@ -195,8 +225,9 @@ def svd_int(text: str | None, what: str = "value") -> int:
     if not m:
         raise SpecError(f"SVD: {what} {text!r} is not a non-negative integer")
     digits, scale = m.groups()
-    value = int(digits[2:], 16) if digits[:2] in ("0x", "0X") else int(digits[1:], 2) if digits[0] == "#" \
-        else int(digits)
+    value = (
+        int(digits[2:], 16) if digits[:2] in ("0x", "0X") else int(digits[1:], 2) if digits[0] == "#" else int(digits)
+    )
     return value << (10 * "kmgt".index(scale.lower()) + 10) if scale else value
 
 
@@ -246,8 +277,10 @@ def parse_svd(text: str) -> SvdDevice:
         raise SpecError(f"SVD: not well-formed XML ({exc})") from None
     if dev.tag != "device":
         raise SpecError(f"SVD: root element <{dev.tag}>, expected <device>")
-    if svd_int(_text(dev, "addressUnitBits", "device"), "addressUnitBits") != 8 \
-            or svd_int(_text(dev, "width", "device"), "width") != DATA_WIDTH:
+    if (
+        svd_int(_text(dev, "addressUnitBits", "device"), "addressUnitBits") != 8
+        or svd_int(_text(dev, "width", "device"), "width") != DATA_WIDTH
+    ):
         raise SpecError("SVD: expected addressUnitBits 8 and width 32")
     periphs = dev.findall("peripherals/peripheral")
     if len(periphs) != 1:
@@ -268,8 +301,9 @@ def parse_svd(text: str) -> SvdDevice:
     registers: list[Register] = []
     for el in regs_el:
         if el.tag != "register" or el.find("dim") is not None:
-            raise SpecError(f"SVD: peripheral {pname}: <{el.tag}> {'with dim ' if el.tag == 'register' else ''}"
-                            "is not supported")
+            raise SpecError(
+                f"SVD: peripheral {pname}: <{el.tag}> {'with dim ' if el.tag == 'register' else ''}is not supported"
+            )
         name = _text(el, "name", "register")
         what = f"register {name}"
         props = _props(el, per_props)
@@ -296,26 +330,43 @@ def parse_svd(text: str) -> SvdDevice:
                 raise SpecError(f"SVD: {fwhat}: readAction and writeConstraint are not supported")
             mwv = fe.findtext("modifiedWriteValues")
             if mwv is not None and mwv.strip() != SELF_CLEARING_WRITE:
-                raise SpecError(f"SVD: {fwhat}: modifiedWriteValues {mwv.strip()!r}; only "
-                                f"{SELF_CLEARING_WRITE!r} (a self-clearing write-1 bit) is supported")
+                raise SpecError(
+                    f"SVD: {fwhat}: modifiedWriteValues {mwv.strip()!r}; only "
+                    f"{SELF_CLEARING_WRITE!r} (a self-clearing write-1 bit) is supported"
+                )
             fields.append(Field(fname, lsb, width, fe.findtext("description", "").strip(), mwv is not None))
         reset = svd_int(props["resetValue"], f"{what} resetValue") & svd_int(props["resetMask"], f"{what} resetMask")
         offset = svd_int(_text(el, "addressOffset", what), f"{what} addressOffset")
         if offset + 4 > block_size:
             raise SpecError(f"SVD: {what} at 0x{offset:X} lies outside the address block (0x{block_size:X} bytes)")
-        registers.append(Register(name, offset, access, reset, tuple(fields),
-                                  el.findtext("description", "").strip(), name in constants, dtype == "int32_t"))
+        registers.append(
+            Register(
+                name,
+                offset,
+                access,
+                reset,
+                tuple(fields),
+                el.findtext("description", "").strip(),
+                name in constants,
+                dtype == "int32_t",
+            )
+        )
     unknown = constants - {r.name for r in registers}
     if unknown:
         raise SpecError(f"SVD: constantRegisters names no register: {sorted(unknown)}")
     if not registers:
         raise SpecError(f"SVD: peripheral {pname} has no registers")
     rm = RegisterMap(tuple(registers))
-    return SvdDevice(name=_text(dev, "name", "device"), version=_text(dev, "version", "device"),
-                     description=_text(dev, "description", "device"), peripheral=pname,
-                     base_address=svd_int(_text(per, "baseAddress", "peripheral"), "baseAddress"),
-                     block_size=block_size, regmap=rm,
-                     spec_hash=(ext.findtext("specHash") or "").strip() if ext is not None else "")
+    return SvdDevice(
+        name=_text(dev, "name", "device"),
+        version=_text(dev, "version", "device"),
+        description=_text(dev, "description", "device"),
+        peripheral=pname,
+        base_address=svd_int(_text(per, "baseAddress", "peripheral"), "baseAddress"),
+        block_size=block_size,
+        regmap=rm,
+        spec_hash=(ext.findtext("specHash") or "").strip() if ext is not None else "",
+    )
 
 
 def svd_to_regmap(text: str) -> RegisterMap:

@@ -52,8 +52,10 @@ def coe_text(words: Sequence[int], fmt: FixFormat, header: str = "") -> str:
     """Xilinx ``.coe`` text (radix 16), *header* lines (already ``;`` comments) first."""
     digits = (fmt.width + 3) // 4
     body = ",\n".join(f"{_word_bits(int(v), fmt):0{digits}X}" for v in words)
-    return (f"{header}; {len(words)} words of {fmt.width} bits, format {fmt}\n"
-            f"memory_initialization_radix=16;\nmemory_initialization_vector=\n{body};\n")
+    return (
+        f"{header}; {len(words)} words of {fmt.width} bits, format {fmt}\n"
+        f"memory_initialization_radix=16;\nmemory_initialization_vector=\n{body};\n"
+    )
 
 
 def parse_mem(text: str, fmt: FixFormat, *, source: str = "<mem>") -> list[int]:

@@ -22,19 +22,27 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
-from dsgen.emit import banner as banner_mod
-from dsgen.emit import manifest as manifest_mod
-from dsgen.emit import rom as rom_mod
-from dsgen.emit.ir import (ROM_SUBDIR, Const, FieldRead, RegisterBinding, build_ir,  # noqa: F401
-                           multiplier_count, prefix_representatives, register_binding)
-from dsgen.emit.folder_info import FOLDER_INFO, folder_info_text, read_folder_info
-from dsgen.errors import DsgenError, SpecError
-from dsgen.io_util import atomic_folder
 from dsgen import archs
 from dsgen.archs import Schedule, TemplateSet
 from dsgen.archs.paper import halving_steps  # noqa: F401 - re-exported
+from dsgen.emit import banner as banner_mod
+from dsgen.emit import manifest as manifest_mod
+from dsgen.emit import rom as rom_mod
+from dsgen.emit.folder_info import FOLDER_INFO, folder_info_text, read_folder_info
+from dsgen.emit.ir import (  # noqa: F401
+    ROM_SUBDIR,
+    Const,
+    FieldRead,
+    RegisterBinding,
+    build_ir,
+    multiplier_count,
+    prefix_representatives,
+    register_binding,
+)
+from dsgen.errors import SpecError
+from dsgen.io_util import atomic_folder
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.regmap import Register
 from dsgen.templates import environment
@@ -50,10 +58,8 @@ SOURCES_LIST = "sources.f"
 TB_SOURCES_LIST = "tb_sources.f"
 
 
-
 #: Entities that depend only on their generics (no package); rendered once per design.
-GENERIC_ENTITIES: tuple[str, ...] = ("mf_rom", "rule_product", "sum_of_products", "divider",
-                                     "anfis_ctrl", "argmax")
+GENERIC_ENTITIES: tuple[str, ...] = ("mf_rom", "rule_product", "sum_of_products", "divider", "anfis_ctrl", "argmax")
 
 
 # ---- small helpers -------------------------------------------------------------------------------
@@ -70,7 +76,7 @@ def int_vector_literal(values: Iterable[int]) -> str:
 def _wrap_vector(values: Sequence[int], per_line: int = 16, indent: str = "      ") -> str:
     if len(values) <= per_line:
         return int_vector_literal(values)
-    chunks = [", ".join(str(v) for v in values[i:i + per_line]) for i in range(0, len(values), per_line)]
+    chunks = [", ".join(str(v) for v in values[i : i + per_line]) for i in range(0, len(values), per_line)]
     return "(\n" + ",\n".join(indent + c for c in chunks) + ")"
 
 
@@ -179,14 +185,30 @@ def _read_expr(b: RegisterBinding, f: FieldRead) -> str:
 
 def _vhdl_register(b: RegisterBinding) -> dict[str, Any]:
     """How the AXI decoder of the top reads and writes register *b* (VHDL expressions)."""
-    read = [{"bits": _bits(f.msb, f.lsb, f.scalar), "msb": f.msb, "lsb": f.lsb, "expr": _read_expr(b, f)}
-            for f in b.reads]
-    write = [{"pulse": f.pulse, "lsb": f.lsb, "msb": f.msb, "byte": f.lsb // 8,
-              "target": f"feature_r({f.index})" if f.target == "feature" else _WRITE_TARGET[f.target]}
-             for f in b.writes]
-    return {"name": b.name, "word": b.offset // 4, "offset": b.offset, "offset_hex": f"{b.offset:02X}",
-            "access": b.access, "description": b.description, "read": read, "write": write,
-            "writable": b.access in ("RW", "WO")}
+    read = [
+        {"bits": _bits(f.msb, f.lsb, f.scalar), "msb": f.msb, "lsb": f.lsb, "expr": _read_expr(b, f)} for f in b.reads
+    ]
+    write = [
+        {
+            "pulse": f.pulse,
+            "lsb": f.lsb,
+            "msb": f.msb,
+            "byte": f.lsb // 8,
+            "target": f"feature_r({f.index})" if f.target == "feature" else _WRITE_TARGET[f.target],
+        }
+        for f in b.writes
+    ]
+    return {
+        "name": b.name,
+        "word": b.offset // 4,
+        "offset": b.offset,
+        "offset_hex": f"{b.offset:02X}",
+        "access": b.access,
+        "description": b.description,
+        "read": read,
+        "write": write,
+        "writable": b.access in ("RW", "WO"),
+    }
 
 
 def _register_binding(spec: DesignSpec, r: Register) -> dict[str, Any]:
@@ -200,8 +222,12 @@ def build_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> VhdlDesign:
     ir = build_ir(spec)
     name = _vhdl_id(design)
     K, n, m = spec.n_cores, spec.n_inputs, spec.n_mfs
-    mu_files = [{"core": k, "inp": i, "mf": j, "name": mu_rom_name(k, i, j)}
-                for k in range(K) for i in range(n) for j in range(m)]
+    mu_files = [
+        {"core": k, "inp": i, "mf": j, "name": mu_rom_name(k, i, j)}
+        for k in range(K)
+        for i in range(n)
+        for j in range(m)
+    ]
     c_files = [{"core": k, "name": c_rom_name(k)} for k in range(K)]
     package = {
         "name": f"{name}_pkg",
@@ -212,8 +238,7 @@ def build_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> VhdlDesign:
         "latency_total": spec.latency_cycles,
     }
     axi = {"registers": [_vhdl_register(b) for b in ir.registers]}
-    return VhdlDesign(name=name, arch=spec.arch, package=package, axi=axi, schedule=ir.schedule,
-                      rom_files=ir.rom_files)
+    return VhdlDesign(name=name, arch=spec.arch, package=package, axi=axi, schedule=ir.schedule, rom_files=ir.rom_files)
 
 
 # ---- writing ---------------------------------------------------------------------------------------
@@ -245,6 +270,7 @@ def render_design(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
         tb_sources.append(path)
     files.update(ir.rom_files)
     from dsgen.emit.regdesc import register_descriptions  # regmap.json and <design>.svd (issue 10)
+
     files.update(register_descriptions(spec, ir.name))
     files[SOURCES_LIST] = "".join(f"{p}\n" for p in sources)
     files[TB_SOURCES_LIST] = "".join(f"{p}\n" for p in tb_sources)
@@ -259,15 +285,23 @@ def emitted_files(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
     """
     files = render_design(spec, design)
     arch = archs.get(spec.arch)
-    files[FOLDER_INFO] = folder_info_text("vhdl", spec, files, design=_vhdl_id(design), top=arch.templates.top,
-                                          n_cores=spec.n_cores, latency_cycles=spec.latency_cycles,
-                                          initiation_interval=arch.initiation_interval(spec.latency_cycles))
+    files[FOLDER_INFO] = folder_info_text(
+        "vhdl",
+        spec,
+        files,
+        design=_vhdl_id(design),
+        top=arch.templates.top,
+        n_cores=spec.n_cores,
+        latency_cycles=spec.latency_cycles,
+        initiation_interval=arch.initiation_interval(spec.latency_cycles),
+    )
     files[manifest_mod.MANIFEST_NAME] = manifest_mod.manifest_of(spec, files, kind="vhdl")
     return files
 
 
-def emit_vhdl(spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DESIGN,
-              force: bool = False) -> list[Path]:
+def emit_vhdl(
+    spec: DesignSpec, out_dir: str | Path, *, design: str = DEFAULT_DESIGN, force: bool = False
+) -> list[Path]:
     """Write the VHDL of *spec* into *out_dir*; return every written path (manifest last).
 
     Files: ``<design>_pkg.vhd`` and one ``<entity>.vhd`` per entity (compile order in

@@ -21,7 +21,17 @@ from dsgen.hwsynth.timing import TimingReport, logic_delay
 from dsgen.hwsynth.yosys import count_resources, find_yosys
 
 __all__ = [
-    "DepthReport", "LABEL", "PAPER_TABLE3", "PaperResources", "ResourceReport", "UnitResources",
-    "TimingReport", "count_resources", "find_yosys", "logic_delay", "logic_depth", "synthesize_resources",
+    "DepthReport",
+    "LABEL",
+    "PAPER_TABLE3",
+    "PaperResources",
+    "ResourceReport",
+    "UnitResources",
+    "TimingReport",
+    "count_resources",
+    "find_yosys",
+    "logic_delay",
+    "logic_depth",
+    "synthesize_resources",
     "synthesize_unit",
 ]

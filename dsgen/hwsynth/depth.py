@@ -24,10 +24,19 @@ SEQUENTIAL_PREFIXES: tuple[str, ...] = ("FD", "RAMB", "SRL", "LDCE", "LDPE")
 BUFFER_TYPES: frozenset[str] = frozenset({"BUFG", "BUFGCTRL", "BUFH", "IBUF", "OBUF", "IOBUF", "OBUFT", "IBUFG"})
 #: Combinational primitives counted one level each (others are counted too, and listed as unknown).
 KNOWN_COMBINATIONAL: frozenset[str] = frozenset(
-    {"LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "LUT6_2", "INV", "MUXF7", "MUXF8", "CARRY4", "DSP48E1"})
+    {"LUT1", "LUT2", "LUT3", "LUT4", "LUT5", "LUT6", "LUT6_2", "INV", "MUXF7", "MUXF8", "CARRY4", "DSP48E1"}
+)
 
-_DSP_INPUT_REG = {"A": ("AREG", "MREG"), "ACIN": ("AREG", "MREG"), "B": ("BREG", "MREG"), "BCIN": ("BREG", "MREG"),
-                  "D": ("DREG", "MREG"), "C": ("CREG",), "PCIN": (), "CARRYIN": ("CARRYINREG",)}
+_DSP_INPUT_REG = {
+    "A": ("AREG", "MREG"),
+    "ACIN": ("AREG", "MREG"),
+    "B": ("BREG", "MREG"),
+    "BCIN": ("BREG", "MREG"),
+    "D": ("DREG", "MREG"),
+    "C": ("CREG",),
+    "PCIN": (),
+    "CARRYIN": ("CARRYINREG",),
+}
 _DSP_CONTROL_PREFIXES = ("CE", "RST", "CLK", "OPMODE", "ALUMODE", "INMODE", "CARRYINSEL")
 
 
@@ -43,8 +52,13 @@ class DepthReport:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
-        return {"levels": self.levels, "composition": dict(sorted(self.composition.items())),
-                "start": self.start, "end": self.end, "unknown_cells": list(self.unknown_cells)}
+        return {
+            "levels": self.levels,
+            "composition": dict(sorted(self.composition.items())),
+            "start": self.start,
+            "end": self.end,
+            "unknown_cells": list(self.unknown_cells),
+        }
 
     def describe(self) -> str:
         """``"7 (CARRY4 3, LUT6 4)"``."""
@@ -108,14 +122,14 @@ def logic_depth(module: Mapping[str, Any]) -> DepthReport:
 
     # level of a cell output = levels of the path ending at it; memoized, iterative DFS
     level: dict[str, int] = {}
-    best_in: dict[str, Any] = {}   # cell -> input bit of its deepest input (for the path)
+    best_in: dict[str, Any] = {}  # cell -> input bit of its deepest input (for the path)
     on_stack: set[str] = set()
 
     def cell_inputs(name: str) -> list[Any]:
         c = cells[name]
         dirs = c.get("port_directions", {})
         t = c["type"]
-        out = []
+        out: list[Any] = []
         for port, bits in c.get("connections", {}).items():
             if dirs.get(port) != "input":
                 continue
@@ -241,5 +255,4 @@ def logic_depth(module: Mapping[str, Any]) -> DepthReport:
         if own_levels(name):
             comp[t] = comp.get(t, 0) + 1
         b = best_in.get(name)
-    return DepthReport(levels=worst, composition=comp, start=start, end=worst_end,
-                       unknown_cells=tuple(sorted(unknown)))
+    return DepthReport(levels=worst, composition=comp, start=start, end=worst_end, unknown_cells=tuple(sorted(unknown)))

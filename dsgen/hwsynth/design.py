@@ -17,8 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dsgen.emit import manifest as manifest_mod
-from dsgen.emit.folder_info import FOLDER_INFO, read_folder_info
 from dsgen.emit import vhdl as vhdl_mod
+from dsgen.emit.folder_info import FOLDER_INFO, read_folder_info
 from dsgen.errors import DataError
 
 _ENTITY = re.compile(r"^\s*entity\s+(\w+)\s+is\b", re.I | re.M)
@@ -68,7 +68,7 @@ def _entities_of(path: Path) -> list[EntityInfo]:
         chunk = text[e:nxt]
         # the entity header runs to its `end`; the architectures follow it
         end = re.search(rf"^\s*end\s+(?:entity\s+)?(?:{name}\s*)?;", chunk, re.I | re.M)
-        header = chunk[:end.start()] if end else chunk
+        header = chunk[: end.start()] if end else chunk
         generics: list[str] = []
         g = re.search(r"\bgeneric\s*\((.*?)\)\s*;\s*(?:port\b|$)", header, re.I | re.S)
         if g:
@@ -86,7 +86,9 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
     sources = tuple(vhdl_mod.sources_in(d))
     for s in sources:
         if not s.is_file():
-            raise DataError(f"{s}: listed in {vhdl_mod.SOURCES_LIST} but missing", source=str(d / vhdl_mod.SOURCES_LIST))
+            raise DataError(
+                f"{s}: listed in {vhdl_mod.SOURCES_LIST} but missing", source=str(d / vhdl_mod.SOURCES_LIST)
+            )
     arch = None
     modified: tuple[str, ...] = ()
     info: dict | None = None
@@ -105,8 +107,11 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
                 if m.group(1).lower() in _INT_CONSTANTS:
                     consts[m.group(1).lower()] = int(m.group(2))
     if info is not None:
-        consts = {"n_cores_c": int(info["n_cores"]), "latency_c": int(info["latency_cycles"]),
-                  "initiation_interval_c": int(info["initiation_interval"])}
+        consts = {
+            "n_cores_c": int(info["n_cores"]),
+            "latency_c": int(info["latency_cycles"]),
+            "initiation_interval_c": int(info["initiation_interval"]),
+        }
     n_cores = consts.get("n_cores_c", 0)
     if not entities:
         raise DataError(f"{d}: no VHDL entity in the sources of {vhdl_mod.SOURCES_LIST}")
@@ -117,8 +122,9 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
             used = {i for e in entities.values() for i in e.instantiates}
             roots = sorted(n for n in entities if n not in used)
             if len(roots) != 1:
-                raise DataError(f"{d}: cannot tell the top entity (candidates: {', '.join(roots) or 'none'}); "
-                                "pass --top")
+                raise DataError(
+                    f"{d}: cannot tell the top entity (candidates: {', '.join(roots) or 'none'}); pass --top"
+                )
             top = roots[0]
     top = top.lower()
     if top not in entities:
@@ -129,7 +135,15 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
     core = cores[0] if cores else None
     if core is not None and n_cores < 1:
         raise DataError(f"{d}: the sources declare no 'constant n_cores_c' (number of cores)")
-    return EmittedDesign(vhdl_dir=d, sources=sources, arch=arch, top=top, core_entity=core,
-                         n_cores=n_cores if core else 0, entities=entities, modified=modified,
-                         latency_cycles=consts.get("latency_c"),
-                         initiation_interval=consts.get("initiation_interval_c"))
+    return EmittedDesign(
+        vhdl_dir=d,
+        sources=sources,
+        arch=arch,
+        top=top,
+        core_entity=core,
+        n_cores=n_cores if core else 0,
+        entities=entities,
+        modified=modified,
+        latency_cycles=consts.get("latency_c"),
+        initiation_interval=consts.get("initiation_interval_c"),
+    )

@@ -21,8 +21,16 @@ from dsgen.hwsynth.depth import logic_depth
 from dsgen.hwsynth.design import CORE_GENERIC, read_design
 from dsgen.hwsynth.report import ResourceReport, UnitResources
 from dsgen.hwsynth.timing import logic_delay
-from dsgen.hwsynth.yosys import (Yosys, count_resources, find_yosys, ghdl_verilog, read_netlist_module, read_stat,
-                                 run_yosys, synth_script)
+from dsgen.hwsynth.yosys import (
+    Yosys,
+    count_resources,
+    find_yosys,
+    ghdl_verilog,
+    read_netlist_module,
+    read_stat,
+    run_yosys,
+    synth_script,
+)
 from dsgen.progress import ProgressFn, silent
 from dsgen.verify import ghdl as ghdl_mod
 
@@ -31,11 +39,24 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
 
 
-def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entity: str, name: str, *,
-                         generics: Mapping[str, str | int], run_dir: Path, work_dir: Path,
-                         signed_multiplies: bool, block_roms: bool, block_rom_min_depth: int,
-                         depth: bool, timeout: float | None, case_defaults: bool = True,
-                         progress: ProgressFn | None = None) -> UnitResources:
+def _synthesize_analysed(
+    ghdl: ghdl_mod.Ghdl,
+    yosys: Yosys,
+    lib_dir: Path,
+    entity: str,
+    name: str,
+    *,
+    generics: Mapping[str, str | int],
+    run_dir: Path,
+    work_dir: Path,
+    signed_multiplies: bool,
+    block_roms: bool,
+    block_rom_min_depth: int,
+    depth: bool,
+    timeout: float | None,
+    case_defaults: bool = True,
+    progress: ProgressFn | None = None,
+) -> UnitResources:
     stem = _safe(name)
     raw = work_dir / f"{stem}.ghdl.v"
     t0 = time.monotonic()
@@ -46,17 +67,23 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
         ghdl_verilog(ghdl.exe, entity, lib_dir, run_dir, raw_vhdl, generics=generics, timeout=timeout, out="vhdl")
         vhdl_net = raw_vhdl.read_text(encoding="utf-8")
     t_ghdl = time.monotonic() - t0
-    text, log = verilog_fix.fix_ghdl_verilog(raw.read_text(encoding="utf-8"), signed_multiplies=signed_multiplies,
-                                             block_roms=block_roms, block_rom_min_depth=block_rom_min_depth,
-                                             vhdl_netlist=vhdl_net)
+    text, log = verilog_fix.fix_ghdl_verilog(
+        raw.read_text(encoding="utf-8"),
+        signed_multiplies=signed_multiplies,
+        block_roms=block_roms,
+        block_rom_min_depth=block_rom_min_depth,
+        vhdl_netlist=vhdl_net,
+    )
     fixed = work_dir / f"{stem}.v"
     fixed.write_text(text, encoding="utf-8")
-    (work_dir / f"{stem}.fixes.json").write_text(json.dumps(log.to_dict(), indent=1, sort_keys=True) + "\n",
-                                                 encoding="utf-8")
+    (work_dir / f"{stem}.fixes.json").write_text(
+        json.dumps(log.to_dict(), indent=1, sort_keys=True) + "\n", encoding="utf-8"
+    )
     stat = work_dir / f"{stem}.stat.json"
     net = work_dir / f"{stem}.netlist.json" if depth else None
-    t_yosys = run_yosys(yosys, synth_script(fixed, entity, stat, net), work_dir, stem, timeout=timeout,
-                        progress=progress)
+    t_yosys = run_yosys(
+        yosys, synth_script(fixed, entity, stat, net), work_dir, stem, timeout=timeout, progress=progress
+    )
     cells = read_stat(stat, entity)
     rep = None
     timing = None
@@ -68,16 +95,26 @@ def _synthesize_analysed(ghdl: ghdl_mod.Ghdl, yosys: Yosys, lib_dir: Path, entit
         t1 = time.monotonic()
         timing = logic_delay(yosys, net, entity, work_dir, f"{stem}.sta", timeout=timeout)
         t_sta = time.monotonic() - t1
-    unit = UnitResources(name=name, entity=entity, generics=dict(generics), counts=count_resources(cells),
-                         cells=cells, depth=rep, fixes=log.to_dict(), timing=timing,
-                         seconds={"ghdl": t_ghdl, "yosys": t_yosys, "depth": t_depth, "sta": t_sta})
-    (work_dir / f"{stem}.unit.json").write_text(json.dumps(unit.to_dict(timings=True), indent=1, sort_keys=True)
-                                                + "\n", encoding="utf-8")
+    unit = UnitResources(
+        name=name,
+        entity=entity,
+        generics=dict(generics),
+        counts=count_resources(cells),
+        cells=cells,
+        depth=rep,
+        fixes=log.to_dict(),
+        timing=timing,
+        seconds={"ghdl": t_ghdl, "yosys": t_yosys, "depth": t_depth, "sta": t_sta},
+    )
+    (work_dir / f"{stem}.unit.json").write_text(
+        json.dumps(unit.to_dict(timings=True), indent=1, sort_keys=True) + "\n", encoding="utf-8"
+    )
     return unit
 
 
-def unit_from_work_dir(work_dir: str | Path, name: str, entity: str, *,
-                       generics: Mapping[str, str | int] | None = None, depth: bool = True) -> UnitResources:
+def unit_from_work_dir(
+    work_dir: str | Path, name: str, entity: str, *, generics: Mapping[str, str | int] | None = None, depth: bool = True
+) -> UnitResources:
     """Rebuild a unit's result from the files a run left in *work_dir* (no synthesis is run).
 
     Reads ``<name>.stat.json``, ``<name>.fixes.json``, ``<name>.netlist.json`` (for the depth
@@ -94,15 +131,34 @@ def unit_from_work_dir(work_dir: str | Path, name: str, entity: str, *,
     timing = logic_delay(find_yosys(), net, entity, wdir, f"{stem}.sta") if depth else None
     unit_path = wdir / f"{stem}.unit.json"
     seconds = json.loads(unit_path.read_text(encoding="utf-8")).get("seconds", {}) if unit_path.is_file() else {}
-    return UnitResources(name=name, entity=entity, generics=dict(generics or {}), counts=count_resources(cells),
-                         cells=cells, depth=rep, fixes=fixes, seconds=seconds, timing=timing)
+    return UnitResources(
+        name=name,
+        entity=entity,
+        generics=dict(generics or {}),
+        counts=count_resources(cells),
+        cells=cells,
+        depth=rep,
+        fixes=fixes,
+        seconds=seconds,
+        timing=timing,
+    )
 
 
-def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Mapping[str, str | int] | None = None,
-                    run_dir: str | Path | None = None, work_dir: str | Path | None = None,
-                    name: str | None = None, signed_multiplies: bool = True, block_roms: bool = True,
-                    block_rom_min_depth: int = verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH, depth: bool = True,
-                    case_defaults: bool = True, timeout: float | None = 3600) -> UnitResources:
+def synthesize_unit(
+    sources: Sequence[str | Path],
+    entity: str,
+    *,
+    generics: Mapping[str, str | int] | None = None,
+    run_dir: str | Path | None = None,
+    work_dir: str | Path | None = None,
+    name: str | None = None,
+    signed_multiplies: bool = True,
+    block_roms: bool = True,
+    block_rom_min_depth: int = verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
+    depth: bool = True,
+    case_defaults: bool = True,
+    timeout: float | None = 3600,
+) -> UnitResources:
     """Analyse *sources* (VHDL-2008, in order) and synthesize *entity* with GHDL + Yosys.
 
     ``run_dir`` is where GHDL runs (relative file names in the VHDL, e.g. ROM init files,
@@ -123,17 +179,36 @@ def synthesize_unit(sources: Sequence[str | Path], entity: str, *, generics: Map
         wdir.mkdir(parents=True, exist_ok=True)
         lib = wdir / "ghdl-lib"
         ghdl_mod.analyse(ghdl, srcs, lib)
-        return _synthesize_analysed(ghdl, yosys, lib, entity.lower(), name or entity.lower(),
-                                    generics=dict(generics or {}), run_dir=rdir, work_dir=wdir,
-                                    signed_multiplies=signed_multiplies, block_roms=block_roms,
-                                    block_rom_min_depth=block_rom_min_depth, depth=depth,
-                                    case_defaults=case_defaults, timeout=timeout)
+        return _synthesize_analysed(
+            ghdl,
+            yosys,
+            lib,
+            entity.lower(),
+            name or entity.lower(),
+            generics=dict(generics or {}),
+            run_dir=rdir,
+            work_dir=wdir,
+            signed_multiplies=signed_multiplies,
+            block_roms=block_roms,
+            block_rom_min_depth=block_rom_min_depth,
+            depth=depth,
+            case_defaults=case_defaults,
+            timeout=timeout,
+        )
 
 
-def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progress: ProgressFn | None = None,
-                         cores: Sequence[int] | None = None, include_top: bool = True,
-                         work_dir: str | Path | None = None, depth: bool = True, jobs: int = 1,
-                         timeout: float | None = 7200) -> ResourceReport:
+def synthesize_resources(
+    vhdl_dir: str | Path,
+    *,
+    top: str | None = None,
+    progress: ProgressFn | None = None,
+    cores: Sequence[int] | None = None,
+    include_top: bool = True,
+    work_dir: str | Path | None = None,
+    depth: bool = True,
+    jobs: int = 1,
+    timeout: float | None = 7200,
+) -> ResourceReport:
     """Resource estimates of the design emitted into *vhdl_dir* (a ``dsgen emit-vhdl`` folder).
 
     Synthesizes every core (or the core numbers in *cores*; ``[]`` for none) and, with
@@ -167,20 +242,34 @@ def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progre
         lib = wdir / "ghdl-lib"
         say(f"synth: analysing {len(design.sources)} VHDL sources of {design.vhdl_dir}")
         ghdl_mod.analyse(ghdl, list(design.sources), lib)
-        todo: list[tuple[str, str, dict[str, str | int]]] = [
-            (f"core {k}", design.core_entity, {CORE_GENERIC: k}) for k in want]  # type: ignore[misc]
+        core = design.core_entity or ""  # want is empty without a core entity
+        todo: list[tuple[str, str, dict[str, str | int]]] = [(f"core {k}", core, {CORE_GENERIC: k}) for k in want]
         if include_top:
             todo.append((f"top {design.top}", design.top, {}))
         rdir = design.vhdl_dir.resolve()
 
         def one(i: int, name: str, entity: str, generics: dict[str, str | int]) -> UnitResources:
             say(f"synth: [{i}/{len(todo)}] {name} ({entity}) with GHDL + Yosys ...")
-            u = _synthesize_analysed(ghdl, yosys, lib, entity, name, generics=generics, run_dir=rdir, work_dir=wdir,
-                                     signed_multiplies=True, block_roms=True,
-                                     block_rom_min_depth=verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
-                                     depth=depth, timeout=timeout, progress=say)
-            say(f"synth: {name}: {u.counts['lut']} LUT, {u.counts['ff']} FF, {u.counts['dsp48e1']} DSP48E1, "
-                f"{u.counts['ramb18e1']} RAMB18E1 ({sum(u.seconds.values()):.0f} s)")
+            u = _synthesize_analysed(
+                ghdl,
+                yosys,
+                lib,
+                entity,
+                name,
+                generics=generics,
+                run_dir=rdir,
+                work_dir=wdir,
+                signed_multiplies=True,
+                block_roms=True,
+                block_rom_min_depth=verilog_fix.DEFAULT_BLOCK_ROM_MIN_DEPTH,
+                depth=depth,
+                timeout=timeout,
+                progress=say,
+            )
+            say(
+                f"synth: {name}: {u.counts['lut']} LUT, {u.counts['ff']} FF, {u.counts['dsp48e1']} DSP48E1, "
+                f"{u.counts['ramb18e1']} RAMB18E1 ({sum(u.seconds.values()):.0f} s)"
+            )
             return u
 
         jobs_n = max(1, int(jobs))
@@ -195,10 +284,18 @@ def synthesize_resources(vhdl_dir: str | Path, *, top: str | None = None, progre
             if u.counts.get("latch"):
                 notes.append(f"{u.name}: {u.counts['latch']} latch cells inferred")
             if u.depth is not None and u.depth.unknown_cells:
-                notes.append(f"{u.name}: cell types without a depth model (counted 1 level): "
-                             + ", ".join(u.depth.unknown_cells))
+                notes.append(
+                    f"{u.name}: cell types without a depth model (counted 1 level): " + ", ".join(u.depth.unknown_cells)
+                )
             units.append(u)
     tools = {"ghdl": ghdl.version, "yosys": yosys.version}
-    return ResourceReport(vhdl_dir=str(design.vhdl_dir), arch=design.arch, top=design.top, units=tuple(units),
-                          tools=tools, notes=tuple(notes), latency_cycles=design.latency_cycles,
-                          initiation_interval=design.initiation_interval)
+    return ResourceReport(
+        vhdl_dir=str(design.vhdl_dir),
+        arch=design.arch,
+        top=design.top,
+        units=tuple(units),
+        tools=tools,
+        notes=tuple(notes),
+        latency_cycles=design.latency_cycles,
+        initiation_interval=design.initiation_interval,
+    )

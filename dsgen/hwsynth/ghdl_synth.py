@@ -33,9 +33,16 @@ class SynthResult:
         return [ln for ln in self.messages.splitlines() if LATCH_PATTERN.search(ln)]
 
 
-def synthesize(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
-               generics: Mapping[str, str | int] | None = None, run_dir: Path | None = None,
-               timeout: float | None = 600) -> SynthResult:
+def synthesize(
+    ghdl: Ghdl,
+    sources: Sequence[Path],
+    top: str,
+    work_dir: Path,
+    *,
+    generics: Mapping[str, str | int] | None = None,
+    run_dir: Path | None = None,
+    timeout: float | None = 600,
+) -> SynthResult:
     """Analyse *sources* and run ``ghdl --synth --std=08`` on *top*; raise ToolError if it fails.
 
     GHDL 2.0 refuses to infer a latch (``latch infered for net ...``) unless ``--latches``
@@ -47,12 +54,25 @@ def synthesize(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
     return synth_unit(ghdl, top, work_dir, generics=generics, run_dir=run_dir, timeout=timeout)
 
 
-def synth_unit(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
-               run_dir: Path | None = None, timeout: float | None = 600) -> SynthResult:
+def synth_unit(
+    ghdl: Ghdl,
+    top: str,
+    work_dir: Path,
+    *,
+    generics: Mapping[str, str | int] | None = None,
+    run_dir: Path | None = None,
+    timeout: float | None = 600,
+) -> SynthResult:
     """``ghdl --synth --std=08`` on *top*, already analysed into *work_dir* (see :func:`synthesize`)."""
     work_dir = Path(work_dir).resolve()
-    cmd = [ghdl.exe, "--synth", STD_FLAG, f"--workdir={work_dir}",
-           *[f"-g{k}={v}" for k, v in (generics or {}).items()], top]
+    cmd = [
+        ghdl.exe,
+        "--synth",
+        STD_FLAG,
+        f"--workdir={work_dir}",
+        *[f"-g{k}={v}" for k, v in (generics or {}).items()],
+        top,
+    ]
     proc = _run(cmd, Path(run_dir or work_dir), "synthesis", timeout)
     if proc.returncode != 0:
         raise ToolError(f"ghdl --synth {top} failed: {_first_error(proc.stderr + proc.stdout)}")

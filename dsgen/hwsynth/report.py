@@ -28,17 +28,26 @@ class PaperResources:
     ff: int = 15759
     bram36: int = 15
     dsp48e1: int = 294
-    available: Mapping[str, int] = field(default_factory=lambda: {"lut": 218600, "ff": 437200, "bram36": 545,
-                                                                  "dsp48e1": 900})
+    available: Mapping[str, int] = field(
+        default_factory=lambda: {"lut": 218600, "ff": 437200, "bram36": 545, "dsp48e1": 900}
+    )
     min_period_ns: float = 7.122
     latency_cycles: int = 53
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
-        return {"source": "paper Table 3 (Vivado post-implementation)", "device": self.device,
-                "n_cores": self.n_cores, "lut": self.lut, "ff": self.ff, "bram36": self.bram36,
-                "dsp48e1": self.dsp48e1, "available": dict(self.available),
-                "min_period_ns": self.min_period_ns, "latency_cycles": self.latency_cycles}
+        return {
+            "source": "paper Table 3 (Vivado post-implementation)",
+            "device": self.device,
+            "n_cores": self.n_cores,
+            "lut": self.lut,
+            "ff": self.ff,
+            "bram36": self.bram36,
+            "dsp48e1": self.dsp48e1,
+            "available": dict(self.available),
+            "min_period_ns": self.min_period_ns,
+            "latency_cycles": self.latency_cycles,
+        }
 
 
 #: The paper's figures (one source of truth).
@@ -46,8 +55,13 @@ PAPER_TABLE3 = PaperResources()
 
 #: Columns of the table: (key in ``counts``, heading).
 COLUMNS: tuple[tuple[str, str], ...] = (
-    ("lut", "LUT"), ("ff", "FF"), ("dsp48e1", "DSP48E1"), ("ramb18e1", "RAMB18E1"), ("ramb36e1", "RAMB36E1"),
-    ("bram36", "BRAM tiles"), ("carry4", "CARRY4"),
+    ("lut", "LUT"),
+    ("ff", "FF"),
+    ("dsp48e1", "DSP48E1"),
+    ("ramb18e1", "RAMB18E1"),
+    ("ramb36e1", "RAMB36E1"),
+    ("bram36", "BRAM tiles"),
+    ("carry4", "CARRY4"),
 )
 
 
@@ -68,8 +82,11 @@ class UnitResources:
     def to_dict(self, *, timings: bool = False) -> dict[str, Any]:
         """A JSON-ready dict (``timings``: add the tools' wall-clock seconds)."""
         out: dict[str, Any] = {
-            "name": self.name, "entity": self.entity, "generics": dict(self.generics),
-            "counts": dict(self.counts), "cells": dict(sorted(self.cells.items())),
+            "name": self.name,
+            "entity": self.entity,
+            "generics": dict(self.generics),
+            "counts": dict(self.counts),
+            "cells": dict(sorted(self.cells.items())),
             "logic_depth": self.depth.to_dict() if self.depth is not None else None,
             "logic_delay": self.timing.to_dict() if self.timing is not None else None,
             "fixes": dict(self.fixes),
@@ -151,28 +168,44 @@ class ResourceReport:
         heads = ["unit"] + [h for _, h in COLUMNS] + ["logic levels", "logic delay ns"]
         rows: list[list[str]] = []
         for u in self.units:
-            rows.append([u.name] + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
-                        + [str(u.depth.levels) if u.depth is not None else "-",
-                           f"{u.timing.arrival_ns:.2f}" if u.timing is not None else "-"])
+            rows.append(
+                [u.name]
+                + [_fmt(u.counts.get(k)) for k, _ in COLUMNS]
+                + [
+                    str(u.depth.levels) if u.depth is not None else "-",
+                    f"{u.timing.arrival_ns:.2f}" if u.timing is not None else "-",
+                ]
+            )
         if len(self.cores) > 1:
             tot = self.cores_total()
             rows.append([f"sum of {len(self.cores)} cores"] + [_fmt(tot.get(k)) for k, _ in COLUMNS] + ["-", "-"])
         p = self.paper
         paper_vals = {"lut": p.lut, "ff": p.ff, "dsp48e1": p.dsp48e1, "bram36": p.bram36}
-        rows.append([f"paper Table 3 ({p.n_cores} cores, Vivado)"]
-                    + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS] + ["-", f"{p.min_period_ns} (period)"])
-        out = [LABEL + ".",
-               f"design {self.vhdl_dir} (arch {self.arch or '?'}, top {self.top}); "
-               + ", ".join(f"{k} {v}" for k, v in sorted(self.tools.items())),
-               "", *aligned(heads, rows), ""]
-        out.append(f"paper: {p.device}, post-implementation (Vivado); BRAM tiles = RAMB36E1 + RAMB18E1 / 2 "
-                   f"(the paper's 'RAM blocks'); paper min. clock period {p.min_period_ns} ns, "
-                   f"latency {p.latency_cycles} cycles.")
-        out.append("LUT = LUT1..LUT6 + LUT6_2 + INV cells; FF = all FD* cells (registers packed into DSP48E1 / "
-                   "RAMB are not counted); logic levels = most primitives (LUT, MUXF7/8, CARRY4, unregistered "
-                   "DSP48E1) on one path between registers; logic delay = Yosys 'sta' with the xc7 cell delays "
-                   "(no routing, no setup: a lower bound on the clock period; the paper's figure is Vivado's "
-                   "post-route minimum period).")
+        rows.append(
+            [f"paper Table 3 ({p.n_cores} cores, Vivado)"]
+            + [_fmt(paper_vals.get(k)) for k, _ in COLUMNS]
+            + ["-", f"{p.min_period_ns} (period)"]
+        )
+        out = [
+            LABEL + ".",
+            f"design {self.vhdl_dir} (arch {self.arch or '?'}, top {self.top}); "
+            + ", ".join(f"{k} {v}" for k, v in sorted(self.tools.items())),
+            "",
+            *aligned(heads, rows),
+            "",
+        ]
+        out.append(
+            f"paper: {p.device}, post-implementation (Vivado); BRAM tiles = RAMB36E1 + RAMB18E1 / 2 "
+            f"(the paper's 'RAM blocks'); paper min. clock period {p.min_period_ns} ns, "
+            f"latency {p.latency_cycles} cycles."
+        )
+        out.append(
+            "LUT = LUT1..LUT6 + LUT6_2 + INV cells; FF = all FD* cells (registers packed into DSP48E1 / "
+            "RAMB are not counted); logic levels = most primitives (LUT, MUXF7/8, CARRY4, unregistered "
+            "DSP48E1) on one path between registers; logic delay = Yosys 'sta' with the xc7 cell delays "
+            "(no routing, no setup: a lower bound on the clock period; the paper's figure is Vivado's "
+            "post-route minimum period)."
+        )
         for u in self.units:
             extra = []
             if u.depth is not None:
@@ -181,11 +214,13 @@ class ResourceReport:
                 extra.append(f"slowest path {u.timing.describe()}")
             f = u.fixes
             if f:
-                extra.append(f"{f.get('signed_multiplies_folded', 0)} signed multiplies folded "
-                             f"{f.get('multiply_shapes', {})}, {f.get('block_roms', 0)} ROMs to block RAM "
-                             f"{f.get('block_rom_shapes', {})}, {f.get('lut_roms', 0)} left in LUTs "
-                             f"{f.get('lut_rom_shapes', {})}, {f.get('case_defaults_restored', 0)} case defaults "
-                             "restored")
+                extra.append(
+                    f"{f.get('signed_multiplies_folded', 0)} signed multiplies folded "
+                    f"{f.get('multiply_shapes', {})}, {f.get('block_roms', 0)} ROMs to block RAM "
+                    f"{f.get('block_rom_shapes', {})}, {f.get('lut_roms', 0)} left in LUTs "
+                    f"{f.get('lut_rom_shapes', {})}, {f.get('case_defaults_restored', 0)} case defaults "
+                    "restored"
+                )
             if timings and u.seconds:
                 extra.append("time " + ", ".join(f"{k} {v:.1f} s" for k, v in u.seconds.items()))
             out.append(f"{u.name}: " + "; ".join(extra))
@@ -215,8 +250,9 @@ def _per_cycle(ii: int | None) -> str:
     return "1" if ii == 1 else f"1/{ii}"
 
 
-def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
-               extra_rows: Sequence[Sequence[str]] = ()) -> tuple[list[str], list[list[str]]]:
+def comparison(
+    reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0, extra_rows: Sequence[Sequence[str]] = ()
+) -> tuple[list[str], list[list[str]]]:
     """Designs side by side with the paper's Table 3: (headings, rows), one column per design.
 
     Rows: latency (cycles and ns at *clock_mhz*), results per cycle and per second, then LUT,
@@ -244,14 +280,26 @@ def comparison(reports: Sequence[ResourceReport], *, clock_mhz: float = 100.0,
 
     rows = [
         row("latency (cycles)", [lat(r) for r in reports], str(p.latency_cycles)),
-        row(f"latency at {clock_mhz:g} MHz (ns)", [lat(r, period_ns) for r in reports],
-            _fmt(p.latency_cycles * period_ns)),
+        row(
+            f"latency at {clock_mhz:g} MHz (ns)",
+            [lat(r, period_ns) for r in reports],
+            _fmt(p.latency_cycles * period_ns),
+        ),
         row("results per cycle", [_per_cycle(r.initiation_interval) for r in reports], _per_cycle(p.latency_cycles)),
-        row(f"results per s at {clock_mhz:g} MHz", [per_second(r.initiation_interval) for r in reports],
-            per_second(p.latency_cycles)),
+        row(
+            f"results per s at {clock_mhz:g} MHz",
+            [per_second(r.initiation_interval) for r in reports],
+            per_second(p.latency_cycles),
+        ),
     ]
-    for key, head in (("lut", "LUT"), ("ff", "FF"), ("dsp48e1", "DSP48E1"), ("ramb18e1", "RAMB18E1"),
-                      ("ramb36e1", "RAMB36E1"), ("bram36", "BRAM tiles")):
+    for key, head in (
+        ("lut", "LUT"),
+        ("ff", "FF"),
+        ("dsp48e1", "DSP48E1"),
+        ("ramb18e1", "RAMB18E1"),
+        ("ramb36e1", "RAMB36E1"),
+        ("bram36", "BRAM tiles"),
+    ):
         rows.append(row(head, [_fmt(f[1].get(key)) if f else "-" for f in figures], _fmt(paper_counts.get(key))))
     depths = []
     for r in reports:

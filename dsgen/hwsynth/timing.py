@@ -66,8 +66,11 @@ class TimingReport:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
-        return {"arrival_ps": self.arrival_ps, "unconnected_end": self.unconnected_end,
-                "path": [{"arrival_ps": t, "cell": c, "arc": a} for t, c, a in self.path]}
+        return {
+            "arrival_ps": self.arrival_ps,
+            "unconnected_end": self.unconnected_end,
+            "path": [{"arrival_ps": t, "cell": c, "arc": a} for t, c, a in self.path],
+        }
 
 
 def parse_sta_log(text: str, top: str, *, source: str = "yosys sta") -> TimingReport:
@@ -77,7 +80,7 @@ def parse_sta_log(text: str, top: str, *, source: str = "yosys sta") -> TimingRe
             continue
         steps: list[tuple[int, str, str]] = []
         dangling = False
-        for line in text[m.end():].splitlines()[1:]:
+        for line in text[m.end() :].splitlines()[1:]:
             if not line.strip():
                 break
             dangling = dangling or "does not terminate in a recognised endpoint" in line
@@ -88,16 +91,22 @@ def parse_sta_log(text: str, top: str, *, source: str = "yosys sta") -> TimingRe
     raise ToolError(f"{source}: no 'Latest arrival time' for module {top!r}")
 
 
-def logic_delay(yosys: Yosys, netlist_json: str | Path, top: str, work_dir: str | Path, name: str, *,
-                timeout: float | None = 1800) -> TimingReport:
+def logic_delay(
+    yosys: Yosys, netlist_json: str | Path, top: str, work_dir: str | Path, name: str, *, timeout: float | None = 1800
+) -> TimingReport:
     """Run ``sta`` on module *top* of *netlist_json* (see the module doc); log ``<name>.log``."""
     wdir = Path(work_dir)
-    script = "\n".join([
-        f"read_json {Path(netlist_json).resolve()}",
-        f"read_verilog -lib -specify -overwrite {CELL_TIMING_LIBRARY}",
-        f"hierarchy -top {top}",
-        "sta",
-    ]) + "\n"
+    script = (
+        "\n".join(
+            [
+                f"read_json {Path(netlist_json).resolve()}",
+                f"read_verilog -lib -specify -overwrite {CELL_TIMING_LIBRARY}",
+                f"hierarchy -top {top}",
+                "sta",
+            ]
+        )
+        + "\n"
+    )
     run_yosys(yosys, script, wdir, name, timeout=timeout)
     log = wdir / f"{name}.log"
     return parse_sta_log(log.read_text(encoding="utf-8", errors="replace"), top, source=str(log))

@@ -44,15 +44,20 @@ DEFAULT_BLOCK_ROM_MIN_DEPTH: int = 64
 
 _OPERAND = r"\w+|\d+'b[01]+"
 _CONST = re.compile(r"(?P<n>\d+)'b(?P<bits>[01]+)$")
-_SMUL = re.compile(rf"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>{_OPERAND}) \* (?P<b>{_OPERAND});\s*//\s*smul[^\n]*$", re.M)
-_SEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{\{(?P<n>\d+)\{(?P<src>\w+)\[(?P<msb>\d+)\]\}\}, (?P=src)\};\s*//\s*sext\s*$",
-                   re.M)
+_SMUL = re.compile(
+    rf"^(?P<ind>\s*)assign (?P<y>\w+) = (?P<a>{_OPERAND}) \* (?P<b>{_OPERAND});\s*//\s*smul[^\n]*$", re.M
+)
+_SEXT = re.compile(
+    r"^\s*assign (?P<y>\w+) = \{\{(?P<n>\d+)\{(?P<src>\w+)\[(?P<msb>\d+)\]\}\}, (?P=src)\};\s*//\s*sext\s*$", re.M
+)
 _UEXT = re.compile(r"^\s*assign (?P<y>\w+) = \{(?P<n>\d+)'b0, (?P<src>\w+)\};\s*//\s*uext\s*$", re.M)
-_DECL = re.compile(r"^\s*(?:wire|reg|input|output)\s*(?:signed\s*)?(?:\[(?P<msb>\d+):(?P<lsb>\d+)\])?\s*(?P<name>\w+)\s*[;,)]",
-                   re.M)
+_DECL = re.compile(
+    r"^\s*(?:wire|reg|input|output)\s*(?:signed\s*)?(?:\[(?P<msb>\d+):(?P<lsb>\d+)\])?\s*(?P<name>\w+)\s*[;,)]", re.M
+)
 _PORT = re.compile(r"^\s*\(?\s*(?:input|output)\s+(?:\[(?P<msb>\d+):(?P<lsb>\d+)\]\s*)?(?P<name>\w+)\s*[,)]", re.M)
-_MEMORY = re.compile(r"^(?P<ind>\s*)reg \[(?P<msb>\d+):(?P<lsb>\d+)\] (?P<name>\w+)\[(?P<hi>\d+):(?P<lo>\d+)\] ; // memory\s*$",
-                     re.M)
+_MEMORY = re.compile(
+    r"^(?P<ind>\s*)reg \[(?P<msb>\d+):(?P<lsb>\d+)\] (?P<name>\w+)\[(?P<hi>\d+):(?P<lo>\d+)\] ; // memory\s*$", re.M
+)
 _MODULE = re.compile(r"^module (?P<name>\S+)", re.M)
 _PRAGMA = re.compile(r"--\s*(synthesis|pragma|synopsys)\b", re.I)
 
@@ -81,9 +86,12 @@ class RomMark:
 
 
 _VHDL_ARCH = re.compile(r"^architecture rtl of (?P<name>\S+) is$", re.M)
-_WITH_SELECT = re.compile(r"with (?P<sel>\w+) select (?P<y>\w+) <=\n(?P<body>(?:[^;]*\n)*?)\s*(?P<val>[^\n;]+) when others;")
-_VCASE = re.compile(r"^(?P<ind>\s*)always @\*\n\s*case \((?P<sel>\w+)\)\n(?P<body>(?:(?!\s*endcase).*\n)*?)(?P<end>\s*endcase)",
-                    re.M)
+_WITH_SELECT = re.compile(
+    r"with (?P<sel>\w+) select (?P<y>\w+) <=\n(?P<body>(?:[^;]*\n)*?)\s*(?P<val>[^\n;]+) when others;"
+)
+_VCASE = re.compile(
+    r"^(?P<ind>\s*)always @\*\n\s*case \((?P<sel>\w+)\)\n(?P<body>(?:(?!\s*endcase).*\n)*?)(?P<end>\s*endcase)", re.M
+)
 
 
 def _vhdl_value_to_verilog(value: str) -> str | None:
@@ -164,9 +172,12 @@ def restore_case_defaults(verilog: str, vhdl_netlist: str) -> tuple[str, list[Ca
                 missing.append(f"{name}/{net}")
                 return m.group(0)
             restored.append(CaseDefault(module=name, net=net, value=val))
-            ind = re.match(r"\s*", cbody).group(0) if cbody else m.group("ind") + "    "
-            return (f"{m.group('ind')}always @*\n{m.group('ind')}  case ({m.group('sel')})\n{cbody}"
-                    f"{ind}default: {net} <= {val}; // dsgen: GHDL's 'others' value\n{m.group('end').lstrip(chr(10))}")
+            lead = re.match(r"\s*", cbody)
+            ind = lead.group(0) if (cbody and lead) else m.group("ind") + "    "
+            return (
+                f"{m.group('ind')}always @*\n{m.group('ind')}  case ({m.group('sel')})\n{cbody}"
+                f"{ind}default: {net} <= {val}; // dsgen: GHDL's 'others' value\n{m.group('end').lstrip(chr(10))}"
+            )
 
         parts.append(_VCASE.sub(rewrite, body))
         pos = e
@@ -236,8 +247,11 @@ def _widths(body: str) -> dict[str, int]:
 
 def _fold_module(name: str, body: str) -> tuple[str, list[MultiplyFix]]:
     widths = _widths(body)
-    sext = {m.group("y"): m.group("src") for m in _SEXT.finditer(body)
-            if int(m.group("msb")) + 1 == widths.get(m.group("src"), -1)}
+    sext = {
+        m.group("y"): m.group("src")
+        for m in _SEXT.finditer(body)
+        if int(m.group("msb")) + 1 == widths.get(m.group("src"), -1)
+    }
     uext = {m.group("y"): m.group("src") for m in _UEXT.finditer(body)}
     fixes: list[MultiplyFix] = []
 
@@ -275,10 +289,8 @@ def _fold_module(name: str, body: str) -> tuple[str, list[MultiplyFix]]:
         ea, wa = operand(a)
         eb, wb = operand(b)
         y = m.group("y")
-        fixes.append(MultiplyFix(module=name, net=y, a=ea, b=eb, a_width=wa, b_width=wb,
-                                 y_width=widths.get(y, 0)))
-        return (f"{m.group('ind')}assign {y} = {ea} * {eb}; "
-                f"// smul (dsgen: signed {wa}x{wb}, was {a} * {b})")
+        fixes.append(MultiplyFix(module=name, net=y, a=ea, b=eb, a_width=wa, b_width=wb, y_width=widths.get(y, 0)))
+        return f"{m.group('ind')}assign {y} = {ea} * {eb}; // smul (dsgen: signed {wa}x{wb}, was {a} * {b})"
 
     return _SMUL.sub(rewrite, body), fixes
 
@@ -321,8 +333,9 @@ def _mark_module(name: str, body: str, min_depth: int) -> tuple[str, list[RomMar
     return _MEMORY.sub(rewrite, body), marked, left
 
 
-def mark_block_roms(text: str, min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH
-                    ) -> tuple[str, list[RomMark], list[RomMark]]:
+def mark_block_roms(
+    text: str, min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH
+) -> tuple[str, list[RomMark], list[RomMark]]:
     """Put ``rom_style = "block"`` on ROMs with a clocked read and >= *min_depth* words.
 
     Returns the new text, the marked ROMs and the ROMs left to LUTs.
@@ -342,9 +355,14 @@ def mark_block_roms(text: str, min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH
     return "".join(parts), marked, left
 
 
-def fix_ghdl_verilog(text: str, *, signed_multiplies: bool = True, block_roms: bool = True,
-                     block_rom_min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH,
-                     vhdl_netlist: str | None = None) -> tuple[str, FixLog]:
+def fix_ghdl_verilog(
+    text: str,
+    *,
+    signed_multiplies: bool = True,
+    block_roms: bool = True,
+    block_rom_min_depth: int = DEFAULT_BLOCK_ROM_MIN_DEPTH,
+    vhdl_netlist: str | None = None,
+) -> tuple[str, FixLog]:
     """Apply the rewrites (each can be switched off to measure its effect; the case defaults
     are restored when GHDL's VHDL netlist of the unit is given)."""
     log = FixLog()

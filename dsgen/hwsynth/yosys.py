@@ -69,13 +69,13 @@ def find_yosys() -> Yosys:
     return Yosys(exe=path, version=out.stdout.strip().splitlines()[0])
 
 
-def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float | None,
-         stdout_path: Path | None = None) -> subprocess.CompletedProcess:
+def _run(
+    cmd: Sequence[str], cwd: Path, what: str, timeout: float | None, stdout_path: Path | None = None
+) -> subprocess.CompletedProcess:
     try:
         if stdout_path is not None:
             with open(stdout_path, "w", encoding="utf-8") as fh:
-                proc = subprocess.run(list(cmd), cwd=cwd, stdout=fh, stderr=subprocess.PIPE, text=True,
-                                      timeout=timeout)
+                proc = subprocess.run(list(cmd), cwd=cwd, stdout=fh, stderr=subprocess.PIPE, text=True, timeout=timeout)
         else:
             proc = subprocess.run(list(cmd), cwd=cwd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired as exc:
@@ -85,14 +85,29 @@ def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float | None,
     return proc
 
 
-def ghdl_verilog(ghdl_exe: str, entity: str, lib_dir: Path, run_dir: Path, out_path: Path, *,
-                 generics: Mapping[str, str | int] | None = None, timeout: float | None = 1800,
-                 out: str = "verilog") -> str:
+def ghdl_verilog(
+    ghdl_exe: str,
+    entity: str,
+    lib_dir: Path,
+    run_dir: Path,
+    out_path: Path,
+    *,
+    generics: Mapping[str, str | int] | None = None,
+    timeout: float | None = 1800,
+    out: str = "verilog",
+) -> str:
     """``ghdl --synth --std=08 --out=verilog`` of *entity* (analysed into *lib_dir*) into
     *out_path*; returns GHDL's messages. ``out="vhdl"`` writes GHDL's VHDL netlist instead.
     Raises :class:`ToolError` when GHDL fails."""
-    cmd = [ghdl_exe, "--synth", "--std=08", f"--workdir={lib_dir}", f"--out={out}",
-           *[f"-g{k}={v}" for k, v in (generics or {}).items()], entity]
+    cmd = [
+        ghdl_exe,
+        "--synth",
+        "--std=08",
+        f"--workdir={lib_dir}",
+        f"--out={out}",
+        *[f"-g{k}={v}" for k, v in (generics or {}).items()],
+        entity,
+    ]
     proc = _run(cmd, run_dir, f"ghdl --synth {entity}", timeout, stdout_path=out_path)
     if proc.returncode != 0:
         lines = [ln for ln in proc.stderr.splitlines() if "error" in ln.lower()] or proc.stderr.splitlines()[-3:]
@@ -131,8 +146,16 @@ def last_pass(log: Path) -> str:
     return found[-1].decode("utf-8", "replace") if found else ""
 
 
-def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: float | None = 3600,
-              progress: Callable[[str], None] | None = None, heartbeat_s: float = HEARTBEAT_S) -> float:
+def run_yosys(
+    yosys: Yosys,
+    script: str,
+    work_dir: Path,
+    name: str,
+    *,
+    timeout: float | None = 3600,
+    progress: Callable[[str], None] | None = None,
+    heartbeat_s: float = HEARTBEAT_S,
+) -> float:
     """Run *script* (saved as ``<name>.ys``, log ``<name>.log``) in *work_dir*; the seconds taken.
 
     With *progress*, every *heartbeat_s* seconds of a long run it is told the elapsed time and
@@ -159,8 +182,10 @@ def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: 
                 except subprocess.TimeoutExpired:
                     if progress is not None:
                         at = last_pass(log)
-                        progress(f"synth: {name}: Yosys running for {time.monotonic() - t0:.0f} s"
-                                 + (f", in {at}" if at else ""))
+                        progress(
+                            f"synth: {name}: Yosys running for {time.monotonic() - t0:.0f} s"
+                            + (f", in {at}" if at else "")
+                        )
         finally:  # never leave Yosys behind (timeout, Ctrl-C, SIGTERM)
             if proc.poll() is None:
                 proc.kill()
@@ -171,8 +196,7 @@ def run_yosys(yosys: Yosys, script: str, work_dir: Path, name: str, *, timeout: 
         stdout, stderr = out.read(), err.read()
     if proc.returncode != 0:
         errs = [ln for ln in (stderr + stdout).splitlines() if "ERROR" in ln]
-        raise ToolError(f"yosys failed on {name}: {(errs or [(stderr or stdout).strip()[-300:]])[0]}"
-                        f" (log: {log})")
+        raise ToolError(f"yosys failed on {name}: {(errs or [(stderr or stdout).strip()[-300:]])[0]} (log: {log})")
     return seconds
 
 

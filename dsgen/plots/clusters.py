@@ -30,8 +30,9 @@ def plot_clusters_3d(table: FeatureTable, clustering: Clustering, path: str | os
     x = np.asarray(table.norm)
     for k in range(1, clustering.n_clusters + 1):
         m = clustering.labels == k
-        ax.scatter(x[m, 0], x[m, 1], x[m, 2], s=14, color=_colour(k), depthshade=False,
-                   label=f"cluster {k} ({int(m.sum())})")
+        ax.scatter(
+            x[m, 0], x[m, 1], x[m, 2], s=14, color=_colour(k), depthshade=False, label=f"cluster {k} ({int(m.sum())})"
+        )
         c = clustering.centres_norm[k - 1]
         ax.scatter([c[0]], [c[1]], [c[2]], s=120, marker="X", color=_colour(k), edgecolor="black")
     ax.set_xlabel(NORM_LABELS[0])
@@ -46,8 +47,9 @@ def plot_clusters_3d(table: FeatureTable, clustering: Clustering, path: str | os
     save(fig, path)
 
 
-def plot_cluster_histograms(table: FeatureTable, clustering: Clustering, path: str | os.PathLike[str],
-                            bins: int = 15) -> None:
+def plot_cluster_histograms(
+    table: FeatureTable, clustering: Clustering, path: str | os.PathLike[str], bins: int = 15
+) -> None:
     """One row per cluster, one column per raw feature: histogram and a red line at the mean."""
     plt = pyplot()
     k_n = clustering.n_clusters

@@ -36,10 +36,12 @@ def _names(names: Sequence[str] | None, n: int) -> list[str]:
     return list(names) if names is not None else [f"input {i + 1}" for i in range(n)]
 
 
-def plot_membership_functions(initial: AnfisParams | Sequence[AnfisParams],
-                              trained: AnfisParams | Sequence[AnfisParams],
-                              input_names: Sequence[str] | None,
-                              path: str | os.PathLike[str]) -> None:
+def plot_membership_functions(
+    initial: AnfisParams | Sequence[AnfisParams],
+    trained: AnfisParams | Sequence[AnfisParams],
+    input_names: Sequence[str] | None,
+    path: str | os.PathLike[str],
+) -> None:
     """MFs of every input before (dashed grey) and after (solid) training, one row per ANFIS."""
     init, fin = _as_tuple(initial), _as_tuple(trained)
     if len(init) != len(fin):
@@ -73,8 +75,13 @@ def plot_membership_functions(initial: AnfisParams | Sequence[AnfisParams],
     save(fig, path)
 
 
-def plot_training_history(train_rmse: np.ndarray, check_rmse: np.ndarray, step_size: np.ndarray,
-                          best_epoch: np.ndarray, path: str | os.PathLike[str]) -> None:
+def plot_training_history(
+    train_rmse: np.ndarray,
+    check_rmse: np.ndarray,
+    step_size: np.ndarray,
+    best_epoch: np.ndarray,
+    path: str | os.PathLike[str],
+) -> None:
     """Training/checking RMSE and step size per epoch, one column per ANFIS (``(K, E)`` arrays).
 
     The best (lowest checking RMSE) epoch of each network is marked.
@@ -86,8 +93,7 @@ def plot_training_history(train_rmse: np.ndarray, check_rmse: np.ndarray, step_s
     n_nets, n_epochs = trn.shape
     epochs = np.arange(1, n_epochs + 1)
     plt = pyplot()
-    fig, axes = plt.subplots(2, n_nets, figsize=(4.0 * n_nets, 5.0), squeeze=False,
-                             sharex=True)
+    fig, axes = plt.subplots(2, n_nets, figsize=(4.0 * n_nets, 5.0), squeeze=False, sharex=True)
     for k in range(n_nets):
         ax = axes[0, k]
         ax.plot(epochs, trn[k], label="training")
@@ -105,13 +111,16 @@ def plot_training_history(train_rmse: np.ndarray, check_rmse: np.ndarray, step_s
 
 def plot_training_curves(history: _History, path: str | os.PathLike[str]) -> None:
     """:func:`plot_training_history` of a :class:`~dsgen.anfis.train.TrainingHistory` or fit."""
-    plot_training_history(history.train_rmse, history.check_rmse, history.step_size,
-                          history.best_epoch, path)
+    plot_training_history(history.train_rmse, history.check_rmse, history.step_size, history.best_epoch, path)
 
 
-def plot_anfis_response(params: AnfisParams | Sequence[AnfisParams], x: np.ndarray,
-                        labels: np.ndarray, input_names: Sequence[str] | None,
-                        path: str | os.PathLike[str]) -> None:
+def plot_anfis_response(
+    params: AnfisParams | Sequence[AnfisParams],
+    x: np.ndarray,
+    labels: np.ndarray,
+    input_names: Sequence[str] | None,
+    path: str | os.PathLike[str],
+) -> None:
     """Paper Fig. 7: per ANFIS k, input 1 vs input 2 vs output; targets (1 for cluster k,
     else 0) in red, the trained network's response in blue."""
     nets = _as_tuple(params)
@@ -136,8 +145,13 @@ def plot_anfis_response(params: AnfisParams | Sequence[AnfisParams], x: np.ndarr
     save(fig, path)
 
 
-def plot_planes(planes: Sequence[Plane], thw_rms_s: np.ndarray, tith_norm: np.ndarray,
-                labels: np.ndarray, path: str | os.PathLike[str]) -> None:
+def plot_planes(
+    planes: Sequence[Plane],
+    thw_rms_s: np.ndarray,
+    tith_norm: np.ndarray,
+    labels: np.ndarray,
+    path: str | os.PathLike[str],
+) -> None:
     """Paper Fig. 12: each cluster's saturated plane over its THW_RMS x TITH range, with the
     cluster's segments (grey) and the three defining points (red)."""
     thw = np.asarray(thw_rms_s, dtype=np.float64)

@@ -10,7 +10,7 @@ from dsgen import __version__, archs
 from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams
 from dsgen.errors import SpecError
 from dsgen.spec import range_analysis as ra
-from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec, StageLatency
+from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec
 from dsgen.spec.fixed import DATAPATH_RULES, FixFormat
 from dsgen.spec.options import SpecOptions
 from dsgen.spec.regmap import default_regmap
@@ -41,9 +41,14 @@ def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
     return n, m
 
 
-def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarray,
-               norm_hi: Sequence[float] | np.ndarray, options: SpecOptions = _DEFAULT_OPTIONS, *,
-               model_sha256: str = "") -> DesignSpec:
+def build_spec(
+    cores: Sequence[AnfisParams],
+    norm_lo: Sequence[float] | np.ndarray,
+    norm_hi: Sequence[float] | np.ndarray,
+    options: SpecOptions = _DEFAULT_OPTIONS,
+    *,
+    model_sha256: str = "",
+) -> DesignSpec:
     """Quantize *cores* (index k-1 = cluster k) into a hashed, immutable design spec.
 
     Args:
@@ -66,7 +71,9 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
     o = options
 
     mu_fmt = ra.choose_mu_format(o)
-    tables = np.stack([ra.mu_tables(p, o.input_bits, mu_fmt, o.mu_normalize, o.mu_fit_candidates) for p in cores])  # (K, n, m, Q)
+    tables = np.stack(
+        [ra.mu_tables(p, o.input_bits, mu_fmt, o.mu_normalize, o.mu_fit_candidates) for p in cores]
+    )  # (K, n, m, Q)
     plan = ra.plan_products(tables.max(axis=3), mu_fmt, o)
     c_fmt = ra.choose_c_format(ra.max_abs([p.c for p in cores]), o)
     c_int = np.stack([ra.quantize_consequents(p.c, c_fmt) for p in cores])  # (K, R)
@@ -77,34 +84,54 @@ def build_spec(cores: Sequence[AnfisParams], norm_lo: Sequence[float] | np.ndarr
     arch_params = arch.resolve_params(o.arch_params)
     lat = arch.latency(n, R, q_bits, arch_params)
     class_bits = max(1, K.bit_length())
-    regmap = default_regmap(n_inputs=n, n_mfs=m, n_cores=K, input_bits=o.input_bits, arch_id=arch.config_id,
-                            arch_ids=archs.builtin_ids(), class_bits=class_bits, latency_cycles=lat.total,
-                            version=__version__)
+    regmap = default_regmap(
+        n_inputs=n,
+        n_mfs=m,
+        n_cores=K,
+        input_bits=o.input_bits,
+        arch_id=arch.config_id,
+        arch_ids=archs.builtin_ids(),
+        class_bits=class_bits,
+        latency_cycles=lat.total,
+        version=__version__,
+    )
     spec = DesignSpec(
         schema_version=SPEC_SCHEMA_VERSION,
         dsgen_version=__version__,
         arch=o.arch,
         model_sha256=model_sha256,
-        n_inputs=n, n_mfs=m, n_rules=R, n_cores=K,
+        n_inputs=n,
+        n_mfs=m,
+        n_rules=R,
+        n_cores=K,
         input_bits=o.input_bits,
         in_fmt=FixFormat(0, 0, o.input_bits),
-        mu_fmt=mu_fmt, mu_normalize=o.mu_normalize,
+        mu_fmt=mu_fmt,
+        mu_normalize=o.mu_normalize,
         mu_fit_candidates=o.mu_fit_candidates,
-        prod_fmts=plan.prod_fmts, prod_shifts=plan.prod_shifts,
+        prod_fmts=plan.prod_fmts,
+        prod_shifts=plan.prod_shifts,
         w_fmt=plan.w_fmt,
         c_fmt=c_fmt,
-        n_fmt=n_fmt, d_fmt=d_fmt, y_fmt=y_fmt,
-        div_shift=div_shift, div_quotient_bits=q_bits,
+        n_fmt=n_fmt,
+        d_fmt=d_fmt,
+        y_fmt=y_fmt,
+        div_shift=div_shift,
+        div_quotient_bits=q_bits,
         div_dividend_bits=ra.dividend_bits(n_fmt, div_shift),
         div_remainder_bits=d_fmt.width + 1,
         class_bits=class_bits,
-        latency=lat, latency_cycles=lat.total,
-        mf_rom=tuple(tuple(tuple(tuple(int(v) for v in tables[k, i, j]) for j in range(m))
-                           for i in range(n)) for k in range(K)),
+        latency=lat,
+        latency_cycles=lat.total,
+        mf_rom=tuple(
+            tuple(tuple(tuple(int(v) for v in tables[k, i, j]) for j in range(m)) for i in range(n)) for k in range(K)
+        ),
         c_rom=tuple(tuple(int(v) for v in c_int[k]) for k in range(K)),
-        norm_lo=tuple(float(v) for v in lo), norm_hi=tuple(float(v) for v in hi),
+        norm_lo=tuple(float(v) for v in lo),
+        norm_hi=tuple(float(v) for v in hi),
         d_min_bound=ra.d_min_bound(tables, plan, mu_fmt),
-        dsp_a_bits=o.dsp_a_bits, dsp_b_bits=o.dsp_b_bits,
+        dsp_a_bits=o.dsp_a_bits,
+        dsp_b_bits=o.dsp_b_bits,
         regmap=regmap,
         arch_params=arch_params,
         **{name: rule.value for name, rule in DATAPATH_RULES.items()},

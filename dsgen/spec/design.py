@@ -176,8 +176,10 @@ class DesignSpec:
 
         arch = archs.get(self.arch)
         if self.arch_params != arch.resolve_params(self.arch_params) or set(self.arch_params) != set(arch.params):
-            raise SpecError(f"arch_params {self.arch_params} are not the parameters of architecture {self.arch} "
-                            f"({sorted(arch.params)})")
+            raise SpecError(
+                f"arch_params {self.arch_params} are not the parameters of architecture {self.arch} "
+                f"({sorted(arch.params)})"
+            )
         n, m, K = self.n_inputs, self.n_mfs, self.n_cores
         if self.n_rules != m**n:
             raise SpecError(f"n_rules {self.n_rules} != n_mfs**n_inputs = {m**n}")
@@ -194,8 +196,10 @@ class DesignSpec:
             raise SpecError("norm_lo and norm_hi need one value per input")
         for name, rule in DATAPATH_RULES.items():
             if getattr(self, name) != rule.value:
-                raise SpecError(f"{name} = {getattr(self, name)!r}: the datapath implements {rule.value!r} "
-                                f"(docs/datapath.md; rules: {[r.value for r in type(rule)]})")
+                raise SpecError(
+                    f"{name} = {getattr(self, name)!r}: the datapath implements {rule.value!r} "
+                    f"(docs/datapath.md; rules: {[r.value for r in type(rule)]})"
+                )
         if self.latency_cycles != self.latency.total:
             raise SpecError("latency_cycles must equal latency.total")
         if self.latency != arch.latency(n, self.n_rules, self.div_quotient_bits, self.arch_params):
@@ -244,8 +248,11 @@ class DesignSpec:
     def to_dict(self) -> dict[str, Any]:
         """Canonical plain-data form (lists, ints, floats, strings); ``arch_params`` only when
         the architecture has parameters (so specs of the ``paper`` architecture keep their hash)."""
-        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)
-                if f.name != "_cache" and not (f.name == "arch_params" and not self.arch_params)}
+        return {
+            f.name: _plain(getattr(self, f.name))
+            for f in fields(self)
+            if f.name != "_cache" and not (f.name == "arch_params" and not self.arch_params)
+        }
 
     def to_json(self) -> str:
         """Canonical JSON text (sorted keys, byte-stable)."""
@@ -275,8 +282,9 @@ class DesignSpec:
         """Rebuild a spec from :meth:`to_dict` output; the stored hash must match the content."""
         try:
             if d.get("schema_version") != SPEC_SCHEMA_VERSION:
-                raise SpecError(f"spec schema_version {d.get('schema_version')!r}, expected {SPEC_SCHEMA_VERSION}",
-                                source=source)
+                raise SpecError(
+                    f"spec schema_version {d.get('schema_version')!r}, expected {SPEC_SCHEMA_VERSION}", source=source
+                )
             kw: dict[str, Any] = {}
             for f in fields(cls):
                 if f.name == "_cache":
@@ -316,12 +324,14 @@ class DesignSpec:
     def summary(self) -> str:
         """A few lines with the formats and latency, for reports."""
         pf = " ".join(f"p{k + 2}{f}>>{s}" for k, (f, s) in enumerate(zip(self.prod_fmts, self.prod_shifts)))
-        return (f"arch {self.arch}: n={self.n_inputs} m={self.n_mfs} R={self.n_rules} K={self.n_cores}\n"
-                f"in {self.in_fmt} mu {self.mu_fmt} {pf} w {self.w_fmt} c {self.c_fmt}\n"
-                f"N {self.n_fmt} D {self.d_fmt} y {self.y_fmt} div_shift {self.div_shift} "
-                f"quotient bits {self.div_quotient_bits}\n"
-                f"latency {self.latency.to_dict()} = {self.latency_cycles} cycles\n"
-                f"spec_hash {self.spec_hash}")
+        return (
+            f"arch {self.arch}: n={self.n_inputs} m={self.n_mfs} R={self.n_rules} K={self.n_cores}\n"
+            f"in {self.in_fmt} mu {self.mu_fmt} {pf} w {self.w_fmt} c {self.c_fmt}\n"
+            f"N {self.n_fmt} D {self.d_fmt} y {self.y_fmt} div_shift {self.div_shift} "
+            f"quotient bits {self.div_quotient_bits}\n"
+            f"latency {self.latency.to_dict()} = {self.latency_cycles} cycles\n"
+            f"spec_hash {self.spec_hash}"
+        )
 
 
 def _plain(v: Any) -> Any:
@@ -367,8 +377,9 @@ def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
     except json.JSONDecodeError as exc:
         raise SpecError(f"not valid JSON: {exc.msg}", source=str(path), line=exc.lineno) from None
     except _DuplicateKey as exc:
-        raise SpecError(f"key '{exc.args[0]}' appears twice in one object (which one was meant?)",
-                        source=str(path)) from None
+        raise SpecError(
+            f"key '{exc.args[0]}' appears twice in one object (which one was meant?)", source=str(path)
+        ) from None
     if not isinstance(data, dict):
         raise SpecError("expected a JSON object", source=str(path))
     return DesignSpec.from_dict(data, source=str(path))

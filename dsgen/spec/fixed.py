@@ -65,10 +65,10 @@ class FixRound(str, Enum):
     and the integer code applies it through :meth:`to_int` (a real value to an integer) or
     :meth:`shift_right` (an integer divided by ``2**s``)."""
 
-    HALF_UP = "round_half_up"      # floor(x + 1/2)
+    HALF_UP = "round_half_up"  # floor(x + 1/2)
     HALF_AWAY = "round_half_away"  # to nearest, ties away from zero
-    FLOOR = "floor"                # toward minus infinity (an arithmetic shift right)
-    TRUNC_ZERO = "trunc_zero"      # toward zero (sign-magnitude truncation)
+    FLOOR = "floor"  # toward minus infinity (an arithmetic shift right)
+    TRUNC_ZERO = "trunc_zero"  # toward zero (sign-magnitude truncation)
 
     def to_int(self, x: np.ndarray | float) -> np.ndarray:
         """*x* (float64) rounded to int64 by this rule."""
@@ -124,12 +124,12 @@ class FixSaturate(str, Enum):
 #: (:mod:`dsgen.spec.range_analysis`) and the reference (:mod:`dsgen.reference`) apply, and the
 #: VHDL and C implement. A spec naming another rule is refused (no template implements it).
 DATAPATH_RULES: dict[str, FixRound | FixSaturate] = {
-    "input_rounding": FixRound.HALF_UP,       # x in [0, 1] -> code (PS side, C and Python)
+    "input_rounding": FixRound.HALF_UP,  # x in [0, 1] -> code (PS side, C and Python)
     "input_saturation": FixSaturate.SATURATE,
-    "mu_rounding": FixRound.HALF_UP,          # MF ROM words (table build)
+    "mu_rounding": FixRound.HALF_UP,  # MF ROM words (table build)
     "mu_saturation": FixSaturate.SATURATE,
-    "prod_rounding": FixRound.FLOOR,          # p_k = (p_(k-1) * mu_k) >> s_k (rule_product)
-    "c_rounding": FixRound.HALF_AWAY,         # consequent ROM words (table build)
-    "div_rounding": FixRound.TRUNC_ZERO,      # the restoring divider's quotient
-    "y_saturation": FixSaturate.SATURATE,     # a quotient beyond y_fmt clamps
+    "prod_rounding": FixRound.FLOOR,  # p_k = (p_(k-1) * mu_k) >> s_k (rule_product)
+    "c_rounding": FixRound.HALF_AWAY,  # consequent ROM words (table build)
+    "div_rounding": FixRound.TRUNC_ZERO,  # the restoring divider's quotient
+    "y_saturation": FixSaturate.SATURATE,  # a quotient beyond y_fmt clamps
 }

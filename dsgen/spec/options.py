@@ -104,7 +104,7 @@ class SpecOptions:
             value = getattr(self, name)
             if value is None and name in optional:
                 continue
-            for v in (value if isinstance(value, tuple) else (value,)):
+            for v in value if isinstance(value, tuple) else (value,):
                 _int_range(name, v)
 
     def to_dict(self) -> dict[str, Any]:

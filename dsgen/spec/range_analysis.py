@@ -53,21 +53,26 @@ def choose_mu_format(options: SpecOptions) -> FixFormat:
     limit = options.dsp_b_bits - 1
     bits = limit if options.mu_bits is None else options.mu_bits
     if bits > limit:
-        raise SpecError(f"option mu_bits={bits} exceeds the DSP multiplier B port "
-                        f"({options.dsp_b_bits} bits signed: unsigned <= {limit}); use mu_bits <= {limit}")
+        raise SpecError(
+            f"option mu_bits={bits} exceeds the DSP multiplier B port "
+            f"({options.dsp_b_bits} bits signed: unsigned <= {limit}); use mu_bits <= {limit}"
+        )
     if bits > options.dsp_a_bits - 1:
         raise SpecError(f"option mu_bits={bits} exceeds the DSP A port (unsigned <= {options.dsp_a_bits - 1})")
     frac = bits if options.mu_frac is None else options.mu_frac
     if frac > bits:
-        raise SpecError(f"option mu_frac={frac} > mu_bits={bits}: mu up to 1.0 would need negative "
-                        f"integer bits; use mu_frac <= {bits}")
+        raise SpecError(
+            f"option mu_frac={frac} > mu_bits={bits}: mu up to 1.0 would need negative "
+            f"integer bits; use mu_frac <= {bits}"
+        )
     if frac < 1:
         raise SpecError(f"option mu_frac={frac}: at least 1 fractional bit is needed")
     return FixFormat(0, bits - frac, frac)
 
 
-def mu_tables(params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize: str = "fit",
-              fit_candidates: int = 1024) -> np.ndarray:
+def mu_tables(
+    params: AnfisParams, input_bits: int, mu_fmt: FixFormat, normalize: str = "fit", fit_candidates: int = 1024
+) -> np.ndarray:
     """``(n, m, 2**Wx)`` int64 ROM words of the MFs of *params* at ``x_q = q / (2**Wx - 1)``.
 
     ``normalize="none"``: ``T_ij[q] = clamp(round_half_up(mu_ij(x_q) * 2**F_mu), 0, max_int)``.
@@ -127,8 +132,10 @@ def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
     """Signed ``c_bits`` format with the fewest integer bits that hold every rounded ``c``."""
     bits = options.c_bits
     if bits > options.dsp_b_bits:
-        raise SpecError(f"option c_bits={bits} exceeds the DSP multiplier B port "
-                        f"({options.dsp_b_bits} bits signed); use c_bits <= {options.dsp_b_bits}")
+        raise SpecError(
+            f"option c_bits={bits} exceeds the DSP multiplier B port "
+            f"({options.dsp_b_bits} bits signed); use c_bits <= {options.dsp_b_bits}"
+        )
     top = (1 << (bits - 1)) - 1
 
     def fits(i: int) -> bool:
@@ -142,8 +149,10 @@ def choose_c_format(max_abs_c: float, options: SpecOptions) -> FixFormat:
     if options.c_int_bits is None:
         return FixFormat(1, safe, bits - 1 - safe)
     if options.c_int_bits < safe:
-        raise SpecError(f"option c_int_bits={options.c_int_bits} cannot hold max|c| = {max_abs_c:g}; "
-                        f"the minimum safe value is {safe}")
+        raise SpecError(
+            f"option c_int_bits={options.c_int_bits} cannot hold max|c| = {max_abs_c:g}; "
+            f"the minimum safe value is {safe}"
+        )
     if options.c_int_bits > bits - 1 + 64:
         raise SpecError(f"option c_int_bits={options.c_int_bits} leaves too few fractional bits")
     return FixFormat(1, options.c_int_bits, bits - 1 - options.c_int_bits)
@@ -178,18 +187,22 @@ def plan_products(table_max: np.ndarray, mu_fmt: FixFormat, options: SpecOptions
     n_stages = n - 1
     if isinstance(options.prod_bits, tuple):
         if len(options.prod_bits) != n_stages:
-            raise SpecError(f"option prod_bits has {len(options.prod_bits)} entries; "
-                            f"{n_stages} product stages need {n_stages}")
+            raise SpecError(
+                f"option prod_bits has {len(options.prod_bits)} entries; {n_stages} product stages need {n_stages}"
+            )
         widths = options.prod_bits
     else:
         widths = (limit if options.prod_bits is None else options.prod_bits,) * n_stages
     for k, wbits in enumerate(widths):
         if wbits > limit:
-            raise SpecError(f"option prod_bits={wbits} (stage p{k + 2}) exceeds the DSP multiplier A port "
-                            f"({options.dsp_a_bits} bits signed: unsigned <= {limit}); use prod_bits <= {limit}")
+            raise SpecError(
+                f"option prod_bits={wbits} (stage p{k + 2}) exceeds the DSP multiplier A port "
+                f"({options.dsp_a_bits} bits signed: unsigned <= {limit}); use prod_bits <= {limit}"
+            )
     if options.prod_shifts is not None and len(options.prod_shifts) != n_stages:
-        raise SpecError(f"option prod_shifts has {len(options.prod_shifts)} entries; "
-                        f"{n_stages} product stages need {n_stages}")
+        raise SpecError(
+            f"option prod_shifts has {len(options.prod_shifts)} entries; {n_stages} product stages need {n_stages}"
+        )
     if n == 1 and mu_fmt.width > limit:
         raise SpecError(f"mu width {mu_fmt.width} exceeds the DSP A port for w (unsigned <= {limit})")
 
@@ -206,17 +219,21 @@ def plan_products(table_max: np.ndarray, mu_fmt: FixFormat, options: SpecOptions
         raw = [[p_max[c][r] * tmax[c][k][idx[r, k]] for r in range(m**n)] for c in range(K)]
         raw_max = max(max(row) for row in raw)
         if raw_max.bit_length() > INT64_BITS:
-            raise SpecError(f"product stage p{k + 1} needs {raw_max.bit_length()} bits before its shift "
-                            f"(> {INT64_BITS}); reduce mu_bits or prod_bits")
+            raise SpecError(
+                f"product stage p{k + 1} needs {raw_max.bit_length()} bits before its shift "
+                f"(> {INT64_BITS}); reduce mu_bits or prod_bits"
+            )
         min_shift = max(0, raw_max.bit_length() - widths[k - 1])
         if options.prod_shifts is None:
             s = min_shift
         else:
             s = options.prod_shifts[k - 1]
             if s < min_shift:
-                raise SpecError(f"option prod_shifts[{k - 1}]={s} lets stage p{k + 1} reach "
-                                f"{(raw_max >> s).bit_length()} bits > {widths[k - 1]}; "
-                                f"the minimum safe shift is {min_shift}")
+                raise SpecError(
+                    f"option prod_shifts[{k - 1}]={s} lets stage p{k + 1} reach "
+                    f"{(raw_max >> s).bit_length()} bits > {widths[k - 1]}; "
+                    f"the minimum safe shift is {min_shift}"
+                )
         p_max = [[v >> s for v in row] for row in raw]
         width = max(1, max(max(row) for row in p_max).bit_length())
         frac = frac + mu_fmt.frac_bits - s
@@ -251,8 +268,10 @@ def choose_y_format(c_max_int: int, c_fmt: FixFormat, options: SpecOptions) -> t
     s = frac - c_fmt.frac_bits
     bound = (c_max_int << s) if s >= 0 else (c_max_int >> -s)
     if bound > ymax:
-        raise SpecError(f"option y_frac={frac} lets |y| (<= max|c| = {c_max_int * 2.0**-c_fmt.frac_bits:g}) "
-                        f"overflow {ybits} bits; the maximum safe y_frac is {safe_frac}")
+        raise SpecError(
+            f"option y_frac={frac} lets |y| (<= max|c| = {c_max_int * 2.0**-c_fmt.frac_bits:g}) "
+            f"overflow {ybits} bits; the maximum safe y_frac is {safe_frac}"
+        )
     return FixFormat(1, ybits - 1 - frac, frac), s
 
 

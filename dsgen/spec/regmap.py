@@ -60,8 +60,7 @@ if OUTPUT_BASE + 4 * MAX_CORES > ADDRESS_BLOCK_BYTES:  # pragma: no cover - a gu
 
 def address_rule() -> str:
     """The rule of :func:`check_base_address` in words (for option help)."""
-    return (f"a multiple of {ADDRESS_BLOCK_BYTES // 1024} KiB (0x{ADDRESS_BLOCK_BYTES:X}) in "
-            f"0x0..0x{MAX_BASE_ADDRESS:X}")
+    return f"a multiple of {ADDRESS_BLOCK_BYTES // 1024} KiB (0x{ADDRESS_BLOCK_BYTES:X}) in 0x0..0x{MAX_BASE_ADDRESS:X}"
 
 
 def check_base_address(address: int, name: str = "base_address") -> int:
@@ -73,11 +72,15 @@ def check_base_address(address: int, name: str = "base_address") -> int:
     if isinstance(address, bool) or not isinstance(address, int):
         raise SpecError(f"{name} {address!r}: expected an integer address")
     if not 0 <= address <= MAX_BASE_ADDRESS:
-        raise SpecError(f"{name} {address:#x}: expected 0x0..0x{MAX_BASE_ADDRESS:X} (a 32-bit address whose "
-                        f"0x{ADDRESS_BLOCK_BYTES:X}-byte block ends below 2**32)")
+        raise SpecError(
+            f"{name} {address:#x}: expected 0x0..0x{MAX_BASE_ADDRESS:X} (a 32-bit address whose "
+            f"0x{ADDRESS_BLOCK_BYTES:X}-byte block ends below 2**32)"
+        )
     if address % ADDRESS_BLOCK_BYTES:
-        raise SpecError(f"{name} 0x{address:08X} is not aligned to the {ADDRESS_BLOCK_BYTES // 1024} KiB "
-                        f"(0x{ADDRESS_BLOCK_BYTES:X}) address block of the accelerator; expected {address_rule()}")
+        raise SpecError(
+            f"{name} 0x{address:08X} is not aligned to the {ADDRESS_BLOCK_BYTES // 1024} KiB "
+            f"(0x{ADDRESS_BLOCK_BYTES:X}) address block of the accelerator; expected {address_rule()}"
+        )
     return address
 
 
@@ -101,8 +104,13 @@ class Field:
         return ((1 << self.width) - 1) << self.lsb
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "lsb": self.lsb, "width": self.width,
-                "description": self.description, "self_clearing": self.self_clearing}
+        return {
+            "name": self.name,
+            "lsb": self.lsb,
+            "width": self.width,
+            "description": self.description,
+            "self_clearing": self.self_clearing,
+        }
 
 
 @dataclass(frozen=True)
@@ -155,15 +163,29 @@ class Register:
         raise KeyError(f"register {self.name} has no field {name!r}")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "offset": self.offset, "access": self.access, "reset": self.reset,
-                "fields": [f.to_dict() for f in self.fields], "description": self.description,
-                "constant": self.constant, "signed": self.signed}
+        return {
+            "name": self.name,
+            "offset": self.offset,
+            "access": self.access,
+            "reset": self.reset,
+            "fields": [f.to_dict() for f in self.fields],
+            "description": self.description,
+            "constant": self.constant,
+            "signed": self.signed,
+        }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Register":
-        return cls(name=d["name"], offset=d["offset"], access=d["access"], reset=d["reset"],
-                   fields=tuple(Field(**f) for f in d["fields"]), description=d["description"],
-                   constant=d["constant"], signed=d["signed"])
+        return cls(
+            name=d["name"],
+            offset=d["offset"],
+            access=d["access"],
+            reset=d["reset"],
+            fields=tuple(Field(**f) for f in d["fields"]),
+            description=d["description"],
+            constant=d["constant"],
+            signed=d["signed"],
+        )
 
 
 @dataclass(frozen=True)
@@ -215,8 +237,12 @@ class RegisterMap:
 
     def replace_reset(self, name: str, value: int) -> "RegisterMap":
         """A copy with register *name*'s reset (constant) value changed."""
-        regs = tuple(Register(r.name, r.offset, r.access, value, r.fields, r.description, r.constant, r.signed)
-                     if r.name == name else r for r in self.registers)
+        regs = tuple(
+            Register(r.name, r.offset, r.access, value, r.fields, r.description, r.constant, r.signed)
+            if r.name == name
+            else r
+            for r in self.registers
+        )
         return RegisterMap(regs)
 
     def to_dict(self) -> dict[str, Any]:
@@ -227,8 +253,15 @@ class RegisterMap:
         return cls(tuple(Register.from_dict(r) for r in d["registers"]))
 
     # ---- the machine-readable description (regmap.json) ---------------------------------
-    def to_json_dict(self, *, name: str = "", dsgen_version: str = "", spec_hash: str = "",
-                     base_address: int | None = None, banner: Sequence[str] = ()) -> dict[str, Any]:
+    def to_json_dict(
+        self,
+        *,
+        name: str = "",
+        dsgen_version: str = "",
+        spec_hash: str = "",
+        base_address: int | None = None,
+        banner: Sequence[str] = (),
+    ) -> dict[str, Any]:
         """The JSON register description of the map (see :meth:`to_json`) as a dict.
 
         Args:
@@ -242,19 +275,39 @@ class RegisterMap:
         if base_address is not None:
             check_base_address(base_address)
         out: dict[str, Any] = {
-            "format": REGMAP_JSON_FORMAT, "format_version": REGMAP_JSON_VERSION, "banner": list(banner),
-            "name": name, "dsgen_version": dsgen_version, "spec_hash": spec_hash,
-            "data_width": DATA_WIDTH, "address_unit_bits": 8, "span_bytes": self.span_bytes,
+            "format": REGMAP_JSON_FORMAT,
+            "format_version": REGMAP_JSON_VERSION,
+            "banner": list(banner),
+            "name": name,
+            "dsgen_version": dsgen_version,
+            "spec_hash": spec_hash,
+            "data_width": DATA_WIDTH,
+            "address_unit_bits": 8,
+            "span_bytes": self.span_bytes,
             "registers": [],
         }
         if base_address is not None:
             out["base_address"] = base_address
         for r in self.registers:
             reg: dict[str, Any] = {
-                "name": r.name, "offset": r.offset, "access": r.access, "reset": r.reset,
-                "description": r.description, "constant": r.constant, "signed": r.signed,
-                "fields": [{"name": f.name, "bit_offset": f.lsb, "bit_width": f.width, "access": r.access,
-                            "self_clearing": f.self_clearing, "description": f.description} for f in r.fields],
+                "name": r.name,
+                "offset": r.offset,
+                "access": r.access,
+                "reset": r.reset,
+                "description": r.description,
+                "constant": r.constant,
+                "signed": r.signed,
+                "fields": [
+                    {
+                        "name": f.name,
+                        "bit_offset": f.lsb,
+                        "bit_width": f.width,
+                        "access": r.access,
+                        "self_clearing": f.self_clearing,
+                        "description": f.description,
+                    }
+                    for f in r.fields
+                ],
             }
             if base_address is not None:
                 reg["address"] = base_address + r.offset
@@ -296,18 +349,35 @@ class RegisterMap:
                     raise SpecError(f"register description: {fwhere} is not an object")
                 _json_keys(fd, _JSON_FIELD_KEYS, fwhere)
                 if _json_get(fd, "access", str, fwhere) != access:
-                    raise SpecError(f"register description: {fwhere}: access {fd['access']!r} differs from its "
-                                    f"register's {access!r}")
-                fields.append(Field(_json_get(fd, "name", str, fwhere), _json_get(fd, "bit_offset", int, fwhere),
-                                    _json_get(fd, "bit_width", int, fwhere), _json_get(fd, "description", str, fwhere),
-                                    _json_get(fd, "self_clearing", bool, fwhere)))
-            reg = Register(_json_get(rd, "name", str, where), _json_get(rd, "offset", int, where), access,
-                           _json_get(rd, "reset", int, where), tuple(fields), _json_get(rd, "description", str, where),
-                           _json_get(rd, "constant", bool, where), _json_get(rd, "signed", bool, where))
+                    raise SpecError(
+                        f"register description: {fwhere}: access {fd['access']!r} differs from its "
+                        f"register's {access!r}"
+                    )
+                fields.append(
+                    Field(
+                        _json_get(fd, "name", str, fwhere),
+                        _json_get(fd, "bit_offset", int, fwhere),
+                        _json_get(fd, "bit_width", int, fwhere),
+                        _json_get(fd, "description", str, fwhere),
+                        _json_get(fd, "self_clearing", bool, fwhere),
+                    )
+                )
+            reg = Register(
+                _json_get(rd, "name", str, where),
+                _json_get(rd, "offset", int, where),
+                access,
+                _json_get(rd, "reset", int, where),
+                tuple(fields),
+                _json_get(rd, "description", str, where),
+                _json_get(rd, "constant", bool, where),
+                _json_get(rd, "signed", bool, where),
+            )
             base = doc.get("base_address")
             if "address" in rd and (base is None or _json_get(rd, "address", int, where) != base + reg.offset):
-                raise SpecError(f"register description: {where} ({reg.name}): address {rd['address']!r} is not "
-                                f"base_address + offset")
+                raise SpecError(
+                    f"register description: {where} ({reg.name}): address {rd['address']!r} is not "
+                    f"base_address + offset"
+                )
             if base is not None and "address" not in rd:
                 raise SpecError(f"register description: {where} ({reg.name}): no 'address' (base_address is given)")
             regs.append(reg)
@@ -315,15 +385,19 @@ class RegisterMap:
             raise SpecError("register description: no registers")
         rm = cls(tuple(regs))
         if doc["span_bytes"] != rm.span_bytes:
-            raise SpecError(f"register description: span_bytes {doc['span_bytes']} != the registers' span "
-                            f"{rm.span_bytes}")
+            raise SpecError(
+                f"register description: span_bytes {doc['span_bytes']} != the registers' span {rm.span_bytes}"
+            )
         names = {r.name for r in rm}
         if doc["dsgen_version"] and "VERSION" in names and rm["VERSION"].reset != pack_version(doc["dsgen_version"]):
-            raise SpecError(f"register description: VERSION 0x{rm['VERSION'].reset:06X} is not dsgen_version "
-                            f"{doc['dsgen_version']}")
+            raise SpecError(
+                f"register description: VERSION 0x{rm['VERSION'].reset:06X} is not dsgen_version {doc['dsgen_version']}"
+            )
         if doc["spec_hash"] and "SPEC_HASH" in names and rm["SPEC_HASH"].reset != int(doc["spec_hash"][:8], 16):
-            raise SpecError(f"register description: SPEC_HASH 0x{rm['SPEC_HASH'].reset:08X} is not the first "
-                            f"32 bits of spec_hash {doc['spec_hash'][:16]}...")
+            raise SpecError(
+                f"register description: SPEC_HASH 0x{rm['SPEC_HASH'].reset:08X} is not the first "
+                f"32 bits of spec_hash {doc['spec_hash'][:16]}..."
+            )
         return rm
 
     # ---- emitter data -------------------------------------------------------------------
@@ -333,12 +407,23 @@ class RegisterMap:
         ``word`` is ``offset / 4``; ``const_hex`` is the 8-digit hex reset value, e.g. for
         ``x"4453474E"``.
         """
-        return [{"name": r.name, "word": r.offset // 4, "offset": r.offset, "access": r.access,
-                 "constant": r.constant, "reset": r.reset, "const_hex": f"{r.reset:08X}",
-                 "signed": r.signed,
-                 "fields": [{"name": f.name, "lsb": f.lsb, "msb": f.msb, "width": f.width,
-                             "self_clearing": f.self_clearing} for f in r.fields]}
-                for r in self.registers]
+        return [
+            {
+                "name": r.name,
+                "word": r.offset // 4,
+                "offset": r.offset,
+                "access": r.access,
+                "constant": r.constant,
+                "reset": r.reset,
+                "const_hex": f"{r.reset:08X}",
+                "signed": r.signed,
+                "fields": [
+                    {"name": f.name, "lsb": f.lsb, "msb": f.msb, "width": f.width, "self_clearing": f.self_clearing}
+                    for f in r.fields
+                ],
+            }
+            for r in self.registers
+        ]
 
     def c_macros(self, prefix: str = "DSGEN") -> list[tuple[str, str, str]]:
         """``(name, value, comment)`` for every C ``#define`` of the ``_hw.h`` header.
@@ -348,8 +433,7 @@ class RegisterMap:
         """
         out: list[tuple[str, str, str]] = []
         for r in self.registers:
-            out.append((f"{prefix}_{r.name}_OFFSET", f"0x{r.offset:02X}u",
-                        f"{r.access}: {r.description}"))
+            out.append((f"{prefix}_{r.name}_OFFSET", f"0x{r.offset:02X}u", f"{r.access}: {r.description}"))
             if r.constant:
                 out.append((f"{prefix}_{r.name}_VALUE", f"0x{r.reset:08X}u", f"{r.name} reads this value"))
             for f in r.fields:
@@ -373,11 +457,28 @@ class RegisterMap:
         return "\n".join(lines)
 
 
-_JSON_TOP_KEYS: dict[str, type] = {"format": str, "format_version": int, "banner": list, "name": str,
-                                   "dsgen_version": str, "spec_hash": str, "data_width": int,
-                                   "address_unit_bits": int, "span_bytes": int, "registers": list}
-_JSON_REGISTER_KEYS: tuple[str, ...] = ("name", "offset", "access", "reset", "description", "constant", "signed",
-                                        "fields")
+_JSON_TOP_KEYS: dict[str, type] = {
+    "format": str,
+    "format_version": int,
+    "banner": list,
+    "name": str,
+    "dsgen_version": str,
+    "spec_hash": str,
+    "data_width": int,
+    "address_unit_bits": int,
+    "span_bytes": int,
+    "registers": list,
+}
+_JSON_REGISTER_KEYS: tuple[str, ...] = (
+    "name",
+    "offset",
+    "access",
+    "reset",
+    "description",
+    "constant",
+    "signed",
+    "fields",
+)
 _JSON_FIELD_KEYS: tuple[str, ...] = ("name", "bit_offset", "bit_width", "access", "self_clearing", "description")
 _SPEC_HASH_RE = re.compile(r"(?:[0-9a-f]{64})?$")
 
@@ -387,8 +488,9 @@ def _json_keys(d: Mapping[str, Any], required: Iterable[str], where: str, option
     missing = [k for k in req if k not in d]
     unknown = sorted(set(d) - set(req) - set(optional))
     if missing or unknown:
-        what = "; ".join(part for part in (f"missing {missing}" if missing else "",
-                                           f"unknown {unknown}" if unknown else "") if part)
+        what = "; ".join(
+            part for part in (f"missing {missing}" if missing else "", f"unknown {unknown}" if unknown else "") if part
+        )
         raise SpecError(f"register description: {where or 'top level'}: {what}")
 
 
@@ -399,8 +501,10 @@ def _json_get(d: Mapping[str, Any], key: str, kind: type, where: str) -> Any:
     else:
         ok = isinstance(v, kind)
     if not ok:
-        raise SpecError(f"register description: {where + '.' if where else ''}{key} {v!r}: expected "
-                        f"{'an integer' if kind is int else kind.__name__}")
+        raise SpecError(
+            f"register description: {where + '.' if where else ''}{key} {v!r}: expected "
+            f"{'an integer' if kind is int else kind.__name__}"
+        )
     return v
 
 
@@ -421,11 +525,14 @@ def _json_doc(source: str | Mapping[str, Any]) -> Mapping[str, Any]:
     for key, kind in _JSON_TOP_KEYS.items():
         _json_get(doc, key, kind, "")
     if doc["format_version"] != REGMAP_JSON_VERSION:
-        raise SpecError(f"register description: format_version {doc['format_version']}, this dsgen reads "
-                        f"{REGMAP_JSON_VERSION}")
+        raise SpecError(
+            f"register description: format_version {doc['format_version']}, this dsgen reads {REGMAP_JSON_VERSION}"
+        )
     if doc["data_width"] != DATA_WIDTH or doc["address_unit_bits"] != 8:
-        raise SpecError(f"register description: data_width {doc['data_width']} / address_unit_bits "
-                        f"{doc['address_unit_bits']}: expected {DATA_WIDTH} / 8")
+        raise SpecError(
+            f"register description: data_width {doc['data_width']} / address_unit_bits "
+            f"{doc['address_unit_bits']}: expected {DATA_WIDTH} / 8"
+        )
     if not all(isinstance(ln, str) for ln in doc["banner"]):
         raise SpecError("register description: banner: expected a list of strings")
     if not _SPEC_HASH_RE.match(doc["spec_hash"]):
@@ -442,8 +549,13 @@ def regmap_json_meta(source: str | Mapping[str, Any]) -> dict[str, Any]:
     absent), so that ``RegisterMap.from_json(t).to_json(**regmap_json_meta(t)) == t``.
     """
     doc = _json_doc(source)
-    return {"name": doc["name"], "dsgen_version": doc["dsgen_version"], "spec_hash": doc["spec_hash"],
-            "banner": tuple(doc["banner"]), "base_address": doc.get("base_address")}
+    return {
+        "name": doc["name"],
+        "dsgen_version": doc["dsgen_version"],
+        "spec_hash": doc["spec_hash"],
+        "banner": tuple(doc["banner"]),
+        "base_address": doc.get("base_address"),
+    }
 
 
 def pack_version(version: str) -> int:
@@ -457,9 +569,19 @@ def pack_version(version: str) -> int:
     return (parts[0] << 16) | (parts[1] << 8) | parts[2]
 
 
-def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, arch_id: int,
-                   arch_ids: Mapping[str, int], class_bits: int, latency_cycles: int, version: str,
-                   spec_hash32: int = 0) -> RegisterMap:
+def default_regmap(
+    *,
+    n_inputs: int,
+    n_mfs: int,
+    n_cores: int,
+    input_bits: int,
+    arch_id: int,
+    arch_ids: Mapping[str, int],
+    class_bits: int,
+    latency_cycles: int,
+    version: str,
+    spec_hash32: int = 0,
+) -> RegisterMap:
     """The register map of the accelerator for *n_inputs* and *n_cores* (see the module doc).
 
     *arch_id* is the CONFIG register's architecture field, *arch_ids* the ids its description
@@ -474,42 +596,116 @@ def default_regmap(*, n_inputs: int, n_mfs: int, n_cores: int, input_bits: int, 
         raise SpecError(f"CONFIG holds 1..15 MFs per input, got {n_mfs}")
     if latency_cycles > 0xFFFFFFFF:
         raise SpecError("latency does not fit the LATENCY register")
-    config = (n_inputs | (n_mfs << 4) | (n_cores << 8) | (input_bits << 16) | (arch_id << 24))
+    config = n_inputs | (n_mfs << 4) | (n_cores << 8) | (input_bits << 16) | (arch_id << 24)
     regs = [
-        Register("ID", 0x00, "RO", ID_MAGIC, (Field("id", 0, 32, "magic 'DSGN'"),),
-                 "identification magic 0x4453474E ('DSGN')", constant=True),
-        Register("VERSION", 0x04, "RO", pack_version(version),
-                 (Field("patch", 0, 8, "patch version"), Field("minor", 8, 8, "minor version"),
-                  Field("major", 16, 8, "major version")),
-                 f"dsgen version {version} that generated the design", constant=True),
-        Register("CONFIG", 0x08, "RO", config,
-                 (Field("n_inputs", 0, 4, "number of inputs n"), Field("n_mfs", 4, 4, "MFs per input m"),
-                  Field("n_cores", 8, 8, "number of ANFIS cores K"),
-                  Field("input_bits", 16, 5, "input code width Wx"),
-                  Field("arch", 24, 4, f"architecture id {dict(arch_ids)}")),
-                 "static configuration of the accelerator", constant=True),
-        Register("SPEC_HASH", 0x0C, "RO", spec_hash32, (Field("hash", 0, 32, "spec_hash32"),),
-                 "first 32 bits of the design spec SHA-256", constant=True),
-        Register("LATENCY", 0x10, "RO", latency_cycles, (Field("cycles", 0, 32, "clock cycles"),),
-                 "clock cycles from start to done", constant=True),
-        Register("CONTROL", 0x14, "WO", 0,
-                 (Field("start", 0, 1, "write 1: latch FEATURE_* and start one inference", True),
-                  Field("soft_reset", 1, 1, "write 1: clear the cores, STATUS and results", True)),
-                 "control (self-clearing bits; reads return 0)"),
-        Register("STATUS", 0x18, "RO", 0,
-                 (Field("busy", 0, 1, "an inference is running"),
-                  Field("done", 1, 1, "results valid (cleared by start and soft_reset)"),
-                  Field("dz", 2, n_cores, "bit k: core k had D = 0 (its y is 0)")),
-                 "status of the last inference"),
-        Register("CLASS", 0x1C, "RO", 0, (Field("class", 0, class_bits, "winning class 1..K"),),
-                 "class 1..K of the largest output (ties: lowest k); 0 before the first result"),
+        Register(
+            "ID",
+            0x00,
+            "RO",
+            ID_MAGIC,
+            (Field("id", 0, 32, "magic 'DSGN'"),),
+            "identification magic 0x4453474E ('DSGN')",
+            constant=True,
+        ),
+        Register(
+            "VERSION",
+            0x04,
+            "RO",
+            pack_version(version),
+            (
+                Field("patch", 0, 8, "patch version"),
+                Field("minor", 8, 8, "minor version"),
+                Field("major", 16, 8, "major version"),
+            ),
+            f"dsgen version {version} that generated the design",
+            constant=True,
+        ),
+        Register(
+            "CONFIG",
+            0x08,
+            "RO",
+            config,
+            (
+                Field("n_inputs", 0, 4, "number of inputs n"),
+                Field("n_mfs", 4, 4, "MFs per input m"),
+                Field("n_cores", 8, 8, "number of ANFIS cores K"),
+                Field("input_bits", 16, 5, "input code width Wx"),
+                Field("arch", 24, 4, f"architecture id {dict(arch_ids)}"),
+            ),
+            "static configuration of the accelerator",
+            constant=True,
+        ),
+        Register(
+            "SPEC_HASH",
+            0x0C,
+            "RO",
+            spec_hash32,
+            (Field("hash", 0, 32, "spec_hash32"),),
+            "first 32 bits of the design spec SHA-256",
+            constant=True,
+        ),
+        Register(
+            "LATENCY",
+            0x10,
+            "RO",
+            latency_cycles,
+            (Field("cycles", 0, 32, "clock cycles"),),
+            "clock cycles from start to done",
+            constant=True,
+        ),
+        Register(
+            "CONTROL",
+            0x14,
+            "WO",
+            0,
+            (
+                Field("start", 0, 1, "write 1: latch FEATURE_* and start one inference", True),
+                Field("soft_reset", 1, 1, "write 1: clear the cores, STATUS and results", True),
+            ),
+            "control (self-clearing bits; reads return 0)",
+        ),
+        Register(
+            "STATUS",
+            0x18,
+            "RO",
+            0,
+            (
+                Field("busy", 0, 1, "an inference is running"),
+                Field("done", 1, 1, "results valid (cleared by start and soft_reset)"),
+                Field("dz", 2, n_cores, "bit k: core k had D = 0 (its y is 0)"),
+            ),
+            "status of the last inference",
+        ),
+        Register(
+            "CLASS",
+            0x1C,
+            "RO",
+            0,
+            (Field("class", 0, class_bits, "winning class 1..K"),),
+            "class 1..K of the largest output (ties: lowest k); 0 before the first result",
+        ),
     ]
     for i in range(n_inputs):
-        regs.append(Register(f"FEATURE_{i}", FEATURE_BASE + 4 * i, "RW", 0,
-                             (Field("code", 0, input_bits, f"unsigned code of input {i}"),),
-                             f"input {i} code (read at start)"))
+        regs.append(
+            Register(
+                f"FEATURE_{i}",
+                FEATURE_BASE + 4 * i,
+                "RW",
+                0,
+                (Field("code", 0, input_bits, f"unsigned code of input {i}"),),
+                f"input {i} code (read at start)",
+            )
+        )
     for k in range(n_cores):
-        regs.append(Register(f"OUTPUT_{k}", OUTPUT_BASE + 4 * k, "RO", 0,
-                             (Field("y", 0, 32, "signed y, y_fmt"),),
-                             f"output y of core {k} (cluster {k + 1}), two's complement", signed=True))
+        regs.append(
+            Register(
+                f"OUTPUT_{k}",
+                OUTPUT_BASE + 4 * k,
+                "RO",
+                0,
+                (Field("y", 0, 32, "signed y, y_fmt"),),
+                f"output y of core {k} (cluster {k + 1}), two's complement",
+                signed=True,
+            )
+        )
     return RegisterMap(tuple(regs))

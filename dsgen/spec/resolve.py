@@ -26,20 +26,30 @@ def check_spec_belongs(spec: DesignSpec, model: "TrainedModel", *, spec_source: 
         SpecError: naming both files and what differs.
     """
     if not spec.model_sha256:
-        raise SpecError(f"the spec was built from parameters, not from a model file, so it cannot be checked "
-                        f"against {model_source}; build one with `dsgen spec {model_source}`", source=spec_source)
+        raise SpecError(
+            f"the spec was built from parameters, not from a model file, so it cannot be checked "
+            f"against {model_source}; build one with `dsgen spec {model_source}`",
+            source=spec_source,
+        )
     if model.file_sha256 and spec.model_sha256 != model.file_sha256:
-        raise SpecError(f"the spec was built from the model with SHA-256 {spec.model_sha256[:12]}..., not from "
-                        f"{model_source} ({model.file_sha256[:12]}...); build the spec from this model with "
-                        f"`dsgen spec {model_source}`", source=spec_source)
+        raise SpecError(
+            f"the spec was built from the model with SHA-256 {spec.model_sha256[:12]}..., not from "
+            f"{model_source} ({model.file_sha256[:12]}...); build the spec from this model with "
+            f"`dsgen spec {model_source}`",
+            source=spec_source,
+        )
     shape = (spec.n_inputs, spec.n_mfs, spec.n_cores)
     if shape != (model.n_inputs, model.n_mfs, model.n_clusters):
-        raise SpecError(f"the spec has {shape[0]} inputs x {shape[1]} MFs x {shape[2]} cores, {model_source} "
-                        f"{model.n_inputs} x {model.n_mfs} x {model.n_clusters}", source=spec_source)
+        raise SpecError(
+            f"the spec has {shape[0]} inputs x {shape[1]} MFs x {shape[2]} cores, {model_source} "
+            f"{model.n_inputs} x {model.n_mfs} x {model.n_clusters}",
+            source=spec_source,
+        )
 
 
-def spec_for_model(model: "TrainedModel", spec_path: str | os.PathLike[str] | None, *, model_source: str,
-                   arch: str | None = None) -> DesignSpec:
+def spec_for_model(
+    model: "TrainedModel", spec_path: str | os.PathLike[str] | None, *, model_source: str, arch: str | None = None
+) -> DesignSpec:
     """The spec of *model*: read from *spec_path* and checked with :func:`check_spec_belongs`,
     or (no *spec_path*) built from the model with the default options for *arch*.
 

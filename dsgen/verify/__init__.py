@@ -15,8 +15,10 @@ __all__ = ["verify_vhdl", "VhdlReport"]
 def __getattr__(name: str) -> Any:  # lazy: importing dsgen.verify.<module> stays cheap
     if name == "verify_vhdl":
         from dsgen.verify.run import verify_vhdl
+
         return verify_vhdl
     if name == "VhdlReport":
         from dsgen.verify.report import VhdlReport
+
         return VhdlReport
     raise AttributeError(name)

@@ -63,7 +63,7 @@ class CReport(Mapping[str, Any]):
         """A few lines of text."""
         from dsgen.verify.c_run import summary
 
-        return summary(self.data)
+        return summary(dict(self.data))
 
     def raise_for_failure(self) -> None:
         """Raise :class:`VerificationError` (exit code 1) unless :attr:`passed`."""
@@ -71,5 +71,4 @@ class CReport(Mapping[str, Any]):
             return
         failed = [k for k, v in self.checks.items() if v.startswith("FAIL")]
         first = self.first_mismatch
-        raise VerificationError("C verification failed: " + ", ".join(failed)
-                                + (f"; first: {first}" if first else ""))
+        raise VerificationError("C verification failed: " + ", ".join(failed) + (f"; first: {first}" if first else ""))

@@ -55,7 +55,9 @@ FEATURE_REL_TOL: float = 1e-9
 _U64 = np.uint64
 
 
-def _run(cmd: Sequence[str], *, stdin: str | None = None, timeout: float = RUN_TIMEOUT_S) -> subprocess.CompletedProcess:
+def _run(
+    cmd: Sequence[str], *, stdin: str | None = None, timeout: float = RUN_TIMEOUT_S
+) -> subprocess.CompletedProcess:
     try:
         return subprocess.run(list(cmd), input=stdin, capture_output=True, text=True, timeout=timeout)
     except FileNotFoundError:
@@ -79,8 +81,9 @@ class VectorRun:
     d: np.ndarray
 
 
-def run_vectors(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray, *,
-                faults: Sequence[str] = ()) -> VectorRun:
+def run_vectors(
+    c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarray, *, faults: Sequence[str] = ()
+) -> VectorRun:
     """Run *codes* ``(N, n)`` through ``<lower>_vectors`` (with mock fault flags *faults*)."""
     codes = np.asarray(codes, dtype=np.int64).reshape(-1, spec.n_inputs)
     text = "".join(" ".join(str(int(v)) for v in row) + "\n" for row in codes)
@@ -90,12 +93,14 @@ def run_vectors(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndarr
     K = spec.n_cores
     rows = [ln.split() for ln in proc.stdout.splitlines() if ln.strip()]
     if len(rows) != len(codes) or any(len(r) != 4 + 3 * K for r in rows):
-        raise VerificationError(f"{LOWER}_vectors printed {len(rows)} lines for {len(codes)} vectors "
-                                f"(or malformed lines)")
+        raise VerificationError(
+            f"{LOWER}_vectors printed {len(rows)} lines for {len(codes)} vectors (or malformed lines)"
+        )
     a = np.array(rows, dtype=np.int64).reshape(len(codes), 4 + 3 * K)
-    nd = a[:, 4 + K:].reshape(-1, K, 2)
-    return VectorRun(status=a[:, 0], cls=a[:, 1], dz=a[:, 2], polls=a[:, 3], y=a[:, 4:4 + K],
-                     n=nd[:, :, 0], d=nd[:, :, 1])
+    nd = a[:, 4 + K :].reshape(-1, K, 2)
+    return VectorRun(
+        status=a[:, 0], cls=a[:, 1], dz=a[:, 2], polls=a[:, 3], y=a[:, 4 : 4 + K], n=nd[:, :, 0], d=nd[:, :, 1]
+    )
 
 
 def dz_mask(dz: np.ndarray) -> np.ndarray:
@@ -104,8 +109,9 @@ def dz_mask(dz: np.ndarray) -> np.ndarray:
     return (dz << np.arange(dz.shape[1], dtype=np.int64)[None, :]).sum(axis=1)
 
 
-def check_vectors(spec: DesignSpec, codes: np.ndarray, run: VectorRun,
-                  expected: reference.AcceleratorTrace | None = None) -> dict[str, Any]:
+def check_vectors(
+    spec: DesignSpec, codes: np.ndarray, run: VectorRun, expected: reference.AcceleratorTrace | None = None
+) -> dict[str, Any]:
     """Compare a :class:`VectorRun` with the reference: ``{vectors, mismatches, first_mismatch}``.
 
     ``first_mismatch`` names the first stage that differs (``status``, ``N``, ``D``, ``y``,
@@ -118,8 +124,11 @@ def check_vectors(spec: DesignSpec, codes: np.ndarray, run: VectorRun,
     dz_exp = dz_mask(exp.dz)
     checks = [
         ("status", run.status[:, None], np.full((len(codes), 1), XSTATUS["XST_SUCCESS"])),
-        ("N", run.n, n_exp), ("D", run.d, d_exp), ("y", run.y, exp.y),
-        ("dz", run.dz[:, None], dz_exp[:, None]), ("class", run.cls[:, None], exp.cls[:, None]),
+        ("N", run.n, n_exp),
+        ("D", run.d, d_exp),
+        ("y", run.y, exp.y),
+        ("dz", run.dz[:, None], dz_exp[:, None]),
+        ("class", run.cls[:, None], exp.cls[:, None]),
     ]
     bad = np.zeros(len(codes), dtype=bool)
     for _, got, want in checks:
@@ -129,11 +138,20 @@ def check_vectors(spec: DesignSpec, codes: np.ndarray, run: VectorRun,
         v = int(np.argmax(bad))
         for stage, got, want in checks:
             if np.any(got[v] != want[v]):
-                first = {"vector": v, "codes": codes[v].tolist(), "stage": stage,
-                         "expected": want[v].tolist(), "actual": got[v].tolist()}
+                first = {
+                    "vector": v,
+                    "codes": codes[v].tolist(),
+                    "stage": stage,
+                    "expected": want[v].tolist(),
+                    "actual": got[v].tolist(),
+                }
                 break
-    return {"vectors": int(len(codes)), "mismatches": int(bad.sum()), "first_mismatch": first,
-            "max_polls": int(run.polls.max()) if len(codes) else 0}
+    return {
+        "vectors": int(len(codes)),
+        "mismatches": int(bad.sum()),
+        "first_mismatch": first,
+        "max_polls": int(run.polls.max()) if len(codes) else 0,
+    }
 
 
 # ---------------------------------------------------------------------------- exhaustive sweep
@@ -196,8 +214,9 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
     exe = str(host_program(c_dir, f"{LOWER}_sweep"))
     progress(f"exhaustive: C sweep of {1 << bits} code vectors started (blocks of 2**{block_bits})")
     try:
-        proc = subprocess.Popen([exe, "--block-bits", str(block_bits)], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [exe, "--block-bits", str(block_bits)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
     except FileNotFoundError:
         raise ToolError(f"{exe} not found: build the host programs first (make host)") from None
     try:
@@ -208,8 +227,11 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
             if b == 0:  # the grid evaluation is the reference's: check a sample of the first block
                 sample = np.unique(np.linspace(0, block_size - 1, min(block_size, 257)).astype(np.int64))
                 tr = reference.accelerator(spec, grid.codes(prefix, sample), check=False)
-                if not (np.array_equal(tr.y, y[sample]) and np.array_equal(tr.cls, cls[sample])
-                        and np.array_equal(dz_mask(tr.dz), dz[sample])):
+                if not (
+                    np.array_equal(tr.y, y[sample])
+                    and np.array_equal(tr.cls, cls[sample])
+                    and np.array_equal(dz_mask(tr.dz), dz[sample])
+                ):
                     raise DsgenError("internal error: the vectorized sweep disagrees with reference.accelerator")
             index = np.arange(b * block_size, (b + 1) * block_size, dtype=np.uint64)
             with np.errstate(over="ignore"):
@@ -225,8 +247,9 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
         raise VerificationError(f"{LOWER}_sweep exit {proc.returncode}: {err.strip()}")
     c_blocks, total, c_digest = _parse_sweep(out)
     if total != 1 << bits or len(c_blocks) != len(ref_blocks):
-        raise VerificationError(f"{LOWER}_sweep covered {total} codes in {len(c_blocks)} blocks, expected "
-                                f"{1 << bits} in {len(ref_blocks)}")
+        raise VerificationError(
+            f"{LOWER}_sweep covered {total} codes in {len(c_blocks)} blocks, expected {1 << bits} in {len(ref_blocks)}"
+        )
     bad = [b for b, (x, r) in enumerate(zip(c_blocks, ref_blocks)) if x != r]
     mismatches = len(bad)  # at least one per bad block
     first = None
@@ -243,14 +266,24 @@ def exhaustive(c_dir: str | os.PathLike[str], spec: DesignSpec, *, progress: Pro
                 mismatches += int(diff.sum())
             if first is None and diff.any():
                 j = int(np.argmax(diff))
-                first = {"index": int(want[j, 0]), "expected": want[j, 1:].tolist(),
-                         "actual": got[j, 1:].tolist() if got.shape == want.shape else None}
+                first = {
+                    "index": int(want[j, 0]),
+                    "expected": want[j, 1:].tolist(),
+                    "actual": got[j, 1:].tolist() if got.shape == want.shape else None,
+                }
     with np.errstate(over="ignore"):
         ref_total = int(np.array(ref_blocks, dtype=np.uint64).sum(dtype=np.uint64))
     progress(f"exhaustive: {1 << bits} code vectors, {mismatches} mismatches")
-    return {"codes": 1 << bits, "blocks": len(ref_blocks), "mismatched_blocks": len(bad),
-            "mismatches": mismatches, "mismatches_exact": exact, "digest": f"{ref_total:016x}",
-            "c_digest": f"{c_digest:016x}", "first_mismatch": first}
+    return {
+        "codes": 1 << bits,
+        "blocks": len(ref_blocks),
+        "mismatched_blocks": len(bad),
+        "mismatches": mismatches,
+        "mismatches_exact": exact,
+        "digest": f"{ref_total:016x}",
+        "c_digest": f"{c_digest:016x}",
+        "first_mismatch": first,
+    }
 
 
 # ---------------------------------------------------------------------------- trip replay
@@ -264,11 +297,15 @@ def canonical_trips(trips: Trips, *, canonical: bool = False) -> tuple[bytes, Tr
     return data, trips if canonical else parse_trips_csv(data.decode("utf-8"), source=trips.source)
 
 
-def run_host_app(c_dir: str | os.PathLike[str], trips_csv: str | os.PathLike[str],
-                 log_path: str | os.PathLike[str], *, faults: Sequence[str] = ()) -> subprocess.CompletedProcess:
+def run_host_app(
+    c_dir: str | os.PathLike[str],
+    trips_csv: str | os.PathLike[str],
+    log_path: str | os.PathLike[str],
+    *,
+    faults: Sequence[str] = (),
+) -> subprocess.CompletedProcess:
     """Run ``<lower>_host --trips TRIPS --log LOG [faults]``; the completed process."""
-    return _run([str(host_program(c_dir, f"{LOWER}_host")), "--trips", str(trips_csv), "--log", str(log_path),
-                 *faults])
+    return _run([str(host_program(c_dir, f"{LOWER}_host")), "--trips", str(trips_csv), "--log", str(log_path), *faults])
 
 
 def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
@@ -281,7 +318,8 @@ def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
     segs, raw = stream_segments(trips, premises)
     try:
         table = extract_features(trips, premises)
-        ref_segs, ref_raw = table.segments, table.raw
+        ref_segs = table.segments if table.segments is not None else np.zeros((0, 4), dtype=np.int64)
+        ref_raw = table.raw
     except DsgenError:
         ref_segs, ref_raw = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 3))
     same = segs.shape == ref_segs.shape and bool(np.array_equal(segs, ref_segs))
@@ -292,9 +330,16 @@ def pipeline_feature_check(trips: Trips, model: TrainedModel) -> dict[str, Any]:
     return {"segments": int(len(ref_segs)), "same_segments": same, "max_rel_err": err}
 
 
-def trip_replay(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel, trips: Trips, *,
-                work: str | os.PathLike[str] | None = None, canonical: bool = False,
-                progress: ProgressFn = silent) -> dict[str, Any]:
+def trip_replay(
+    c_dir: str | os.PathLike[str],
+    spec: DesignSpec,
+    model: TrainedModel,
+    trips: Trips,
+    *,
+    work: str | os.PathLike[str] | None = None,
+    canonical: bool = False,
+    progress: ProgressFn = silent,
+) -> dict[str, Any]:
     """The C application on *trips* against :func:`dsgen.personalize.personalize` (with the
     ``learning_segments`` the folder was emitted with). Returns ``{trip_segments,
     trip_mismatches, identical, first_mismatch, pipeline}``; ``trip_mismatches`` counts log rows
@@ -321,21 +366,35 @@ def trip_replay(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedM
     cmp = compare_logs(exp_text, log_path.read_text(encoding="utf-8"), rel_tol=FEATURE_REL_TOL, source=str(log_path))
     pipe = pipeline_feature_check(parsed, model)
     pipe_ok = pipe["same_segments"] and pipe["max_rel_err"] <= FEATURE_REL_TOL
-    progress(f"trip replay: {cmp['segments']} segments, {cmp['mismatches']} log mismatches; pipeline features "
-             f"{'agree' if pipe_ok else 'DISAGREE'} (max rel err {pipe['max_rel_err']})")
-    return {"trip_segments": cmp["segments"], "trip_mismatches": cmp["mismatches"] + (0 if pipe_ok else 1),
-            "identical": cmp["identical"], "first_mismatch": cmp["first_mismatch"], "pipeline": pipe,
-            "thw_sent": expected.n_sent, "drives": expected.n_drives}
+    progress(
+        f"trip replay: {cmp['segments']} segments, {cmp['mismatches']} log mismatches; pipeline features "
+        f"{'agree' if pipe_ok else 'DISAGREE'} (max rel err {pipe['max_rel_err']})"
+    )
+    return {
+        "trip_segments": cmp["segments"],
+        "trip_mismatches": cmp["mismatches"] + (0 if pipe_ok else 1),
+        "identical": cmp["identical"],
+        "first_mismatch": cmp["first_mismatch"],
+        "pipeline": pipe,
+        "thw_sent": expected.n_sent,
+        "drives": expected.n_drives,
+    }
 
 
 def check_emitted_from(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None) -> dict[str, Any]:
     """The folder's emit info; :class:`VerificationError` if it was emitted from another spec or model."""
     info = read_emit_info(c_dir)
     if info.get("spec_hash") != spec.spec_hash:
-        raise VerificationError(f"{c_dir} was emitted from spec {str(info.get('spec_hash'))[:12]}..., not from this "
-                                f"spec {spec.spec_hash[:12]}... (emit it again with `dsgen emit-c`)")
-    if model is not None and info.get("model_sha256") and model.file_sha256 and \
-            info["model_sha256"] != model.file_sha256:
+        raise VerificationError(
+            f"{c_dir} was emitted from spec {str(info.get('spec_hash'))[:12]}..., not from this "
+            f"spec {spec.spec_hash[:12]}... (emit it again with `dsgen emit-c`)"
+        )
+    if (
+        model is not None
+        and info.get("model_sha256")
+        and model.file_sha256
+        and info["model_sha256"] != model.file_sha256
+    ):
         raise VerificationError(f"{c_dir} was emitted from another model file ({info['model_sha256'][:12]}...)")
     return info
 
@@ -371,9 +430,11 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
     codes = np.asarray(codes, dtype=np.int64)[:16]
     exe = str(host_program(c_dir, f"{LOWER}_vectors"))
     text = "".join(" ".join(str(int(v)) for v in row) + "\n" for row in codes)
-    out = {"id": _init_refused(exe, "--fault-id", text, "XST_DEVICE_NOT_FOUND"),
-           "config": _init_refused(exe, "--fault-config", text, "XST_INVALID_VERSION"),
-           "spec_hash": _init_refused(exe, "--fault-spec-hash", text, "XST_INVALID_VERSION")}
+    out = {
+        "id": _init_refused(exe, "--fault-id", text, "XST_DEVICE_NOT_FOUND"),
+        "config": _init_refused(exe, "--fault-config", text, "XST_INVALID_VERSION"),
+        "spec_hash": _init_refused(exe, "--fault-spec-hash", text, "XST_INVALID_VERSION"),
+    }
     # valid vectors interleaved with ones that carry an out-of-range code in one input
     bad_rows = []
     for i in range(spec.n_inputs):
@@ -385,31 +446,54 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
     valid = np.arange(len(mixed)) % 2 == 0
     rng = run_vectors(c_dir, spec, mixed, faults=["--unchecked-codes"])
     exp = reference.accelerator(spec, mixed[valid])
-    out["code_range"] = bool(np.all(rng.status[~valid] == XSTATUS["XST_INVALID_PARAM"])
-                             and np.all(rng.polls[~valid] == 0) and np.all(rng.status[valid] == 0)
-                             and np.array_equal(rng.y[valid], exp.y) and np.array_equal(rng.cls[valid], exp.cls))
+    out["code_range"] = bool(
+        np.all(rng.status[~valid] == XSTATUS["XST_INVALID_PARAM"])
+        and np.all(rng.polls[~valid] == 0)
+        and np.all(rng.status[valid] == 0)
+        and np.array_equal(rng.y[valid], exp.y)
+        and np.array_equal(rng.cls[valid], exp.cls)
+    )
     stuck = run_vectors(c_dir, spec, codes, faults=["--fault-stuck-busy"])
-    out["stuck_busy"] = bool(np.all(stuck.status == XSTATUS["XST_TIMEOUT"]) and np.all(stuck.polls == stuck.polls.max())
-                             and stuck.polls.max() > 0)
+    out["stuck_busy"] = bool(
+        np.all(stuck.status == XSTATUS["XST_TIMEOUT"])
+        and np.all(stuck.polls == stuck.polls.max())
+        and stuck.polls.max() > 0
+    )
     dzr = run_vectors(c_dir, spec, codes, faults=["--fault-dz", "1"])
     exp = reference.accelerator(spec, codes)
     y = exp.y.copy()
     y[:, 0] = 0
-    out["d_zero"] = bool(np.all(dzr.status == 0) and np.all(dzr.y == y) and np.all(dzr.dz & 1)
-                         and np.array_equal(dzr.cls, reference.argmax(y)))
+    out["d_zero"] = bool(
+        np.all(dzr.status == 0)
+        and np.all(dzr.y == y)
+        and np.all(dzr.dz & 1)
+        and np.array_equal(dzr.cls, reference.argmax(y))
+    )
     healthy = _run([exe, "--selftest"], stdin="")
     out["selftest"] = bool(healthy.returncode == 0 and not healthy.stderr.strip()) and all(
-        _selftest_fails(exe, flags, status) for flags, status in (
-            (["--fault-id"], "XST_DEVICE_NOT_FOUND"), (["--fault-config"], "XST_INVALID_VERSION"),
-            (["--fault-spec-hash"], "XST_INVALID_VERSION"), (["--fault-dz", "1"], "XST_FAILURE")))
+        _selftest_fails(exe, flags, status)
+        for flags, status in (
+            (["--fault-id"], "XST_DEVICE_NOT_FOUND"),
+            (["--fault-config"], "XST_INVALID_VERSION"),
+            (["--fault-spec-hash"], "XST_INVALID_VERSION"),
+            (["--fault-dz", "1"], "XST_FAILURE"),
+        )
+    )
     return out
 
 
-
 # ---------------------------------------------------------------------------- the report section
-def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str], *, vectors: Any,
-             trips: Trips | None = None, exhaustive_sweep: bool = True, build_board: bool = True,
-             progress: ProgressFn | None = None) -> CReport:
+def verify_c(
+    spec: DesignSpec,
+    model: TrainedModel,
+    c_dir: str | os.PathLike[str],
+    *,
+    vectors: Any,
+    trips: Trips | None = None,
+    exhaustive_sweep: bool = True,
+    build_board: bool = True,
+    progress: ProgressFn | None = None,
+) -> CReport:
     """Build the emitted C in *c_dir* and verify it (module doc): a :class:`CReport` (its
     ``to_dict`` is the JSON report's ``c`` section).
 
@@ -437,38 +521,58 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
     info = check_emitted_from(c_dir, spec, model)
     findings, table_entries = integrity_findings(c_dir, spec, model, info)
     modified = check_manifest(c_dir)
-    say(f"integrity: every emitted file against the spec's rendering, {table_entries} C table entries against the "
-        "spec: " + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical"))
+    say(
+        f"integrity: every emitted file against the spec's rendering, {table_entries} C table entries against the "
+        "spec: " + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical")
+    )
     host = gcc.build_host(c_dir, progress=say)
-    report: dict[str, Any] = {"host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings},
-                              "integrity": [f.to_dict() for f in findings], "table_entries_checked": table_entries,
-                              "modified_files": modified}
+    report: dict[str, Any] = {
+        "host_build": {"seconds": round(host.seconds, 3), "warnings": host.warnings},
+        "integrity": [f.to_dict() for f in findings],
+        "table_entries_checked": table_entries,
+        "modified_files": modified,
+    }
     if build_board:
         tgt = gcc.build_target(c_dir, progress=say)
-        report["target_build"] = {"seconds": round(tgt.seconds, 3), "warnings": tgt.warnings,
-                                  "elf": str(Path(c_dir) / TARGET_ELF), "bare_metal": True}
+        report["target_build"] = {
+            "seconds": round(tgt.seconds, 3),
+            "warnings": tgt.warnings,
+            "elf": str(Path(c_dir) / TARGET_ELF),
+            "bare_metal": True,
+        }
     else:
         report["target_build"] = None
     vs = make_vectors(spec, int(vectors)) if isinstance(vectors, (int, np.integer)) else vectors
     say(f"vectors: {len(vs)} through the C driver path")
     vres = check_vectors(spec, vs.codes, run_vectors(c_dir, spec, vs.codes), vs.expected)
-    report.update(vectors=vres["vectors"], mismatches=vres["mismatches"], first_mismatch=vres["first_mismatch"],
-                  max_polls=vres["max_polls"])
+    report.update(
+        vectors=vres["vectors"],
+        mismatches=vres["mismatches"],
+        first_mismatch=vres["first_mismatch"],
+        max_polls=vres["max_polls"],
+    )
     if exhaustive_sweep and sweep_fits(spec):
         report["exhaustive"] = exhaustive(c_dir, spec, progress=say)
     else:
         report["exhaustive"] = None
-        report["exhaustive_skipped"] = ("disabled" if not exhaustive_sweep else
-                                        f"2**{spec.n_inputs * spec.input_bits} codes exceed 2**{MAX_SWEEP_BITS}")
+        report["exhaustive_skipped"] = (
+            "disabled"
+            if not exhaustive_sweep
+            else f"2**{spec.n_inputs * spec.input_bits} codes exceed 2**{MAX_SWEEP_BITS}"
+        )
     canonical = trips is None
     if trips is None:
         from dsgen.pipeline import default_trips
 
         trips = default_trips().trips  # parsed from its canonical CSV
     rep = trip_replay(c_dir, spec, model, trips, canonical=canonical, progress=say)
-    report.update(trip_segments=rep["trip_segments"], trip_mismatches=rep["trip_mismatches"],
-                  trip_identical=rep["identical"], trip_first_mismatch=rep["first_mismatch"],
-                  trip_pipeline=rep["pipeline"])
+    report.update(
+        trip_segments=rep["trip_segments"],
+        trip_mismatches=rep["trip_mismatches"],
+        trip_identical=rep["identical"],
+        trip_first_mismatch=rep["first_mismatch"],
+        trip_pipeline=rep["pipeline"],
+    )
     report["faults"] = fault_checks(c_dir, spec, vs.codes)
     ex = report["exhaustive"]
     report["checks"] = {
@@ -476,7 +580,8 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
         "files_vs_spec": "FAIL" if any(f.check == "files" for f in findings) else "pass",
         "c_tables": "FAIL" if any(f.check == "c_tables" for f in findings) else "pass",
         "driver_vectors": "FAIL" if report["mismatches"] else "pass",
-        "exhaustive": ("FAIL" if ex["mismatches"] else "pass") if ex is not None
+        "exhaustive": ("FAIL" if ex["mismatches"] else "pass")
+        if ex is not None
         else f"not run ({report['exhaustive_skipped']})",
         "trip_replay": "FAIL" if report["trip_mismatches"] else "pass",
         "driver_checks": "FAIL" if not all(report["faults"].values()) else "pass",
@@ -486,8 +591,9 @@ def verify_c(spec: DesignSpec, model: TrainedModel, c_dir: str | os.PathLike[str
     return CReport(report)
 
 
-def integrity_findings(c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None,
-                       info: dict[str, Any]) -> tuple[list[Finding], int]:
+def integrity_findings(
+    c_dir: str | os.PathLike[str], spec: DesignSpec, model: TrainedModel | None, info: dict[str, Any]
+) -> tuple[list[Finding], int]:
     """Every file of *c_dir* against what the spec, model and recorded options render, and
     the C model's tables against the spec's: (findings, table entries compared)."""
     files = emitted_files(spec, model if info.get("with_app") else None, options_from_info(info))
@@ -499,24 +605,31 @@ def integrity_findings(c_dir: str | os.PathLike[str], spec: DesignSpec, model: T
 def summary(report: dict[str, Any]) -> str:
     """A few lines of text for the ``c`` section of a verify report."""
     integ = report.get("integrity", [])
-    lines = [f"C integrity: every file against the spec, {report.get('table_entries_checked', 0)} C table entries: "
-             + (f"{len(integ)} differences" if integ else "identical")]
+    lines = [
+        f"C integrity: every file against the spec, {report.get('table_entries_checked', 0)} C table entries: "
+        + (f"{len(integ)} differences" if integ else "identical")
+    ]
     lines += [f"C differs: {f['path']}: {f['message']}" for f in integ[:5]]
     if report.get("modified_files"):
         lines.append(f"C modified since emission (manifest): {', '.join(report['modified_files'])}")
     ex = report.get("exhaustive")
-    ex_txt = (f"exhaustive {ex['codes']} code vectors: {ex['mismatches']} mismatches (digest {ex['digest']})"
-              if ex else f"exhaustive sweep skipped ({report.get('exhaustive_skipped')})")
+    ex_txt = (
+        f"exhaustive {ex['codes']} code vectors: {ex['mismatches']} mismatches (digest {ex['digest']})"
+        if ex
+        else f"exhaustive sweep skipped ({report.get('exhaustive_skipped')})"
+    )
     tb = report.get("target_build")
     faults = ", ".join(f"{k} {'ok' if v else 'FAILED'}" for k, v in report.get("faults", {}).items())
-    return "\n".join(lines + [
-        f"C: host build clean ({report['host_build']['warnings']} warnings); board ELF "
-        + (f"built, bare metal ({tb['warnings']} warnings)" if tb else "not built"),
-        f"C driver path: {report['vectors']} vectors, {report['mismatches']} mismatches (max {report['max_polls']} polls)",
-        f"C model: {ex_txt}",
-        f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
-        + (" (log byte-identical)" if report.get("trip_identical") else ""),
-        f"C driver checks: {faults}",
-        "C checks: " + ", ".join(f"{k} {v}" for k, v in report.get("checks", {}).items()),
-    ])
-
+    return "\n".join(
+        lines
+        + [
+            f"C: host build clean ({report['host_build']['warnings']} warnings); board ELF "
+            + (f"built, bare metal ({tb['warnings']} warnings)" if tb else "not built"),
+            f"C driver path: {report['vectors']} vectors, {report['mismatches']} mismatches (max {report['max_polls']} polls)",
+            f"C model: {ex_txt}",
+            f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
+            + (" (log byte-identical)" if report.get("trip_identical") else ""),
+            f"C driver checks: {faults}",
+            "C checks: " + ", ".join(f"{k} {v}" for k, v in report.get("checks", {}).items()),
+        ]
+    )

@@ -60,14 +60,24 @@ class StageMismatch:
     against: str = "reference"
 
     def to_dict(self) -> dict[str, Any]:
-        return {"vector": self.vector, "codes": list(self.codes), "core": self.core, "stage": self.stage,
-                "where": self.where, "expected": self.expected, "actual": self.actual, "against": self.against}
+        return {
+            "vector": self.vector,
+            "codes": list(self.codes),
+            "core": self.core,
+            "stage": self.stage,
+            "where": self.where,
+            "expected": self.expected,
+            "actual": self.actual,
+            "against": self.against,
+        }
 
     def describe(self) -> str:
         core = f" core {self.core} (cluster {self.core + 1})" if self.core is not None else ""
         where = f" {self.where}" if self.where else ""
-        return (f"vector {self.vector} codes {list(self.codes)}{core}: stage {self.stage}{where} "
-                f"expected {self.expected} ({self.against}), simulated {self.actual}")
+        return (
+            f"vector {self.vector} codes {list(self.codes)}{core}: stage {self.stage}{where} "
+            f"expected {self.expected} ({self.against}), simulated {self.actual}"
+        )
 
 
 @dataclass(frozen=True)
@@ -93,14 +103,13 @@ def _words(value: int, width: int, count: int) -> list[int]:
 def parse_results(spec: DesignSpec, text: str, *, source: str = "<results>") -> SimResults:
     """Parse ``tb_accelerator``'s results file. A malformed or truncated file is a ToolError."""
     n, m, R, K = spec.n_inputs, spec.n_mfs, spec.n_rules, spec.n_cores
-    mw, ww, nw, dw, yw = (spec.mu_fmt.width, spec.w_fmt.width, spec.n_fmt.width, spec.d_fmt.width,
-                          spec.y_fmt.width)
+    mw, ww, nw, dw, yw = (spec.mu_fmt.width, spec.w_fmt.width, spec.n_fmt.width, spec.d_fmt.width, spec.y_fmt.width)
     lines = text.splitlines()
     if not lines or not lines[-1].startswith("end "):
         raise ToolError(f"{source}: the testbench did not finish (no 'end' line): simulation aborted?")
     try:
-        _, tb_vec, tb_bad = lines[-1].split()
-        tb_vec, tb_bad = int(tb_vec), int(tb_bad)
+        _, vec_text, bad_text = lines[-1].split()
+        tb_vec, tb_bad = int(vec_text), int(bad_text)
     except ValueError:
         raise ToolError(f"{source}: malformed end line {lines[-1]!r}") from None
     body = lines[:-1]
@@ -122,7 +131,7 @@ def parse_results(spec: DesignSpec, text: str, *, source: str = "<results>") -> 
             cycles[v] = int(tok[0])
             cls[v] = int(tok[1])
             for k in range(K):
-                t = tok[2 + per_core * k: 2 + per_core * (k + 1)]
+                t = tok[2 + per_core * k : 2 + per_core * (k + 1)]
                 mu[v, k] = np.array(_words(int(t[0], 16), mw, n * m), dtype=object).reshape(n, m)
                 w[v, k] = _words(int(t[1], 16), ww, R)
                 ns[v, k] = _signed(int(t[2], 16) & ((1 << nw) - 1), nw)
@@ -142,13 +151,20 @@ def parse_vectors_expected(spec: DesignSpec, text: str) -> tuple[np.ndarray, np.
     ys, cs = [], []
     for line in text.splitlines():
         tok = line.split()
-        ys.append([_signed(int(t, 2), yw) for t in tok[n:n + K]])
+        ys.append([_signed(int(t, 2), yw) for t in tok[n : n + K]])
         cs.append(int(tok[n + K]))
     return np.array(ys, dtype=object).reshape(-1, K), np.array(cs, dtype=np.int64)
 
 
-def compare(spec: DesignSpec, codes: np.ndarray, expected: AcceleratorTrace, sim: SimResults, *,
-            file_y: np.ndarray | None = None, file_cls: np.ndarray | None = None) -> Comparison:
+def compare(
+    spec: DesignSpec,
+    codes: np.ndarray,
+    expected: AcceleratorTrace,
+    sim: SimResults,
+    *,
+    file_y: np.ndarray | None = None,
+    file_cls: np.ndarray | None = None,
+) -> Comparison:
     """Compare *sim* with the reference *expected* for *codes*, stage by stage.
 
     ``file_y``/``file_cls`` are the expected values the testbench itself asserted (read
@@ -158,7 +174,6 @@ def compare(spec: DesignSpec, codes: np.ndarray, expected: AcceleratorTrace, sim
     N = len(sim)
     if N != codes.shape[0]:
         raise ToolError(f"the testbench wrote {N} results for {codes.shape[0]} vectors")
-    K, n, m, R = spec.n_cores, spec.n_inputs, spec.n_mfs, spec.n_rules
     bad = np.zeros(N, dtype=bool)
     counts = {s: 0 for s in STAGES}
     firsts: dict[int, StageMismatch] = {}
@@ -184,6 +199,7 @@ def compare(spec: DesignSpec, codes: np.ndarray, expected: AcceleratorTrace, sim
         def mk_mu(v, k=k, e=e_mu):
             i, j = np.argwhere(sim.mu[v, k] != e[v])[0]
             return StageMismatch(v, cd(v), k, "mu", f"input {i} MF {j}", int(e[v, i, j]), int(sim.mu[v, k, i, j]))
+
         note("mu", d_mu, mk_mu)
 
         e_w = tr.w.astype(object)
@@ -192,6 +208,7 @@ def compare(spec: DesignSpec, codes: np.ndarray, expected: AcceleratorTrace, sim
         def mk_w(v, k=k, e=e_w):
             r = int(np.flatnonzero(sim.w[v, k] != e[v])[0])
             return StageMismatch(v, cd(v), k, "w", f"rule {r}", int(e[v, r]), int(sim.w[v, k, r]))
+
         note("w", d_w, mk_w)
 
         for stage, arr, ref in (("N", sim.n, tr.n), ("D", sim.d, tr.d), ("y", sim.y, tr.y)):
@@ -200,37 +217,50 @@ def compare(spec: DesignSpec, codes: np.ndarray, expected: AcceleratorTrace, sim
 
             def mk(v, k=k, e=e, arr=arr, stage=stage):
                 return StageMismatch(v, cd(v), k, stage, "", int(e[v]), int(arr[v, k]))
+
             note(stage, diff, mk)
 
         e_dz = tr.dz.astype(bool)
 
         def mk_dz(v, k=k, e=e_dz):
             return StageMismatch(v, cd(v), k, "dz", "", int(e[v]), int(sim.dz[v, k]))
+
         note("dz", sim.dz[:, k] != e_dz, mk_dz)
 
-    note("class", sim.cls != expected.cls,
-         lambda v: StageMismatch(v, cd(v), None, "class", "", int(expected.cls[v]), int(sim.cls[v])))
-    note("latency", sim.cycles != spec.latency_cycles,
-         lambda v: StageMismatch(v, cd(v), None, "latency", "cycles start to done", spec.latency_cycles,
-                                 int(sim.cycles[v])))
+    note(
+        "class",
+        sim.cls != expected.cls,
+        lambda v: StageMismatch(v, cd(v), None, "class", "", int(expected.cls[v]), int(sim.cls[v])),
+    )
+    note(
+        "latency",
+        sim.cycles != spec.latency_cycles,
+        lambda v: StageMismatch(
+            v, cd(v), None, "latency", "cycles start to done", spec.latency_cycles, int(sim.cycles[v])
+        ),
+    )
 
     if file_y is not None and file_cls is not None and not bad.any():
         fy = np.any(sim.y != file_y, axis=1)
         fc = sim.cls != file_cls
-        for v in np.flatnonzero(fy | fc):
-            v = int(v)
+        for v in (int(i) for i in np.flatnonzero(fy | fc)):
             if fy[v]:
                 k = int(np.flatnonzero(sim.y[v] != file_y[v])[0])
                 firsts[v] = StageMismatch(v, cd(v), k, "y", "", int(file_y[v, k]), int(sim.y[v, k]), "vectors file")
             else:
-                firsts[v] = StageMismatch(v, cd(v), None, "class", "", int(file_cls[v]), int(sim.cls[v]),
-                                          "vectors file")
+                firsts[v] = StageMismatch(
+                    v, cd(v), None, "class", "", int(file_cls[v]), int(sim.cls[v]), "vectors file"
+                )
             bad[v] = True
             break
         bad |= fy | fc
 
     first = firsts[min(firsts)] if firsts else None
     lat = sorted(set(int(c) for c in sim.cycles))
-    return Comparison(vectors=N, mismatches=int(bad.sum()), first=first,
-                      latency_cycles=lat[0] if len(lat) == 1 else None,
-                      stage_mismatches={s: c for s, c in counts.items()})
+    return Comparison(
+        vectors=N,
+        mismatches=int(bad.sum()),
+        first=first,
+        latency_cycles=lat[0] if len(lat) == 1 else None,
+        stage_mismatches={s: c for s, c in counts.items()},
+    )

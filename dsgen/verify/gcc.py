@@ -25,10 +25,31 @@ from dsgen.errors import ToolError
 from dsgen.progress import ProgressFn, silent
 
 #: Symbols of a hosted C library that bare-metal code must not pull in.
-HOSTED_SYMBOLS: frozenset[str] = frozenset({
-    "malloc", "calloc", "realloc", "free", "printf", "fprintf", "sprintf", "snprintf", "puts", "putchar",
-    "fopen", "fclose", "fwrite", "fread", "fgets", "exit", "abort", "_sbrk", "_write", "_read", "sqrt",
-})
+HOSTED_SYMBOLS: frozenset[str] = frozenset(
+    {
+        "malloc",
+        "calloc",
+        "realloc",
+        "free",
+        "printf",
+        "fprintf",
+        "sprintf",
+        "snprintf",
+        "puts",
+        "putchar",
+        "fopen",
+        "fclose",
+        "fwrite",
+        "fread",
+        "fgets",
+        "exit",
+        "abort",
+        "_sbrk",
+        "_write",
+        "_read",
+        "sqrt",
+    }
+)
 _PACKAGES = {"gcc": "gcc", "arm-none-eabi-gcc": "gcc-arm-none-eabi", "make": "make"}
 #: Seconds before a build is abandoned.
 BUILD_TIMEOUT_S: float = 600.0
@@ -55,8 +76,9 @@ def _tool(env_var: str, default: str) -> str:
     path = shutil.which(name)
     if path is None:
         pkg = _PACKAGES.get(os.path.basename(name), name)
-        raise ToolError(f"{name} not found (set {env_var}, or install the Debian package '{pkg}': "
-                        f"apt-get install {pkg})")
+        raise ToolError(
+            f"{name} not found (set {env_var}, or install the Debian package '{pkg}': apt-get install {pkg})"
+        )
     return path
 
 

@@ -21,7 +21,7 @@ import subprocess
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import IO, Mapping, Sequence
 
 from dsgen.errors import ToolError
 from dsgen.progress import ProgressFn, silent
@@ -139,8 +139,14 @@ def elaborate(ghdl: Ghdl, top: str, work_dir: Path, *, timeout: float | None = 3
         raise ToolError(f"GHDL elaboration of {top} failed: {_first_error(proc.stderr + proc.stdout)}")
 
 
-def run_command(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
-                wave: Path | None = None) -> list[str]:
+def run_command(
+    ghdl: Ghdl,
+    top: str,
+    work_dir: Path,
+    *,
+    generics: Mapping[str, str | int | Path] | None = None,
+    wave: Path | None = None,
+) -> list[str]:
     """The command line that runs the elaborated *top* (see :func:`elaborate`).
 
     *generics* override top-level generics at run time (``-gNAME=VALUE``; scalars and
@@ -156,25 +162,40 @@ def run_command(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, 
     return [ghdl.exe, "-r", STD_FLAG, f"--workdir={work_dir}", top, *run_opts]
 
 
-def start_run(ghdl: Ghdl, top: str, work_dir: Path, *, generics: Mapping[str, str | int] | None = None,
-              wave: Path | None = None, run_dir: Path | None = None,
-              log: Path | None = None) -> subprocess.Popen:
+def start_run(
+    ghdl: Ghdl,
+    top: str,
+    work_dir: Path,
+    *,
+    generics: Mapping[str, str | int | Path] | None = None,
+    wave: Path | None = None,
+    run_dir: Path | None = None,
+    log: Path | None = None,
+) -> subprocess.Popen:
     """Start the elaborated *top* in the background (stdout and stderr to *log*)."""
     cmd = run_command(ghdl, top, work_dir, generics=generics, wave=wave)
-    out = open(log, "w", encoding="utf-8") if log is not None else subprocess.DEVNULL  # noqa: SIM115
+    out: IO[str] | int = open(log, "w", encoding="utf-8") if log is not None else subprocess.DEVNULL  # noqa: SIM115
     try:
         return subprocess.Popen(cmd, cwd=Path(run_dir or work_dir), stdout=out, stderr=subprocess.STDOUT, text=True)
     except OSError as exc:
         raise ToolError(f"GHDL simulation could not start: {exc}") from None
     finally:
-        if log is not None:
+        if not isinstance(out, int):
             out.close()
 
 
-def simulate(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
-             generics: Mapping[str, str | int] | None = None, wave: Path | None = None,
-             run_dir: Path | None = None, timeout: float | None = 900,
-             progress: ProgressFn | None = None) -> SimResult:
+def simulate(
+    ghdl: Ghdl,
+    sources: Sequence[Path],
+    top: str,
+    work_dir: Path,
+    *,
+    generics: Mapping[str, str | int | Path] | None = None,
+    wave: Path | None = None,
+    run_dir: Path | None = None,
+    timeout: float | None = 900,
+    progress: ProgressFn | None = None,
+) -> SimResult:
     """Analyse *sources*, elaborate *top* and run it; return its output.
 
     The simulation runs in *run_dir* (default *work_dir*), so relative file names resolve
@@ -191,5 +212,10 @@ def simulate(ghdl: Ghdl, sources: Sequence[Path], top: str, work_dir: Path, *,
     progress(f"ghdl ({ghdl.backend}): running {top}")
     t1 = time.monotonic()
     proc = _run(cmd, Path(run_dir or work_dir), "simulation", timeout)
-    return SimResult(stdout=proc.stdout, stderr=proc.stderr, returncode=proc.returncode,
-                     seconds=time.monotonic() - t1, commands=(tuple(cmd),))
+    return SimResult(
+        stdout=proc.stdout,
+        stderr=proc.stderr,
+        returncode=proc.returncode,
+        seconds=time.monotonic() - t1,
+        commands=(tuple(cmd),),
+    )

@@ -18,6 +18,7 @@ Each returns :class:`Finding` objects (empty: the check passed).
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,7 @@ from dsgen.emit import rom as rom_mod
 from dsgen.emit.manifest import MANIFEST_NAME
 from dsgen.errors import DataError
 from dsgen.spec.design import DesignSpec
+from dsgen.spec.fixed import FixFormat
 
 #: Characters of a line quoted in a finding.
 _QUOTE = 60
@@ -70,7 +72,7 @@ def first_difference(expected: str, actual: str) -> str:
     return "line ends or encoding differ"
 
 
-def compare_with_render(folder: str | Path, expected: Mapping[str, str]) -> list[Finding]:
+def compare_with_render(folder: str | os.PathLike[str], expected: Mapping[str, str]) -> list[Finding]:
     """Every file of *expected* (``{relative path: text}``) against the folder's bytes."""
     root = Path(folder)
     out: list[Finding] = []
@@ -87,8 +89,9 @@ def compare_with_render(folder: str | Path, expected: Mapping[str, str]) -> list
             continue
         if got != want:
             text = got.decode("utf-8", errors="replace")
-            out.append(Finding("files", rel, "differs from what the spec generates, "
-                                             + first_difference(expected[rel], text)))
+            out.append(
+                Finding("files", rel, "differs from what the spec generates, " + first_difference(expected[rel], text))
+            )
     return out
 
 
@@ -102,8 +105,11 @@ def _coe_words(text: str) -> list[tuple[int, str]] | str:
     """``[(line number, hex word)]`` of a ``.coe`` image, or the reason it is malformed."""
     lines = text.splitlines()
     body = [(n, ln.strip()) for n, ln in enumerate(lines, start=1) if ln.strip() and not ln.lstrip().startswith(";")]
-    if len(body) < 2 or body[0][1] != "memory_initialization_radix=16;" \
-            or body[1][1] != "memory_initialization_vector=":
+    if (
+        len(body) < 2
+        or body[0][1] != "memory_initialization_radix=16;"
+        or body[1][1] != "memory_initialization_vector="
+    ):
         return "expected 'memory_initialization_radix=16;' and 'memory_initialization_vector=' after the banner"
     words: list[tuple[int, str]] = []
     for k, (n, ln) in enumerate(body[2:]):
@@ -128,15 +134,18 @@ def _decode(word: str, radix: int, width: int, signed: bool) -> int | None:
     return v
 
 
-def rom_tables(spec: DesignSpec) -> dict[str, tuple[str, tuple[int, ...], object]]:
+def rom_tables(spec: DesignSpec) -> dict[str, tuple[str, tuple[int, ...], FixFormat]]:
     """``{file stem: (stage description, words, format)}`` of every ROM image of *spec*."""
-    tables: dict[str, tuple[str, tuple[int, ...], object]] = {}
+    tables: dict[str, tuple[str, tuple[int, ...], FixFormat]] = {}
     for k in range(spec.n_cores):
         for i in range(spec.n_inputs):
             for j in range(spec.n_mfs):
                 stem = rom_mod.mu_rom_filename(k, i, j).rsplit(".", 1)[0]
-                tables[stem] = (f"stage mu (MF ROM of core {k}, input {i}, MF {j}), code", tuple(spec.mf_rom[k][i][j]),
-                                spec.mu_fmt)
+                tables[stem] = (
+                    f"stage mu (MF ROM of core {k}, input {i}, MF {j}), code",
+                    tuple(spec.mf_rom[k][i][j]),
+                    spec.mu_fmt,
+                )
         stem = rom_mod.c_rom_filename(k).rsplit(".", 1)[0]
         tables[stem] = (f"stage c (consequent ROM of core {k}), rule", tuple(spec.c_rom[k]), spec.c_fmt)
     return tables
@@ -168,20 +177,30 @@ def check_rom_files(spec: DesignSpec, rom_dir: str | Path, rel_prefix: str = "ro
                 continue
             for addr, (line, word) in enumerate(parsed):
                 if addr >= len(words):
-                    findings.append(Finding("rom", rel, f"line {line}: word {addr} beyond the {len(words)} words "
-                                                        f"of {stage.split(',')[0]}"))
+                    findings.append(
+                        Finding(
+                            "rom",
+                            rel,
+                            f"line {line}: word {addr} beyond the {len(words)} words of {stage.split(',')[0]}",
+                        )
+                    )
                     break
-                got = _decode(word, radix, fmt.width, fmt.signed)
+                got = _decode(word, radix, fmt.width, bool(fmt.signed))
                 compared += 1
                 if got != words[addr]:
                     shown = "a malformed word" if got is None else str(got)
-                    findings.append(Finding("rom", rel, f"word {addr} (line {line}, {stage} {addr}): expected "
-                                                        f"{words[addr]}, the file holds {shown} ({_quote(word)})"))
+                    findings.append(
+                        Finding(
+                            "rom",
+                            rel,
+                            f"word {addr} (line {line}, {stage} {addr}): expected "
+                            f"{words[addr]}, the file holds {shown} ({_quote(word)})",
+                        )
+                    )
                     break
             else:
                 if len(parsed) != len(words):
-                    findings.append(Finding("rom", rel, f"{len(parsed)} words, {stage.split(',')[0]} has "
-                                                        f"{len(words)}"))
+                    findings.append(Finding("rom", rel, f"{len(parsed)} words, {stage.split(',')[0]} has {len(words)}"))
     return findings, compared
 
 
@@ -197,7 +216,7 @@ def _c_array(text: str, name: str) -> list[int] | None:
     end = text.find("};", m.end())
     if end < 0:
         return None
-    body = _C_COMMENT.sub(" ", text[m.end():end])
+    body = _C_COMMENT.sub(" ", text[m.end() : end])
     out: list[int] = []
     for tok in re.split(r"[{},]", body):
         tok = tok.strip()
@@ -213,7 +232,9 @@ def _c_array(text: str, name: str) -> list[int] | None:
     return out
 
 
-def check_c_tables(spec: DesignSpec, c_dir: str | Path, rel: str = "host/accel_model.c") -> tuple[list[Finding], int]:
+def check_c_tables(
+    spec: DesignSpec, c_dir: str | os.PathLike[str], rel: str = "host/accel_model.c"
+) -> tuple[list[Finding], int]:
     """The C model's ``MfRom[core][input][code][mf]`` and ``CRom[core][rule]`` against the spec.
 
     Returns the findings (the first differing entry of each table) and the entries compared.
@@ -226,8 +247,10 @@ def check_c_tables(spec: DesignSpec, c_dir: str | Path, rel: str = "host/accel_m
     except (OSError, UnicodeDecodeError) as exc:
         return [Finding("c_tables", rel, f"unreadable ({exc})")], 0
     mf = spec.mf_rom_array()  # (K, n, m, Q)
-    tables = (("MfRom", np.transpose(mf, (0, 1, 3, 2)), "[core][input][code][mf]"),
-              ("CRom", spec.c_rom_array(), "[core][rule]"))
+    tables = (
+        ("MfRom", np.transpose(mf, (0, 1, 3, 2)), "[core][input][code][mf]"),
+        ("CRom", spec.c_rom_array(), "[core][rule]"),
+    )
     findings: list[Finding] = []
     compared = 0
     for name, want, layout in tables:
@@ -242,13 +265,20 @@ def check_c_tables(spec: DesignSpec, c_dir: str | Path, rel: str = "host/accel_m
         flat = want.reshape(-1)
         compared += min(len(got), flat.size)
         if len(got) != flat.size:
-            findings.append(Finding("c_tables", rel, f"table {name}{layout}: {len(got)} entries, the spec has "
-                                                     f"{flat.size}"))
+            findings.append(
+                Finding("c_tables", rel, f"table {name}{layout}: {len(got)} entries, the spec has {flat.size}")
+            )
             continue
         diff = np.flatnonzero(np.asarray(got, dtype=object) != flat.astype(object))
         if diff.size:
             idx = np.unravel_index(int(diff[0]), want.shape)
             where = "".join(f"[{int(v)}]" for v in idx)
-            findings.append(Finding("c_tables", rel, f"table {name}{where} ({layout}): expected {int(flat[diff[0]])}, "
-                                                     f"the file holds {got[int(diff[0])]}"))
+            findings.append(
+                Finding(
+                    "c_tables",
+                    rel,
+                    f"table {name}{where} ({layout}): expected {int(flat[diff[0]])}, "
+                    f"the file holds {got[int(diff[0])]}",
+                )
+            )
     return findings, compared

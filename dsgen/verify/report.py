@@ -68,8 +68,13 @@ class VhdlReport:
     @property
     def passed(self) -> bool:
         """True when every stage of every vector, the latency and the AXI checks agree."""
-        return (self.mismatches == 0 and self.axi_failures == 0 and not self.modified_files
-                and not self.integrity and self.latency_cycles == self.latency_expected)
+        return (
+            self.mismatches == 0
+            and self.axi_failures == 0
+            and not self.modified_files
+            and not self.integrity
+            and self.latency_cycles == self.latency_expected
+        )
 
     @property
     def checks(self) -> dict[str, str]:
@@ -78,14 +83,16 @@ class VhdlReport:
             "manifest": "FAIL" if self.modified_files else "pass",
             "files_vs_spec": "FAIL" if any(f.check == "files" for f in self.integrity) else "pass",
             "rom_words": "FAIL" if any(f.check == "rom" for f in self.integrity) else "pass",
-            "simulation": "FAIL" if self.mismatches - self.stage_mismatches.get("stream", 0)
-            or self.latency_cycles != self.latency_expected else "pass",
+            "simulation": "FAIL"
+            if self.mismatches - self.stage_mismatches.get("stream", 0) or self.latency_cycles != self.latency_expected
+            else "pass",
             "axi4_lite": "FAIL" if self.axi_failures else "pass",
         }
         if self.stream is not None:
             out["streaming"] = "FAIL" if self.stage_mismatches.get("stream", 0) else "pass"
-        out["fidelity"] = ("measured (no pass criterion)" if self.max_abs_error_vs_float is not None
-                           else "not run (--no-fidelity)")
+        out["fidelity"] = (
+            "measured (no pass criterion)" if self.max_abs_error_vs_float is not None else "not run (--no-fidelity)"
+        )
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -102,8 +109,11 @@ class VhdlReport:
             "first_mismatch": self.first_mismatch,
             "stage_mismatches": dict(self.stage_mismatches),
             "vector_kinds": dict(self.vector_kinds),
-            "axi": {"operations": self.axi_operations, "failures": self.axi_failures,
-                    "first_failure": self.axi_first_failure},
+            "axi": {
+                "operations": self.axi_operations,
+                "failures": self.axi_failures,
+                "first_failure": self.axi_first_failure,
+            },
             "modified_files": list(self.modified_files),
             "simulator": self.simulator,
             "spec_hash": self.spec_hash,
@@ -116,27 +126,35 @@ class VhdlReport:
     def to_text(self) -> str:
         """A short human-readable summary."""
         verdict = "PASS" if self.passed else "FAIL"
-        lines = [f"VHDL verification: {verdict}  (spec {self.spec_hash[:16]}, {self.simulator})",
-                 f"  vectors      {self.vectors} ({', '.join(f'{k} {v}' for k, v in self.vector_kinds.items())})",
-                 f"  mismatches   {self.mismatches}"
-                 + (f"  per stage {dict((k, v) for k, v in self.stage_mismatches.items() if v)}"
-                    if self.mismatches else ""),
-                 f"  latency      {self.latency_cycles} cycles measured, {self.latency_expected} in the spec",
-                 f"  AXI4-Lite    {self.axi_operations} bus operations, {self.axi_failures} failed"]
+        lines = [
+            f"VHDL verification: {verdict}  (spec {self.spec_hash[:16]}, {self.simulator})",
+            f"  vectors      {self.vectors} ({', '.join(f'{k} {v}' for k, v in self.vector_kinds.items())})",
+            f"  mismatches   {self.mismatches}"
+            + (f"  per stage {dict((k, v) for k, v in self.stage_mismatches.items() if v)}" if self.mismatches else ""),
+            f"  latency      {self.latency_cycles} cycles measured, {self.latency_expected} in the spec",
+            f"  AXI4-Lite    {self.axi_operations} bus operations, {self.axi_failures} failed",
+        ]
         if self.stream is not None:
             st = self.stream
-            lines.append(f"  streaming    {st['vectors']} vectors one per cycle: latency {st['latency_cycles']} cycles, "
-                         f"II {st['initiation_interval']:g}, {st['mismatches']} mismatches")
-        if self.max_abs_error_vs_float is not None:
-            lines.append(f"  vs float     max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g}, "
-                         f"class agreement {100 * self.class_agreement_vs_float:.3f} % "
-                         f"over {self.fidelity_codes} codes")
+            lines.append(
+                f"  streaming    {st['vectors']} vectors one per cycle: latency {st['latency_cycles']} cycles, "
+                f"II {st['initiation_interval']:g}, {st['mismatches']} mismatches"
+            )
+        if self.max_abs_error_vs_float is not None and self.class_agreement_vs_float is not None:
+            lines.append(
+                f"  vs float     max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g}, "
+                f"class agreement {100 * self.class_agreement_vs_float:.3f} % "
+                f"over {self.fidelity_codes} codes"
+            )
         if self.first_mismatch_text:
             lines.append(f"  first mismatch: {self.first_mismatch_text}")
         if self.axi_first_failure:
             lines.append(f"  first AXI failure: {self.axi_first_failure}")
-        lines.insert(1, f"  integrity    every file against the spec, {self.rom_words_checked} ROM words (.mem, .coe): "
-                        + (f"{len(self.integrity)} differences" if self.integrity else "identical"))
+        lines.insert(
+            1,
+            f"  integrity    every file against the spec, {self.rom_words_checked} ROM words (.mem, .coe): "
+            + (f"{len(self.integrity)} differences" if self.integrity else "identical"),
+        )
         for f in self.integrity[:5]:
             lines.append(f"  differs: {f.describe()}")
         if len(self.integrity) > 5:

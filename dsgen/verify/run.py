@@ -25,8 +25,15 @@ from dsgen import archs, reference
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit.folder_info import read_folder_info
-from dsgen.emit.vhdl import (ROM_SUBDIR, SOURCES_LIST, TB_SOURCES_LIST, arch_templates, emitted_design, emitted_files,
-                             sources_in)
+from dsgen.emit.vhdl import (
+    ROM_SUBDIR,
+    SOURCES_LIST,
+    TB_SOURCES_LIST,
+    arch_templates,
+    emitted_design,
+    emitted_files,
+    sources_in,
+)
 from dsgen.errors import DsgenError, ToolError
 from dsgen.progress import ProgressFn, silent
 from dsgen.spec.design import DesignSpec
@@ -44,6 +51,7 @@ AXI_VECTORS: int = 3
 SECONDS_PER_VECTOR: float = 0.1
 TB_ACCEL: str = "tb_accelerator"
 TB_AXI: str = "tb_anfis_axi"
+
 
 def emitted_spec_hash(vhdl_dir: str | Path) -> str:
     """The spec hash recorded in the folder's description (DsgenError if there is none)."""
@@ -81,17 +89,28 @@ def _rom_dir_generic(vhdl_dir: Path) -> str:
 
 def _log_excerpt(path: Path, limit: int = 5) -> str:
     try:
-        lines = [ln for ln in path.read_text(encoding="utf-8", errors="replace").splitlines()
-                 if ln.strip() and "metavalue detected" not in ln]
+        lines = [
+            ln
+            for ln in path.read_text(encoding="utf-8", errors="replace").splitlines()
+            if ln.strip() and "metavalue detected" not in ln
+        ]
     except OSError:
         return "(no log)"
     errors = [ln for ln in lines if "error" in ln.lower() or "failure" in ln.lower()]
     return " | ".join((errors or lines)[:limit]) or "(empty log)"
 
 
-def run_accelerator_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet, *,
-                       jobs: int = 1, wave: Path | None = None,
-                       progress: ProgressFn = silent) -> tuple[cmp.SimResults, np.ndarray, np.ndarray, float]:
+def run_accelerator_tb(
+    ghdl: gh.Ghdl,
+    spec: DesignSpec,
+    vhdl_dir: Path,
+    work: Path,
+    vectors: VectorSet,
+    *,
+    jobs: int = 1,
+    wave: Path | None = None,
+    progress: ProgressFn = silent,
+) -> tuple[cmp.SimResults, np.ndarray, np.ndarray, float]:
     """Run ``tb_accelerator`` on *vectors* (already compiled in *work*), split over *jobs* processes.
 
     Returns the parsed results, the expected y and class read back from the vectors files,
@@ -108,9 +127,15 @@ def run_accelerator_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Pa
         if res.exists():
             res.unlink()
         log = work / f"sim_{c}.log"
-        p = gh.start_run(ghdl, TB_ACCEL, work, generics={"vectors_g": vec, "results_g": res,
-                                                          "rom_dir_g": _rom_dir_generic(vhdl_dir)},
-                         wave=wave, run_dir=work, log=log)
+        p = gh.start_run(
+            ghdl,
+            TB_ACCEL,
+            work,
+            generics={"vectors_g": vec, "results_g": res, "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+            wave=wave,
+            run_dir=work,
+            log=log,
+        )
         procs.append((p, vec, res, log, b - a))
     progress(f"ghdl ({ghdl.backend}): simulating {len(text)} vectors in {len(procs)} process(es)")
     timeout = 120 + SECONDS_PER_VECTOR * len(text)
@@ -134,8 +159,9 @@ def run_accelerator_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Pa
     sims, fys, fcs = [], [], []
     for p, vec, res, log, count in procs:
         if not res.is_file():
-            raise ToolError(f"GHDL simulation of {TB_ACCEL} wrote no results (exit {p.returncode}): "
-                            f"{_log_excerpt(log)}")
+            raise ToolError(
+                f"GHDL simulation of {TB_ACCEL} wrote no results (exit {p.returncode}): {_log_excerpt(log)}"
+            )
         text_res = res.read_text(encoding="utf-8")
         if not text_res.rstrip().splitlines() or not text_res.rstrip().splitlines()[-1].startswith("end "):
             raise ToolError(f"GHDL simulation of {TB_ACCEL} did not finish (exit {p.returncode}): {_log_excerpt(log)}")
@@ -149,11 +175,17 @@ def run_accelerator_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Pa
         fys.append(fy)
         fcs.append(fc)
     merged = cmp.SimResults(
-        cycles=np.concatenate([s.cycles for s in sims]), cls=np.concatenate([s.cls for s in sims]),
-        mu=np.concatenate([s.mu for s in sims]), w=np.concatenate([s.w for s in sims]),
-        n=np.concatenate([s.n for s in sims]), d=np.concatenate([s.d for s in sims]),
-        y=np.concatenate([s.y for s in sims]), dz=np.concatenate([s.dz for s in sims]),
-        tb_vectors=sum(s.tb_vectors for s in sims), tb_mismatches=sum(s.tb_mismatches for s in sims))
+        cycles=np.concatenate([s.cycles for s in sims]),
+        cls=np.concatenate([s.cls for s in sims]),
+        mu=np.concatenate([s.mu for s in sims]),
+        w=np.concatenate([s.w for s in sims]),
+        n=np.concatenate([s.n for s in sims]),
+        d=np.concatenate([s.d for s in sims]),
+        y=np.concatenate([s.y for s in sims]),
+        dz=np.concatenate([s.dz for s in sims]),
+        tb_vectors=sum(s.tb_vectors for s in sims),
+        tb_mismatches=sum(s.tb_mismatches for s in sims),
+    )
     return merged, np.concatenate(fys), np.concatenate(fcs), seconds
 
 
@@ -165,8 +197,19 @@ def _count_lines(path: Path) -> int:
         return 0
 
 
-def _run_tb(ghdl: gh.Ghdl, tb: str, vhdl_dir: Path, work: Path, input_generic: str, input_name: str,
-            input_text: str, stem: str, *, timeout: float, n_lines: int | None) -> tuple[list[str], int, Path, float]:
+def _run_tb(
+    ghdl: gh.Ghdl,
+    tb: str,
+    vhdl_dir: Path,
+    work: Path,
+    input_generic: str,
+    input_name: str,
+    input_text: str,
+    stem: str,
+    *,
+    timeout: float,
+    n_lines: int | None,
+) -> tuple[list[str], int, Path, float]:
     """Run testbench *tb* (compiled in *work*) on one input file; its results file must end with
     an ``end ...`` line (and have *n_lines* lines when given). Returns (result lines, exit code,
     log path, seconds); ToolError when it timed out or did not finish."""
@@ -177,9 +220,14 @@ def _run_tb(ghdl: gh.Ghdl, tb: str, vhdl_dir: Path, work: Path, input_generic: s
         res.unlink()
     log = work / f"{stem}.log"
     t0 = time.monotonic()
-    p = gh.start_run(ghdl, tb, work, generics={input_generic: inp, "results_g": res,
-                                               "rom_dir_g": _rom_dir_generic(vhdl_dir)},
-                     run_dir=work, log=log)
+    p = gh.start_run(
+        ghdl,
+        tb,
+        work,
+        generics={input_generic: inp, "results_g": res, "rom_dir_g": _rom_dir_generic(vhdl_dir)},
+        run_dir=work,
+        log=log,
+    )
     try:
         p.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -195,16 +243,30 @@ def _run_tb(ghdl: gh.Ghdl, tb: str, vhdl_dir: Path, work: Path, input_generic: s
     return lines, p.returncode, log, seconds
 
 
-def run_axi_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, codes: np.ndarray) -> tuple[int, int, str, float]:
+def run_axi_tb(
+    ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, codes: np.ndarray
+) -> tuple[int, int, str, float]:
     """Run ``tb_anfis_axi`` (compiled in *work*) on *codes*: (operations, failures, first failure, seconds)."""
     lines, returncode, log, seconds = _run_tb(
-        ghdl, TB_AXI, vhdl_dir, work, "script_g", "axi_script.txt", axi_script(spec, codes), "axi",
-        timeout=600, n_lines=None)
+        ghdl,
+        TB_AXI,
+        vhdl_dir,
+        work,
+        "script_g",
+        "axi_script.txt",
+        axi_script(spec, codes),
+        "axi",
+        timeout=600,
+        n_lines=None,
+    )
     _, ops, bad = lines[-1].split()
     first = ""
     if int(bad):
-        msgs = [ln for ln in log.read_text(encoding="utf-8", errors="replace").splitlines()
-                if "tb_anfis_axi: operation" in ln]
+        msgs = [
+            ln
+            for ln in log.read_text(encoding="utf-8", errors="replace").splitlines()
+            if "tb_anfis_axi: operation" in ln
+        ]
         first = msgs[0].split("(report error): ", 1)[-1] if msgs else _log_excerpt(log)
     elif returncode != 0:
         raise ToolError(f"GHDL exited with {returncode} without a failed operation: {_log_excerpt(log)}")
@@ -240,20 +302,38 @@ class StreamResult:
 def run_stream_tb(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: Path, vectors: VectorSet) -> StreamResult:
     """Run ``tb_stream`` (compiled in *work*) on *vectors*, one per cycle; ToolError if it did not finish."""
     lines, returncode, log, seconds = _run_tb(
-        ghdl, archs.get(spec.arch).streaming_testbench, vhdl_dir, work, "vectors_g", "stream_vectors.txt",
-        vectors_text(spec, vectors), "stream",
-        timeout=120 + SECONDS_PER_VECTOR * len(vectors), n_lines=3)
+        ghdl,
+        archs.get(spec.arch).streaming_testbench,
+        vhdl_dir,
+        work,
+        "vectors_g",
+        "stream_vectors.txt",
+        vectors_text(spec, vectors),
+        "stream",
+        timeout=120 + SECONDS_PER_VECTOR * len(vectors),
+        n_lines=3,
+    )
     res = work / "stream_results.txt"
     try:
         lat = int(lines[0].split()[1])
         _, outputs, _, span = lines[1].split()
         _, n, bad = lines[2].split()
-        out = StreamResult(vectors=int(n), mismatches=int(bad), latency_cycles=lat, outputs=int(outputs),
-                           span=int(span), seconds=seconds)
+        out = StreamResult(
+            vectors=int(n),
+            mismatches=int(bad),
+            latency_cycles=lat,
+            outputs=int(outputs),
+            span=int(span),
+            seconds=seconds,
+        )
     except (IndexError, ValueError):
         raise ToolError(f"{res}: unexpected results {lines!r}") from None
-    if returncode != 0 and out.mismatches == 0 and out.latency_cycles == spec.latency_cycles \
-            and out.span == out.outputs == out.vectors:
+    if (
+        returncode != 0
+        and out.mismatches == 0
+        and out.latency_cycles == spec.latency_cycles
+        and out.span == out.outputs == out.vectors
+    ):
         raise ToolError(f"GHDL exited with {returncode} without a failure: {_log_excerpt(log)}")
     if out.vectors != len(vectors):
         raise ToolError(f"{res}: {out.vectors} vectors fed, {len(vectors)} given")
@@ -271,11 +351,20 @@ def compile_testbenches(ghdl: gh.Ghdl, spec: DesignSpec, vhdl_dir: Path, work: P
         gh.elaborate(ghdl, top, work)
 
 
-def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 10000, seed: int = 0,
-                wave: str | Path | None = None, progress: ProgressFn | None = None,
-                cores: Sequence[AnfisParams] | None = None, jobs: int | None = None,
-                work_dir: str | Path | None = None, axi_vectors: int = AXI_VECTORS,
-                spec_origin: str = "the spec") -> VhdlReport:
+def verify_vhdl(
+    spec: DesignSpec,
+    vhdl_dir: str | Path,
+    *,
+    n_vectors: int = 10000,
+    seed: int = 0,
+    wave: str | Path | None = None,
+    progress: ProgressFn | None = None,
+    cores: Sequence[AnfisParams] | None = None,
+    jobs: int | None = None,
+    work_dir: str | Path | None = None,
+    axi_vectors: int = AXI_VECTORS,
+    spec_origin: str = "the spec",
+) -> VhdlReport:
     """Verify the VHDL in *vhdl_dir* (written by :func:`dsgen.emit.vhdl.emit_vhdl` for *spec*).
 
     Args:
@@ -306,17 +395,21 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
     vdir = Path(vhdl_dir)
     got = emitted_spec_hash(vdir)
     if got != spec.spec_hash:
-        raise DsgenError(f"{vdir} was emitted for spec {got[:16]}..., {spec_origin} gives spec "
-                         f"{spec.spec_hash[:16]}...; re-run 'dsgen emit-vhdl' with the same model and options")
+        raise DsgenError(
+            f"{vdir} was emitted for spec {got[:16]}..., {spec_origin} gives spec "
+            f"{spec.spec_hash[:16]}...; re-run 'dsgen emit-vhdl' with the same model and options"
+        )
     modified = tuple(manifest_mod.check_manifest(vdir))
     if modified:
         progress(f"files changed since emission (manifest): {', '.join(modified)}")
     findings = integrity_findings(spec, vdir)
     rom_findings, rom_words = integrity.check_rom_files(spec, vdir / ROM_SUBDIR, rel_prefix=f"{ROM_SUBDIR}/")
     findings += rom_findings
-    progress(f"integrity: every emitted file against the spec's rendering, {rom_words} ROM words of "
-             f"{len(integrity.rom_tables(spec)) * 2} .mem/.coe files against the spec's tables: "
-             + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical"))
+    progress(
+        f"integrity: every emitted file against the spec's rendering, {rom_words} ROM words of "
+        f"{len(integrity.rom_tables(spec)) * 2} .mem/.coe files against the spec's tables: "
+        + (f"{len(findings)} differences, first {findings[0].describe()}" if findings else "identical")
+    )
     ghdl = gh.find_ghdl()
     progress(f"vectors: generating {n_vectors} (seed {seed}) and their reference values")
     vectors = make_vectors(spec, n_vectors, seed=seed)
@@ -327,27 +420,31 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
         work = work.resolve()
         progress(f"ghdl ({ghdl.backend}): compiling {vdir}")
         compile_testbenches(ghdl, spec, vdir, work)
-        sim, fy, fc, sim_s = run_accelerator_tb(ghdl, spec, vdir, work, vectors, jobs=jobs,
-                                                wave=Path(wave) if wave is not None else None, progress=progress)
+        sim, fy, fc, sim_s = run_accelerator_tb(
+            ghdl, spec, vdir, work, vectors, jobs=jobs, wave=Path(wave) if wave is not None else None, progress=progress
+        )
         progress("comparing every stage with the reference")
         comp = cmp.compare(spec, vectors.codes, vectors.expected, sim, file_y=fy, file_cls=fc)
         if sim.tb_mismatches and comp.mismatches == 0:
             raise ToolError("the testbench reported mismatches that the comparison does not find")
         progress(f"ghdl ({ghdl.backend}): AXI4-Lite testbench, {axi_vectors} inferences")
-        ops, bad, first_axi, axi_s = run_axi_tb(ghdl, spec, vdir, work, vectors.codes[:max(1, axi_vectors)])
+        ops, bad, first_axi, axi_s = run_axi_tb(ghdl, spec, vdir, work, vectors.codes[: max(1, axi_vectors)])
         stream = None
         if archs.get(spec.arch).streaming_testbench:
             progress(f"ghdl ({ghdl.backend}): streaming testbench, {len(vectors)} vectors, one per cycle")
             stream = run_stream_tb(ghdl, spec, vdir, work, vectors)
-            progress(f"  stream: latency {stream.latency_cycles} cycles, {stream.outputs} results in "
-                     f"{stream.span} cycles (II {stream.initiation_interval:g}), {stream.mismatches} mismatches, "
-                     f"{stream.seconds:.1f} s")
+            progress(
+                f"  stream: latency {stream.latency_cycles} cycles, {stream.outputs} results in "
+                f"{stream.span} cycles (II {stream.initiation_interval:g}), {stream.mismatches} mismatches, "
+                f"{stream.seconds:.1f} s"
+            )
     stage_mismatches = dict(comp.stage_mismatches)
     mismatches, latency = comp.mismatches, comp.latency_cycles
     if stream is not None:
         # streamed results that differ, or are not one per cycle, fail the verification
-        stage_mismatches["stream"] = stream.mismatches + (stream.outputs - stream.vectors != 0) \
-            + (stream.span != stream.outputs)
+        stage_mismatches["stream"] = (
+            stream.mismatches + (stream.outputs - stream.vectors != 0) + (stream.span != stream.outputs)
+        )
         mismatches += stage_mismatches["stream"]
         if stream.latency_cycles != spec.latency_cycles:
             latency = stream.latency_cycles
@@ -363,16 +460,33 @@ def verify_vhdl(spec: DesignSpec, vhdl_dir: str | Path, *, n_vectors: int = 1000
             fr = fidelity.sample_sweep(spec, list(cores), progress=progress)
         fid_err, fid_agree, fid_codes = fr.max_abs_error_vs_float, fr.class_agreement_vs_float, fr.n_codes
     return VhdlReport(
-        vectors=comp.vectors, mismatches=mismatches, latency_cycles=latency,
-        latency_expected=spec.latency_cycles, max_abs_error_vs_float=fid_err,
-        class_agreement_vs_float=fid_agree, fidelity_codes=fid_codes,
+        vectors=comp.vectors,
+        mismatches=mismatches,
+        latency_cycles=latency,
+        latency_expected=spec.latency_cycles,
+        max_abs_error_vs_float=fid_err,
+        class_agreement_vs_float=fid_agree,
+        fidelity_codes=fid_codes,
         first_mismatch=comp.first.to_dict() if comp.first else None,
-        stage_mismatches=stage_mismatches, vector_kinds=vectors.counts(),
-        axi_operations=ops, axi_failures=bad, axi_first_failure=first_axi, modified_files=modified,
-        integrity=tuple(findings), rom_words_checked=rom_words,
-        simulator=f"{ghdl.backend}: {ghdl.version}", sim_seconds=sim_s + axi_s,
-        seconds=time.monotonic() - t_start, spec_hash=spec.spec_hash,
+        stage_mismatches=stage_mismatches,
+        vector_kinds=vectors.counts(),
+        axi_operations=ops,
+        axi_failures=bad,
+        axi_first_failure=first_axi,
+        modified_files=modified,
+        integrity=tuple(findings),
+        rom_words_checked=rom_words,
+        simulator=f"{ghdl.backend}: {ghdl.version}",
+        sim_seconds=sim_s + axi_s,
+        seconds=time.monotonic() - t_start,
+        spec_hash=spec.spec_hash,
         first_mismatch_text=comp.first.describe() if comp.first else "",
-        stream=None if stream is None else {
-            "vectors": stream.vectors, "mismatches": stream.mismatches, "latency_cycles": stream.latency_cycles,
-            "initiation_interval": stream.initiation_interval})
+        stream=None
+        if stream is None
+        else {
+            "vectors": stream.vectors,
+            "mismatches": stream.mismatches,
+            "latency_cycles": stream.latency_cycles,
+            "initiation_interval": stream.initiation_interval,
+        },
+    )

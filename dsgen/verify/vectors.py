@@ -90,8 +90,7 @@ def make_vectors(spec: DesignSpec, n_vectors: int = 10000, *, seed: int = 0) -> 
     if isinstance(n_vectors, bool) or not isinstance(n_vectors, (int, np.integer)) or n_vectors < 1:
         raise DsgenError(f"number of vectors must be a positive integer, got {n_vectors!r}")
     rng = np.random.default_rng(check_seed(seed))
-    parts = [("corner", _corner_codes(spec)), ("min_d", _min_d_codes(spec)),
-             ("mf_centre", _centre_codes(spec, rng))]
+    parts = [("corner", _corner_codes(spec)), ("min_d", _min_d_codes(spec)), ("mf_centre", _centre_codes(spec, rng))]
     seen: set[tuple[int, ...]] = set()
     codes: list[tuple[int, ...]] = []
     kinds: list[str] = []
@@ -150,7 +149,7 @@ def _unmapped_offsets(spec: DesignSpec) -> list[int]:
     used = {r.offset for r in spec.regmap}
     free = [o for o in range(0, spec.regmap.span_bytes, 4) if o not in used]
     picks = []
-    for o in (free[:1] + free[len(free) // 2:len(free) // 2 + 1] + free[-1:]):
+    for o in free[:1] + free[len(free) // 2 : len(free) // 2 + 1] + free[-1:]:
         if o not in picks:
             picks.append(o)
     return picks

@@ -33,8 +33,9 @@ def ghdl() -> Ghdl:
 
 def render_tb(name: str, **context: object) -> str:
     """Render the unit testbench template ``tests/sim/vhdl/<name>.vhd.j2``."""
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TB_DIR)),
-                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TB_DIR)), undefined=jinja2.StrictUndefined, keep_trailing_newline=True
+    )
     return env.get_template(f"{name}.vhd.j2").render(**context)
 
 
@@ -43,8 +44,9 @@ def random_cores(rng: np.random.Generator, n: int, m: int, k: int, cscale: float
     cores = []
     for _ in range(k):
         e = np.sort(rng.uniform(0, 1, (n, m)), axis=1)
-        cores.append(AnfisParams(a=rng.uniform(0.1, 0.4, (n, m)), b=rng.uniform(1, 4, (n, m)), e=e,
-                                 c=rng.uniform(-cscale, cscale, m**n)))
+        cores.append(
+            AnfisParams(
+                a=rng.uniform(0.1, 0.4, (n, m)), b=rng.uniform(1, 4, (n, m)), e=e, c=rng.uniform(-cscale, cscale, m**n)
+            )
+        )
     return cores
-
-

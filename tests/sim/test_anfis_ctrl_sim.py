@@ -27,11 +27,27 @@ def test_control_signals_follow_the_schedule(ghdl, tmp_path: Path, n):
     starts = [0, 5, L, L + 3]  # 5 while busy: ignored; L: accepted in the done cycle; L + 3: ignored
     cycles = 2 * L + 4
     (tmp_path / "ctrl.vhd").write_text(render_generic_entity("anfis_ctrl"))
-    (tmp_path / "tb.vhd").write_text(render_tb(
-        "tb_anfis_ctrl", n_stages=stages, cycles=cycles, starts=int_vector_literal(starts), t_rst=s.t_rst,
-        t_mult=s.t_mult, t_prod=s.t_prod, n_ce=s.n_ce, t_div=s.t_div, latency=L))
-    res = simulate(ghdl, [tmp_path / "ctrl.vhd", tmp_path / "tb.vhd"], "tb_anfis_ctrl", tmp_path / "work",
-                   generics={"results_g": tmp_path / "log.txt"})
+    (tmp_path / "tb.vhd").write_text(
+        render_tb(
+            "tb_anfis_ctrl",
+            n_stages=stages,
+            cycles=cycles,
+            starts=int_vector_literal(starts),
+            t_rst=s.t_rst,
+            t_mult=s.t_mult,
+            t_prod=s.t_prod,
+            n_ce=s.n_ce,
+            t_div=s.t_div,
+            latency=L,
+        )
+    )
+    res = simulate(
+        ghdl,
+        [tmp_path / "ctrl.vhd", tmp_path / "tb.vhd"],
+        "tb_anfis_ctrl",
+        tmp_path / "work",
+        generics={"results_g": tmp_path / "log.txt"},
+    )
     assert res.returncode == 0, res.stderr
     rows = [ln.split() for ln in (tmp_path / "log.txt").read_text().splitlines()]
     assert len(rows) == cycles
@@ -39,12 +55,24 @@ def test_control_signals_follow_the_schedule(ghdl, tmp_path: Path, n):
     for t, mf_en, rst, ce_mult, ce, is_prod, ce_div, busy, done in rows:
         t = int(t)
         rel = [t - a for a in accepted if 0 <= t - a <= L]  # cycle numbers within each run
-        exp = {"mf_en": any(r == 0 for r in rel), "rst": any(r == s.t_rst for r in rel),
-               "ce": any(s.t_prod <= r < s.t_prod + s.n_ce for r in rel),
-               "is_prod": any(r == s.t_prod for r in rel), "ce_div": any(r == s.t_div for r in rel),
-               "busy": any(1 <= r <= L - 1 for r in rel), "done": any(r == L for r in rel)}
-        got = {"mf_en": mf_en == "1", "rst": rst == "1", "ce": ce == "1", "is_prod": is_prod == "1",
-               "ce_div": ce_div == "1", "busy": busy == "1", "done": done == "1"}
+        exp = {
+            "mf_en": any(r == 0 for r in rel),
+            "rst": any(r == s.t_rst for r in rel),
+            "ce": any(s.t_prod <= r < s.t_prod + s.n_ce for r in rel),
+            "is_prod": any(r == s.t_prod for r in rel),
+            "ce_div": any(r == s.t_div for r in rel),
+            "busy": any(1 <= r <= L - 1 for r in rel),
+            "done": any(r == L for r in rel),
+        }
+        got = {
+            "mf_en": mf_en == "1",
+            "rst": rst == "1",
+            "ce": ce == "1",
+            "is_prod": is_prod == "1",
+            "ce_div": ce_div == "1",
+            "busy": busy == "1",
+            "done": done == "1",
+        }
         assert got == exp, (t, got, exp)
         bits = [b == "1" for b in reversed(ce_mult)]  # ce_mult(0) is the last character
         assert bits == [any(r == s.t_mult + k for r in rel) for k in range(stages)], t

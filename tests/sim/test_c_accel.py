@@ -19,6 +19,7 @@ from dsgen.spec.build import build_spec
 from dsgen.spec.options import SpecOptions
 from dsgen.verify import c_run, gcc
 from dsgen.verify.vectors import make_vectors
+
 from .test_c_build import Setup, default_setup, require_gcc
 
 pytestmark = pytest.mark.gcc
@@ -112,7 +113,7 @@ def test_a_corrupted_rom_word_is_caught(tmp_path: Path) -> None:
     rows = [m for m in re.finditer(r"\{ (\d+)U, (\d+)U, (\d+)U \},", text)]
     target = rows[1 * 256 + 100]
     assert int(target.group(1)) == word
-    src.write_text(text[:target.start(1)] + str(word + 1) + text[target.end(1):])
+    src.write_text(text[: target.start(1)] + str(word + 1) + text[target.end(1) :])
     gcc.build_host(d)
     codes = np.array([[q0, 100] for q0 in range(0, 256, 3)], dtype=np.int64)
     res = c_run.check_vectors(spec, codes, c_run.run_vectors(d, spec, codes))

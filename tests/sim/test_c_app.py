@@ -44,8 +44,12 @@ def steady_trips(runs_per_trip: list[list[tuple[int, float, int]]], seed: int = 
         cols["ok"].append(ok)
         starts.append(starts[-1] + n)
     k = len(runs_per_trip)
-    return Trips(tuple(f"trip{i}" for i in range(k)), tuple(f"drv{i}" for i in range(k)),
-                 np.array(starts, dtype=np.int64), *(np.concatenate(cols[c]) for c in ("t", "v", "r", "rr", "ok")))
+    return Trips(
+        tuple(f"trip{i}" for i in range(k)),
+        tuple(f"drv{i}" for i in range(k)),
+        np.array(starts, dtype=np.int64),
+        *(np.concatenate(cols[c]) for c in ("t", "v", "r", "rr", "ok")),
+    )
 
 
 def test_trip_replay_of_the_default_data(setup: Setup, tmp_path: Path) -> None:
@@ -64,23 +68,30 @@ def test_radar_dropout_mid_segment(setup: Setup, tmp_path: Path) -> None:
     rep = c_run.trip_replay(setup.c_dir, setup.spec, setup.model, trips, work=tmp_path)
     assert rep["trip_mismatches"] == 0 and rep["identical"], rep["first_mismatch"]
     header, rows = parse_log((tmp_path / "c_log.csv").read_text())
-    got = [(r[header.index("trip_id")], float(r[header.index("start_s")]), int(r[header.index("n_samples")]))
-           for r in rows]
-    assert got == [("trip0", 0.0, 450), ("trip0", 45.3, 300), ("trip0", 75.3, 350), ("trip1", 20.1, 300),
-                   ("trip1", 50.1, 400)]
+    got = [
+        (r[header.index("trip_id")], float(r[header.index("start_s")]), int(r[header.index("n_samples")])) for r in rows
+    ]
+    assert got == [
+        ("trip0", 0.0, 450),
+        ("trip0", 45.3, 300),
+        ("trip0", 75.3, 350),
+        ("trip1", 20.1, 300),
+        ("trip1", 50.1, 400),
+    ]
     # the Python command writes the same log from the same CSV
     from dsgen.commands.sw import personalize_cmd
 
     log = tmp_path / "cli_log.csv"
-    res = CliRunner().invoke(personalize_cmd, [str(tmp_path / "trips.csv"), "--model", str(setup.model_path),
-                                               "--log", str(log)])
+    res = CliRunner().invoke(
+        personalize_cmd, [str(tmp_path / "trips.csv"), "--model", str(setup.model_path), "--log", str(log)]
+    )
     assert res.exit_code == 0, res.output
     assert log.read_text() == (tmp_path / "c_log.csv").read_text()
-    assert res.output.splitlines()[:3] == ["trip_id,driver_id,segments,last_class,thw_s",
-                                           f"trip0,drv0,3,{rows[2][header.index('class')]},"
-                                           f"{float(rows[2][header.index('thw_s')]):.3f}",
-                                           f"trip1,drv1,2,{rows[4][header.index('class')]},"
-                                           f"{float(rows[4][header.index('thw_s')]):.3f}"]
+    assert res.output.splitlines()[:3] == [
+        "trip_id,driver_id,segments,last_class,thw_s",
+        f"trip0,drv0,3,{rows[2][header.index('class')]},{float(rows[2][header.index('thw_s')]):.3f}",
+        f"trip1,drv1,2,{rows[4][header.index('class')]},{float(rows[4][header.index('thw_s')]):.3f}",
+    ]
 
 
 def _write(trips: Trips, path: Path) -> Path:
@@ -136,14 +147,22 @@ def test_d_zero_on_every_core_changes_nothing(setup: Setup, tmp_path: Path) -> N
 
 def test_verify_c_report_section(setup: Setup) -> None:
     trips = steady_trips([[(950, 1.0, 1)], [(700, 2.2, 1)]], seed=5)
-    rep = c_run.verify_c(setup.spec, setup.model, setup.c_dir, vectors=300, trips=trips, exhaustive_sweep=False,
-                         build_board=False)
+    rep = c_run.verify_c(
+        setup.spec, setup.model, setup.c_dir, vectors=300, trips=trips, exhaustive_sweep=False, build_board=False
+    )
     for key in ("vectors", "mismatches", "exhaustive", "trip_segments", "trip_mismatches"):
         assert key in rep
     assert rep["vectors"] == 300 and rep["mismatches"] == 0 and rep["exhaustive"] is None
     assert rep["trip_segments"] == 5 and rep["trip_mismatches"] == 0
-    assert rep["faults"] == {"id": True, "config": True, "spec_hash": True, "code_range": True,
-                             "stuck_busy": True, "d_zero": True, "selftest": True}
+    assert rep["faults"] == {
+        "id": True,
+        "config": True,
+        "spec_hash": True,
+        "code_range": True,
+        "stuck_busy": True,
+        "d_zero": True,
+        "selftest": True,
+    }
     assert rep["integrity"] == [] and rep["modified_files"] == [] and rep["table_entries_checked"] > 0
     assert rep["checks"]["exhaustive"] == "not run (disabled)" and rep["checks"]["board_build"] == "not run (disabled)"
     assert rep["ok"] is True
@@ -152,8 +171,14 @@ def test_verify_c_report_section(setup: Setup) -> None:
     assert rep.passed and rep.first_mismatch is None and rep.to_text() == c_run.summary(rep)
     assert rep.to_dict()["checks"] == rep.checks
     rep.raise_for_failure()
-    broken = c_run.CReport({**rep.to_dict(), "ok": False, "checks": {**rep.checks, "trip_replay": "FAIL"},
-                            "trip_first_mismatch": {"row": 3}})
+    broken = c_run.CReport(
+        {
+            **rep.to_dict(),
+            "ok": False,
+            "checks": {**rep.checks, "trip_replay": "FAIL"},
+            "trip_first_mismatch": {"row": 3},
+        }
+    )
     assert broken.first_mismatch == {"check": "trip_replay", "row": 3}
     with pytest.raises(VerificationError, match="C verification failed: trip_replay"):
         broken.raise_for_failure()

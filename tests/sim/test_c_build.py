@@ -130,8 +130,9 @@ def test_host_build_is_warning_free(setup: Setup) -> None:
     for name in HOST_PROGRAMS:
         assert host_program(setup.c_dir, name).is_file()
     # a fresh build of one program prints no diagnostics at all
-    out = subprocess.run(["make", "-C", str(setup.c_dir), "-B", "build/host/dsgen_host"], capture_output=True,
-                         text=True, check=True)
+    out = subprocess.run(
+        ["make", "-C", str(setup.c_dir), "-B", "build/host/dsgen_host"], capture_output=True, text=True, check=True
+    )
     assert "warning" not in (out.stdout + out.stderr).lower()
     assert "-std=c99" in out.stdout and "-Werror" in out.stdout and "-pedantic" in out.stdout
 
@@ -145,8 +146,12 @@ def test_board_cross_build_is_bare_metal(setup: Setup) -> None:
     assert {"Dsgen_Initialize", "Dsgen_LookupConfig", "Dsgen_Classify", "dsgen_app_run", "_vector_table"} <= set(syms)
     readelf = shutil.which(arm[: -len("gcc")] + "readelf") or "arm-none-eabi-readelf"
     attrs = subprocess.run([readelf, "-A", "-h", str(elf)], capture_output=True, text=True, check=True).stdout
-    for attr in ("Machine:                           ARM", "Tag_CPU_arch_profile: Application",
-                 "Tag_FP_arch: VFPv3", "Tag_ABI_VFP_args: VFP registers"):  # hard-float Cortex-A9 code
+    for attr in (
+        "Machine:                           ARM",
+        "Tag_CPU_arch_profile: Application",
+        "Tag_FP_arch: VFPv3",
+        "Tag_ABI_VFP_args: VFP registers",
+    ):  # hard-float Cortex-A9 code
         assert attr in attrs, attr
     # the board sources do not include a hosted header
     for rel in ("src", "target", "bsp"):
@@ -170,8 +175,10 @@ def test_emit_c_command(setup: Setup, tmp_path: Path) -> None:
     from dsgen.commands.sw import emit_c_cmd
 
     out = tmp_path / "cli"
-    res = CliRunner().invoke(emit_c_cmd, [str(setup.model_path), "--out", str(out), "--learning-segments", "2",
-                                          "--base-address", "0x40000000"])
+    res = CliRunner().invoke(
+        emit_c_cmd,
+        [str(setup.model_path), "--out", str(out), "--learning-segments", "2", "--base-address", "0x40000000"],
+    )
     assert res.exit_code == 0, res.output
     assert "#define XPAR_DSGEN_0_S_AXI_BASEADDR 0x40000000U" in (out / "bsp" / "xparameters.h").read_text()
     assert "#define DSGEN_LEARNING_SEGMENTS 2U" in (out / "src" / "dsgen_params.h").read_text()

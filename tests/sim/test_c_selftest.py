@@ -19,6 +19,7 @@ from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.verify import gcc
 from dsgen.verify.c_run import fault_checks
+
 from .test_c_build import Setup, default_setup, require_arm_gcc, require_gcc
 
 pytestmark = pytest.mark.gcc
@@ -59,14 +60,19 @@ def folder(request, setup: Setup, accel_c) -> tuple[Path, object]:
 def selftest(c_dir: Path, *flags: str):
     import subprocess
 
-    return subprocess.run([str(host_program(c_dir, "dsgen_vectors")), "--selftest", *flags], input="",
-                          capture_output=True, text=True, timeout=60)
+    return subprocess.run(
+        [str(host_program(c_dir, "dsgen_vectors")), "--selftest", *flags],
+        input="",
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
 
 
 def _literals(text: str, name: str) -> list[int]:
     m = re.search(rf"{name}\[[A-Z_]+\] = \{{(.*?)\}};", text, re.S)
     assert m, name
-    return [int(v) for v in re.findall(r"-?\d+", m.group(1).replace("(-2147483647 - 1)", str(-2**31)))]
+    return [int(v) for v in re.findall(r"-?\d+", m.group(1).replace("(-2147483647 - 1)", str(-(2**31))))]
 
 
 def test_known_answer_is_the_reference_answer(folder) -> None:
@@ -127,11 +133,15 @@ def test_an_edited_known_answer_fails_on_the_healthy_mock(accel_c, tmp_path: Pat
     assert got["selftest"] is False and all(v for k, v in got.items() if k != "selftest"), got
 
 
-@pytest.mark.parametrize("old, new", [
-    ("if (Value != DSGEN_ID_VALUE)", "if (0 && Value != DSGEN_ID_VALUE)"),
-    ("if (Value != DSGEN_SPEC_HASH_VALUE)", "if (0 && Value != DSGEN_SPEC_HASH_VALUE)"),
-    ("    return Status;\n}", "    return XST_SUCCESS;\n}"),
-], ids=["id", "spec_hash", "known_answer"])
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ("if (Value != DSGEN_ID_VALUE)", "if (0 && Value != DSGEN_ID_VALUE)"),
+        ("if (Value != DSGEN_SPEC_HASH_VALUE)", "if (0 && Value != DSGEN_SPEC_HASH_VALUE)"),
+        ("    return Status;\n}", "    return XST_SUCCESS;\n}"),
+    ],
+    ids=["id", "spec_hash", "known_answer"],
+)
 def test_a_disabled_selftest_check_is_caught(accel_c, tmp_path: Path, old: str, new: str) -> None:
     d, spec = _edited(accel_c, tmp_path, old, new)
     got = fault_checks(d, spec, CODES)
@@ -162,8 +172,19 @@ def test_board_start_up_runs_the_selftest(setup: Setup) -> None:
 
 def test_every_public_driver_function_has_a_doxygen_comment(setup: Setup) -> None:
     header = render_c(setup.spec, setup.model)["src/dsgen.h"]
-    names = ["LookupConfig", "CfgInitialize", "Initialize", "SoftReset", "IsBusy", "IsDone", "Start", "WaitDone",
-             "ReadResult", "Classify", "SelfTest"]
+    names = [
+        "LookupConfig",
+        "CfgInitialize",
+        "Initialize",
+        "SoftReset",
+        "IsBusy",
+        "IsDone",
+        "Start",
+        "WaitDone",
+        "ReadResult",
+        "Classify",
+        "SelfTest",
+    ]
     protos = re.findall(r"/\*\*((?:(?!\*/).)*)\*/\n([^\n;]*\bDsgen_(\w+)\(([^)]*)\));", header, re.S)
     documented = {name: (doc, params) for doc, _, name, params in protos}
     assert sorted(documented) == sorted(names)

@@ -47,15 +47,16 @@ def _signed(text: str) -> int:
 
 CASES = [
     # n_width, d_width, y_width, shift, quot_bits
-    (20, 12, 16, 6, 18),    # quotient can overflow 2**quot_bits and y: both saturations
-    (24, 10, 32, 0, 20),    # y wider than the quotient
-    (16, 16, 12, -3, 14),   # negative shift
-    (9, 4, 6, 2, 1),        # one quotient bit
+    (20, 12, 16, 6, 18),  # quotient can overflow 2**quot_bits and y: both saturations
+    (24, 10, 32, 0, 20),  # y wider than the quotient
+    (16, 16, 12, -3, 14),  # negative shift
+    (9, 4, 6, 2, 1),  # one quotient bit
 ]
 
 
-def corner_and_random_pairs(n_width: int, d_width: int, y_width: int, shift: int, quot_bits: int,
-                            count: int = 300) -> list[tuple[int, int]]:
+def corner_and_random_pairs(
+    n_width: int, d_width: int, y_width: int, shift: int, quot_bits: int, count: int = 300
+) -> list[tuple[int, int]]:
     """The corners (N = most negative .. max, D = 0, 1, 2, max) and *count* random pairs,
     about a third of them with quotients next to the saturation limits."""
     rng = random.Random(n_width * 1000 + quot_bits)
@@ -76,8 +77,17 @@ def corner_and_random_pairs(n_width: int, d_width: int, y_width: int, shift: int
     return pairs
 
 
-def check_divider(ghdl, tmp_path: Path, pairs: list[tuple[int, int]], n_width: int, d_width: int, y_width: int,
-                  shift: int, quot_bits: int, bits_per_stage: int | None = None) -> None:
+def check_divider(
+    ghdl,
+    tmp_path: Path,
+    pairs: list[tuple[int, int]],
+    n_width: int,
+    d_width: int,
+    y_width: int,
+    shift: int,
+    quot_bits: int,
+    bits_per_stage: int | None = None,
+) -> None:
     """Simulate ``divider`` (``bits_per_stage`` None) or ``stream_divider`` on *pairs*, one
     pair per clock, and compare every result and the latency with :func:`divide_model`."""
     a_width = n_width + max(shift, 0)
@@ -94,11 +104,26 @@ def check_divider(ghdl, tmp_path: Path, pairs: list[tuple[int, int]], n_width: i
     else:  # an entity of the stream architecture (not in GENERIC_ENTITIES), no spec needed
         text = environment("vhdl").get_template("stream/stream_divider.vhd.j2").render(banner=GENERIC_BANNER)
     (tmp_path / f"{entity}.vhd").write_text(text)
-    (tmp_path / "tb_divider.vhd").write_text(render_tb(
-        "tb_divider", entity=entity, n_width=n_width, d_width=d_width, y_width=y_width, a_width=a_width,
-        shift=shift, quot_bits=quot_bits, **extra))
-    res = simulate(ghdl, [tmp_path / f"{entity}.vhd", tmp_path / "tb_divider.vhd"], "tb_divider",
-                   tmp_path / "work", generics={"vectors_g": vec, "results_g": tmp_path / "results.txt"})
+    (tmp_path / "tb_divider.vhd").write_text(
+        render_tb(
+            "tb_divider",
+            entity=entity,
+            n_width=n_width,
+            d_width=d_width,
+            y_width=y_width,
+            a_width=a_width,
+            shift=shift,
+            quot_bits=quot_bits,
+            **extra,
+        )
+    )
+    res = simulate(
+        ghdl,
+        [tmp_path / f"{entity}.vhd", tmp_path / "tb_divider.vhd"],
+        "tb_divider",
+        tmp_path / "work",
+        generics={"vectors_g": vec, "results_g": tmp_path / "results.txt"},
+    )
     assert res.returncode == 0, res.stderr + res.stdout
     lines = (tmp_path / "results.txt").read_text().split("\n")
     assert lines[-2] == f"latency {latency}"
@@ -117,17 +142,16 @@ def test_divider_matches_integer_division(ghdl, tmp_path: Path, n_width, d_width
 
 STREAM_EXHAUSTIVE = [
     # n_width, d_width, y_width, shift, quot_bits, bits_per_stage: every (N, D) pair
-    (7, 5, 6, 2, 6, 4),     # quotient overflow and y saturation, a last stage of 2 bits
-    (7, 5, 9, 1, 8, 3),     # y wider than the quotient, stages of 3, 3, 2 bits
-    (8, 4, 7, -2, 6, 1),    # negative shift, one bit per stage
-    (6, 6, 5, 3, 4, 4),     # D as wide as N, one stage
-    (6, 3, 4, 0, 1, 4),     # one quotient bit
+    (7, 5, 6, 2, 6, 4),  # quotient overflow and y saturation, a last stage of 2 bits
+    (7, 5, 9, 1, 8, 3),  # y wider than the quotient, stages of 3, 3, 2 bits
+    (8, 4, 7, -2, 6, 1),  # negative shift, one bit per stage
+    (6, 6, 5, 3, 4, 4),  # D as wide as N, one stage
+    (6, 3, 4, 0, 1, 4),  # one quotient bit
 ]
 
 
 @pytest.mark.parametrize("n_width,d_width,y_width,shift,quot_bits,bps", STREAM_EXHAUSTIVE)
-def test_stream_divider_exhaustive_small_widths(ghdl, tmp_path: Path, n_width, d_width, y_width, shift, quot_bits,
-                                                bps):
+def test_stream_divider_exhaustive_small_widths(ghdl, tmp_path: Path, n_width, d_width, y_width, shift, quot_bits, bps):
     pairs = [(n, d) for n in range(-(1 << (n_width - 1)), 1 << (n_width - 1)) for d in range(1 << d_width)]
     check_divider(ghdl, tmp_path, pairs, n_width, d_width, y_width, shift, quot_bits, bits_per_stage=bps)
 
@@ -135,14 +159,15 @@ def test_stream_divider_exhaustive_small_widths(ghdl, tmp_path: Path, n_width, d
 STREAM_RANDOM = [
     # n_width, d_width, y_width, shift, quot_bits, bits_per_stage
     (47, 29, 32, 14, 31, 4),  # the default stream design (8 stages, the last of 3 bits)
-    (20, 12, 16, 6, 18, 4),   # both saturations
+    (20, 12, 16, 6, 18, 4),  # both saturations
     (16, 16, 12, -3, 14, 5),  # negative shift, D as wide as N
-    (24, 10, 32, 0, 20, 2),   # y wider than the quotient
+    (24, 10, 32, 0, 20, 2),  # y wider than the quotient
 ]
 
 
 @pytest.mark.parametrize("n_width,d_width,y_width,shift,quot_bits,bps", STREAM_RANDOM)
-def test_stream_divider_matches_integer_division(ghdl, tmp_path: Path, n_width, d_width, y_width, shift, quot_bits,
-                                                 bps):
+def test_stream_divider_matches_integer_division(
+    ghdl, tmp_path: Path, n_width, d_width, y_width, shift, quot_bits, bps
+):
     pairs = corner_and_random_pairs(n_width, d_width, y_width, shift, quot_bits, count=2000)
     check_divider(ghdl, tmp_path, pairs, n_width, d_width, y_width, shift, quot_bits, bits_per_stage=bps)

@@ -23,9 +23,13 @@ pytestmark = pytest.mark.ghdl
 @pytest.fixture
 def narrow():
     """``stream_narrow``: the stream templates with a fan-in of 2 and one quotient bit per register."""
-    arch = dataclasses.replace(archs.get("stream"), name="stream_narrow", config_id=9,
-                               summary="test: stream with binary adder trees and a radix-2 divider",
-                               params={"sop_fan_in": 2, "div_bits_per_stage": 1})
+    arch = dataclasses.replace(
+        archs.get("stream"),
+        name="stream_narrow",
+        config_id=9,
+        summary="test: stream with binary adder trees and a radix-2 divider",
+        params={"sop_fan_in": 2, "div_bits_per_stage": 1},
+    )
     archs.register(arch)
     yield arch
     archs.unregister(arch.name)

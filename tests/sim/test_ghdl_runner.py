@@ -8,12 +8,15 @@ from dsgen.errors import ToolError
 from dsgen.verify import ghdl as gh
 
 
-@pytest.mark.parametrize("text,backend", [
-    ("GHDL 2.0.0 (Debian) [Dunoon edition]\n llvm code generator\n", "llvm"),
-    ("GHDL 3.0.0\n mcode code generator\n", "mcode"),
-    ("GHDL 1.0.0\n GCC back-end code generator\n", "gcc"),
-    ("something else\n", None),
-])
+@pytest.mark.parametrize(
+    "text,backend",
+    [
+        ("GHDL 2.0.0 (Debian) [Dunoon edition]\n llvm code generator\n", "llvm"),
+        ("GHDL 3.0.0\n mcode code generator\n", "mcode"),
+        ("GHDL 1.0.0\n GCC back-end code generator\n", "gcc"),
+        ("something else\n", None),
+    ],
+)
 def test_backend_is_read_from_the_version_text(text, backend):
     assert gh._backend_of(text) == backend
 
@@ -25,8 +28,9 @@ def test_missing_ghdl_is_a_tool_error(monkeypatch, tmp_path):
 
 
 def test_first_error_prefers_located_messages():
-    text = ("x.vhd:1:1:warning: unused\n/abs/y.vhd:12:3: latch infered for net \"q\"\n"
-            "/usr/bin/ghdl-llvm: compilation error\n")
+    text = (
+        'x.vhd:1:1:warning: unused\n/abs/y.vhd:12:3: latch infered for net "q"\n/usr/bin/ghdl-llvm: compilation error\n'
+    )
     assert gh._first_error(text) == '/abs/y.vhd:12:3: latch infered for net "q"'
 
 

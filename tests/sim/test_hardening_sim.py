@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import flip_coe_word, flip_mem_word, reseal_manifest, write_small_model
 
 from dsgen.cli import cli
 from dsgen.emit.c import emit_c
@@ -21,8 +22,6 @@ from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.verify import gcc
 from dsgen.verify.c_run import fault_checks
-
-from conftest import flip_coe_word, flip_mem_word, reseal_manifest, write_small_model
 
 from .test_c_build import default_setup, require_gcc
 
@@ -74,9 +73,11 @@ def test_a_spec_of_another_model_is_refused_by_emit_and_verify(emitted, tmp_path
     runner = CliRunner()
     r = runner.invoke(cli, ["spec", str(other), "--out", str(tmp_path / "other_spec.json")])
     assert r.exit_code == 0, r.output
-    for cmd in (["emit-vhdl", str(model), "--out", str(tmp_path / "x")],
-                ["verify", str(model), "--vhdl", str(vhdl), "--no-fidelity"],
-                ["fidelity", str(model)]):
+    for cmd in (
+        ["emit-vhdl", str(model), "--out", str(tmp_path / "x")],
+        ["verify", str(model), "--vhdl", str(vhdl), "--no-fidelity"],
+        ["fidelity", str(model)],
+    ):
         r = runner.invoke(cli, cmd + ["--spec", str(tmp_path / "other_spec.json")])
         assert r.exit_code == 2, (cmd, r.output)
         assert "other_spec.json" in r.output and "not from" in r.output and "Traceback" not in r.output
@@ -88,8 +89,9 @@ def test_a_spec_with_another_mf_count_is_refused(emitted, tmp_path: Path) -> Non
     cores = trained_like_cores(n_inputs=2, n_mfs=2, n_cores=3, seed=1)
     spec = build_spec(cores, np.zeros(2), np.ones(2), model_sha256="0" * 64)
     (tmp_path / "s.json").write_text(spec.to_json())
-    r = CliRunner().invoke(cli, ["emit-vhdl", str(model), "--spec", str(tmp_path / "s.json"), "--out",
-                                 str(tmp_path / "x")])
+    r = CliRunner().invoke(
+        cli, ["emit-vhdl", str(model), "--spec", str(tmp_path / "s.json"), "--out", str(tmp_path / "x")]
+    )
     assert r.exit_code == 2 and "s.json" in r.output and not (tmp_path / "x").exists()
 
 
@@ -121,17 +123,27 @@ def _mutated(accel_c, tmp_path: Path, old: str, new: str) -> tuple[Path, object]
 def test_every_driver_check_fires_on_the_healthy_mock(accel_c) -> None:
     d, spec = accel_c
     codes = np.array([[0, 0], [5, 200], [255, 255]])
-    assert fault_checks(d, spec, codes) == {"id": True, "config": True, "spec_hash": True, "code_range": True,
-                                            "stuck_busy": True, "d_zero": True, "selftest": True}
+    assert fault_checks(d, spec, codes) == {
+        "id": True,
+        "config": True,
+        "spec_hash": True,
+        "code_range": True,
+        "stuck_busy": True,
+        "d_zero": True,
+        "selftest": True,
+    }
 
 
-@pytest.mark.parametrize("check, old, new", [
-    ("id", "if (Value != DSGEN_ID_VALUE)", "if (0 && Value != DSGEN_ID_VALUE)"),
-    ("config", "if (Value != DSGEN_CONFIG_VALUE)", "if (0 && Value != DSGEN_CONFIG_VALUE)"),
-    ("spec_hash", "if (Value != DSGEN_SPEC_HASH_VALUE)", "if (0 && Value != DSGEN_SPEC_HASH_VALUE)"),
-    ("code_range", "if (Codes[i] > DSGEN_CODE_MAX)", "if (Codes[i] > DSGEN_CODE_MAX + 1U)"),
-    ("stuck_busy", "return XST_TIMEOUT;", "return XST_SUCCESS;"),
-])
+@pytest.mark.parametrize(
+    "check, old, new",
+    [
+        ("id", "if (Value != DSGEN_ID_VALUE)", "if (0 && Value != DSGEN_ID_VALUE)"),
+        ("config", "if (Value != DSGEN_CONFIG_VALUE)", "if (0 && Value != DSGEN_CONFIG_VALUE)"),
+        ("spec_hash", "if (Value != DSGEN_SPEC_HASH_VALUE)", "if (0 && Value != DSGEN_SPEC_HASH_VALUE)"),
+        ("code_range", "if (Codes[i] > DSGEN_CODE_MAX)", "if (Codes[i] > DSGEN_CODE_MAX + 1U)"),
+        ("stuck_busy", "return XST_TIMEOUT;", "return XST_SUCCESS;"),
+    ],
+)
 def test_a_disabled_driver_check_is_caught(accel_c, tmp_path: Path, check: str, old: str, new: str) -> None:
     d, spec = _mutated(accel_c, tmp_path, old, new)
     got = fault_checks(d, spec, np.array([[0, 0], [5, 200], [255, 255]]))
@@ -176,9 +188,24 @@ def test_a_signal_during_verify_removes_its_temporaries(emitted, tmp_path: Path,
     model, vhdl = emitted
     tmp = tmp_path / "tmp"
     tmp.mkdir()
-    p = subprocess.Popen([sys.executable, "-m", "dsgen.cli", "verify", str(model), "--vhdl", str(vhdl),
-                          "--vectors", "20000", "--no-fidelity"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env={**os.environ, "TMPDIR": str(tmp)})
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "dsgen.cli",
+            "verify",
+            str(model),
+            "--vhdl",
+            str(vhdl),
+            "--vectors",
+            "20000",
+            "--no-fidelity",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "TMPDIR": str(tmp)},
+    )
     deadline = time.monotonic() + 60
     while not any(tmp.glob("dsgen-verify-*/results_*")) and time.monotonic() < deadline:  # simulating
         time.sleep(0.1)

@@ -7,10 +7,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from conftest import flip_mem_word
 
 from dsgen.cli import cli
-
-from conftest import flip_mem_word
 
 pytestmark = pytest.mark.ghdl
 
@@ -23,8 +22,21 @@ def test_emit_and_verify_commands(small_model, ghdl, tmp_path: Path):
     assert (tmp_path / "vhdl" / "anfis_axi.vhd").is_file()
     report = tmp_path / "report.json"
     report.write_text(json.dumps({"c": {"kept": True}}))
-    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "60",
-                            "--json", str(report), "--wave", str(tmp_path / "tb.vcd")])
+    r = runner.invoke(
+        cli,
+        [
+            "verify",
+            str(model),
+            "--vhdl",
+            str(tmp_path / "vhdl"),
+            "--vectors",
+            "60",
+            "--json",
+            str(report),
+            "--wave",
+            str(tmp_path / "tb.vcd"),
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "$scope module tb_accelerator" in (tmp_path / "tb.vcd").read_text()
     assert "VHDL verification: PASS" in r.output
@@ -37,8 +49,7 @@ def test_emit_and_verify_commands(small_model, ghdl, tmp_path: Path):
     # a corrupted ROM word: exit code 1, one error line naming the stage
     rom = tmp_path / "vhdl" / "rom" / "mf_c0_i0_m0.mem"
     flip_mem_word(rom, 0)
-    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "20",
-                            "--no-fidelity"])
+    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "20", "--no-fidelity"])
     assert r.exit_code == 1
     assert "error: VHDL verification failed" in r.output and "stage mu" in r.output
 

@@ -46,7 +46,9 @@ use ieee.std_logic_1164.all;
 use ieee.numeric_std.all;
 """
 
-SMUL = HEADER + """
+SMUL = (
+    HEADER
+    + """
 entity smul is
   generic (a_width_g : positive; b_width_g : positive; registered_g : boolean := true);
   port (clk : in  std_logic;
@@ -71,8 +73,11 @@ begin
   end generate g_comb;
 end architecture rtl;
 """
+)
 
-REG = HEADER + """
+REG = (
+    HEADER
+    + """
 entity plain_reg is
   generic (width_g : positive);
   port (clk : in std_logic; rst : in std_logic; en : in std_logic;
@@ -92,8 +97,11 @@ begin
   end process p_reg;
 end architecture rtl;
 """
+)
 
-ADDER = HEADER + """
+ADDER = (
+    HEADER
+    + """
 entity adder is
   generic (width_g : positive);
   port (clk : in std_logic;
@@ -112,8 +120,11 @@ begin
   end process p_reg;
 end architecture rtl;
 """
+)
 
-ROM = HEADER + """use std.textio.all;
+ROM = (
+    HEADER
+    + """use std.textio.all;
 entity rom is
   generic (addr_width_g : positive; data_width_g : positive; init_file_g : string);
   port (clk : in std_logic; en : in std_logic;
@@ -147,6 +158,7 @@ begin
   end process p_read;
 end architecture rtl;
 """
+)
 
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:
@@ -171,13 +183,16 @@ def test_signed_multiply_is_one_dsp(tools, tmp_path: Path, aw: int, bw: int):
 def test_ghdl_signed_multiply_trap_without_the_fix(tools, tmp_path: Path):
     """Without the fold, GHDL's sign-extended unsigned 32 x 32 product costs 3 DSP48E1."""
     src = _write(tmp_path, "smul", SMUL)
-    u = synthesize_unit([src], "smul", generics={"a_width_g": 16, "b_width_g": 16}, signed_multiplies=False,
-                        depth=False)
+    u = synthesize_unit(
+        [src], "smul", generics={"a_width_g": 16, "b_width_g": 16}, signed_multiplies=False, depth=False
+    )
     assert u.fixes["signed_multiplies_folded"] == 0
     assert u.counts["dsp48e1"] == 3
 
 
-CMUL = HEADER + """
+CMUL = (
+    HEADER
+    + """
 entity cmul is
   generic (coef_g : integer);
   port (x : in std_logic_vector(6 downto 0); y : out std_logic_vector(13 downto 0));
@@ -187,21 +202,27 @@ begin
   y <= std_logic_vector(signed(x) * to_signed(coef_g, 7));
 end architecture rtl;
 """
+)
 
 
 def _miter(yosys_exe: str, cwd: Path, gold: str, gate: str, top: str) -> subprocess.CompletedProcess:
     (cwd / "gold.v").write_text(gold.replace(f"module {top}", "module gold"), encoding="utf-8")
     (cwd / "gate.v").write_text(gate.replace(f"module {top}", "module gate"), encoding="utf-8")
-    script = ("read_verilog gold.v gate.v; proc; opt_clean; miter -equiv -flatten -make_assert gold gate miter; "
-              "sat -verify -prove-asserts -show-ports miter")
+    script = (
+        "read_verilog gold.v gate.v; proc; opt_clean; miter -equiv -flatten -make_assert gold gate miter; "
+        "sat -verify -prove-asserts -show-ports miter"
+    )
     return subprocess.run([yosys_exe, "-q", "-p", script], cwd=cwd, capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("block,generics,expect", [
-    ("smul", {"a_width_g": 7, "b_width_g": 5, "registered_g": "false"}, "$signed(a) * $signed(b)"),
-    ("cmul", {"coef_g": -45}, "$signed(7'b1010011)"),
-    ("cmul", {"coef_g": 37}, "$signed(7'b0100101)"),
-])
+@pytest.mark.parametrize(
+    "block,generics,expect",
+    [
+        ("smul", {"a_width_g": 7, "b_width_g": 5, "registered_g": "false"}, "$signed(a) * $signed(b)"),
+        ("cmul", {"coef_g": -45}, "$signed(7'b1010011)"),
+        ("cmul", {"coef_g": 37}, "$signed(7'b0100101)"),
+    ],
+)
 def test_signed_multiply_fold_is_equivalent(tools, tmp_path: Path, block: str, generics: dict, expect: str):
     """A Yosys SAT miter proves GHDL's netlist and the folded one equal for every input."""
     ghdl, yosys = tools
@@ -220,7 +241,9 @@ def test_signed_multiply_fold_is_equivalent(tools, tmp_path: Path, block: str, g
     assert _miter(yosys.exe, tmp_path, text, wrong, block).returncode != 0
 
 
-CASE = HEADER + """
+CASE = (
+    HEADER
+    + """
 entity case_fn is
   port (w : in std_logic_vector(4 downto 0); wr : in std_logic; r : out std_logic_vector(1 downto 0));
 end entity case_fn;
@@ -243,6 +266,7 @@ begin
   r <= resp_f(to_integer(unsigned(w)), wr = '1');
 end architecture rtl;
 """
+)
 
 
 def test_case_others_value_is_restored(tools, tmp_path: Path):
@@ -265,8 +289,9 @@ def test_case_others_value_is_restored(tools, tmp_path: Path):
 def _rom_file(tmp_path: Path, depth: int, width: int) -> Path:
     rng = random.Random(depth * 100 + width)
     p = tmp_path / "rom.mem"
-    p.write_text("".join(format(rng.randrange(1 << width), f"0{width}b") + "\n" for _ in range(depth)),
-                 encoding="utf-8")
+    p.write_text(
+        "".join(format(rng.randrange(1 << width), f"0{width}b") + "\n" for _ in range(depth)), encoding="utf-8"
+    )
     return p
 
 
@@ -284,15 +309,20 @@ def test_rom_256x16_is_one_ramb18_when_asked(tools, tmp_path: Path):
     lut = synthesize_unit([src], "rom", generics=gen, run_dir=tmp_path, block_roms=False, depth=False)
     assert lut.fixes["block_roms"] == 0
     assert lut.counts["ramb18e1"] == 0 and lut.counts["ramb36e1"] == 0
-    assert lut.counts["lut"] >= 16 * 4   # at least one LUT6 per 64 words per output bit
+    assert lut.counts["lut"] >= 16 * 4  # at least one LUT6 per 64 words per output bit
     assert lut.counts["ff"] == 16
 
 
 def test_small_rom_stays_in_luts(tools, tmp_path: Path):
     src = _write(tmp_path, "rom", ROM)
     mem = _rom_file(tmp_path, 16, 8)
-    u = synthesize_unit([src], "rom", generics={"addr_width_g": 4, "data_width_g": 8, "init_file_g": mem.name},
-                        run_dir=tmp_path, depth=False)
+    u = synthesize_unit(
+        [src],
+        "rom",
+        generics={"addr_width_g": 4, "data_width_g": 8, "init_file_g": mem.name},
+        run_dir=tmp_path,
+        depth=False,
+    )
     assert u.fixes["block_roms"] == 0 and u.fixes["lut_rom_shapes"] == {"16x8": 1}
     assert u.counts["ramb18e1"] == 0 and u.counts["ff"] == 8
 
@@ -302,7 +332,7 @@ def test_register_counts_its_flip_flops(tools, tmp_path: Path, width: int):
     src = _write(tmp_path, "plain_reg", REG)
     u = synthesize_unit([src], "plain_reg", generics={"width_g": width})
     assert u.counts["ff"] == width
-    assert u.cells.get("FDRE", 0) == width    # synchronous reset + enable: FDRE
+    assert u.cells.get("FDRE", 0) == width  # synchronous reset + enable: FDRE
     assert u.counts["lut"] == 0 and u.counts["dsp48e1"] == 0 and u.counts["carry4"] == 0
     assert u.depth is not None and u.depth.levels == 0
 
@@ -349,7 +379,9 @@ package fake_pkg is
 end package fake_pkg;
 """
 
-FAKE_CORE = HEADER + """use work.fake_pkg.all;
+FAKE_CORE = (
+    HEADER
+    + """use work.fake_pkg.all;
 entity fake_core is
   generic (core_g : natural);
   port (clk : in std_logic; x : in std_logic_vector(15 downto 0); y : out std_logic_vector(31 downto 0));
@@ -366,8 +398,11 @@ begin
   end process p_reg;
 end architecture rtl;
 """
+)
 
-FAKE_TOP = HEADER + """use work.fake_pkg.all;
+FAKE_TOP = (
+    HEADER
+    + """use work.fake_pkg.all;
 entity fake_top is
   port (clk : in std_logic; x : in std_logic_vector(15 downto 0); y0, y1 : out std_logic_vector(31 downto 0));
 end entity fake_top;
@@ -377,6 +412,7 @@ begin
   i_c1 : entity work.fake_core generic map (core_g => 1) port map (clk => clk, x => x, y => y1);
 end architecture rtl;
 """
+)
 
 
 @pytest.fixture()
@@ -434,12 +470,16 @@ def test_synth_command_compares_designs_side_by_side(tools, fake_design: Path, t
     other = tmp_path / "other"
     shutil.copytree(fake_design, other)
     pkg = other / "fake_pkg.vhd"
-    pkg.write_text(pkg.read_text(encoding="utf-8").replace("latency_c : positive := 2", "latency_c : positive := 9")
-                   .replace("initiation_interval_c : positive := 1", "initiation_interval_c : positive := 9"),
-                   encoding="utf-8")
+    pkg.write_text(
+        pkg.read_text(encoding="utf-8")
+        .replace("latency_c : positive := 2", "latency_c : positive := 9")
+        .replace("initiation_interval_c : positive := 1", "initiation_interval_c : positive := 9"),
+        encoding="utf-8",
+    )
     out = tmp_path / "res.json"
-    res = CliRunner().invoke(synth_cmd, [str(fake_design), str(other), "--cores", "0", "--no-top", "--jobs", "2",
-                                         "--json", str(out)])
+    res = CliRunner().invoke(
+        synth_cmd, [str(fake_design), str(other), "--cores", "0", "--no-top", "--jobs", "2", "--json", str(out)]
+    )
     assert res.exit_code == 0, res.output
     assert "Architectures side by side" in res.output
     rows = {ln.split("  ")[0]: ln.split() for ln in res.output.splitlines()}
@@ -460,8 +500,10 @@ def test_synth_command_emits_both_architectures_of_a_model(tools, small_model, t
     model = small_model(tmp_path / "model.json")
     out = tmp_path / "res.json"
     # no unit synthesized (a core takes minutes): the emission and the latency rows only
-    res = CliRunner().invoke(synth_cmd, ["--model", str(model), "--cores", "none", "--no-top", "--json", str(out),
-                                         "--work-dir", str(tmp_path / "w")])
+    res = CliRunner().invoke(
+        synth_cmd,
+        ["--model", str(model), "--cores", "none", "--no-top", "--json", str(out), "--work-dir", str(tmp_path / "w")],
+    )
     assert res.exit_code == 0, res.output
     data = json.loads(out.read_text(encoding="utf-8"))
     assert [d["arch"] for d in data] == ["paper", "stream"]

@@ -7,12 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dsgen.emit.vhdl import emit_vhdl, halving_steps, int_vector_literal, prefix_representatives, sources_in
 from dsgen.errors import ToolError
-from dsgen.emit.vhdl import (emit_vhdl, halving_steps, int_vector_literal, prefix_representatives,
-                             sources_in)
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
 from dsgen.hwsynth.ghdl_synth import synth_unit, synthesize
+from dsgen.spec.build import build_spec
 from dsgen.verify.ghdl import analyse
 
 pytestmark = pytest.mark.ghdl
@@ -64,16 +63,31 @@ def test_every_entity_synthesizes_without_latches(ghdl, tmp_path: Path):
     out = tmp_path / "vhdl"
     emit_vhdl(spec, out)
     rom = str((out / "rom").resolve()) + "/"
-    (tmp_path / "wrappers.vhd").write_text(WRAPPERS.replace("RULE_MF", _rule_mf())
-                                           .replace("PREFIX", int_vector_literal(prefix_representatives(3, 3)))
-                                           .replace("HALF", int_vector_literal(halving_steps(27))))
+    (tmp_path / "wrappers.vhd").write_text(
+        WRAPPERS.replace("RULE_MF", _rule_mf())
+        .replace("PREFIX", int_vector_literal(prefix_representatives(3, 3)))
+        .replace("HALF", int_vector_literal(halving_steps(27)))
+    )
     sources = sources_in(out) + [tmp_path / "wrappers.vhd"]
     tops = {
         "mf_rom": {"addr_width_g": 8, "data_width_g": 17, "init_file_g": rom + "mf_c0_i0_m0.mem"},
-        "divider": {"n_width_g": 47, "d_width_g": 29, "a_width_g": 61, "y_width_g": 32, "shift_g": 14,
-                    "quot_bits_g": 31},
-        "anfis_ctrl": {"n_stages_g": 2, "t_rst_g": 0, "t_mult_g": 1, "t_prod_g": 3, "n_ce_g": 7, "t_div_g": 10,
-                       "latency_g": 43},
+        "divider": {
+            "n_width_g": 47,
+            "d_width_g": 29,
+            "a_width_g": 61,
+            "y_width_g": 32,
+            "shift_g": 14,
+            "quot_bits_g": 31,
+        },
+        "anfis_ctrl": {
+            "n_stages_g": 2,
+            "t_rst_g": 0,
+            "t_mult_g": 1,
+            "t_prod_g": 3,
+            "n_ce_g": 7,
+            "t_div_g": 10,
+            "latency_g": 43,
+        },
         "argmax": {"n_cores_g": 3, "y_width_g": 32, "class_width_g": 2},
         "wrap_rule_product": {},
         "wrap_sop": {},

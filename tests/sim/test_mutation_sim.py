@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import flip_mem_word
 
 from dsgen.emit.rom import c_rom_filename, mu_rom_filename
 from dsgen.emit.vhdl import emit_vhdl
@@ -17,8 +18,6 @@ from dsgen.spec.build import build_spec
 from dsgen.verify import compare as cmp
 from dsgen.verify.run import compile_testbenches, run_accelerator_tb, verify_vhdl
 from dsgen.verify.vectors import VectorSet, make_vectors
-
-from conftest import flip_mem_word
 
 pytestmark = pytest.mark.ghdl
 

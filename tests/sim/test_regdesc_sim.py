@@ -45,9 +45,16 @@ def svd_registers(text: str) -> tuple[list[dict], int]:
             mask |= bits
             if f.findtext("modifiedWriteValues") == "oneToSet":
                 pulses |= bits
-        regs.append({"name": r.findtext("name"), "offset": int(r.findtext("addressOffset"), 0),
-                     "access": r.findtext("access"), "reset": int(r.findtext("resetValue"), 0),
-                     "mask": mask, "pulses": pulses})
+        regs.append(
+            {
+                "name": r.findtext("name"),
+                "offset": int(r.findtext("addressOffset"), 0),
+                "access": r.findtext("access"),
+                "reset": int(r.findtext("resetValue"), 0),
+                "mask": mask,
+                "pulses": pulses,
+            }
+        )
     return regs, int(per.findtext("addressBlock/size"), 0)
 
 
@@ -118,8 +125,9 @@ def test_svd_round_trips_through_the_axi_decoder(ghdl, tmp_path: Path, design, n
     # the JSON describes the same registers as the SVD (offsets, access, reset values)
     regs, block = svd_registers(svd)
     access = {"RO": "read-only", "RW": "read-write", "WO": "write-only"}
-    assert [(d["name"], d["offset"], access[d["access"]], d["reset"]) for d in doc["registers"]] == \
-        [(g["name"], g["offset"], g["access"], g["reset"]) for g in regs]
+    assert [(d["name"], d["offset"], access[d["access"]], d["reset"]) for d in doc["registers"]] == [
+        (g["name"], g["offset"], g["access"], g["reset"]) for g in regs
+    ]
     assert RegisterMap.from_json(doc) == spec.regmap and doc["span_bytes"] == block
 
     work = tmp_path / "work"
@@ -128,8 +136,9 @@ def test_svd_round_trips_through_the_axi_decoder(ghdl, tmp_path: Path, design, n
     settle = spec.latency_cycles + 8
 
     def run(script: str) -> tuple[list[str], int]:
-        lines, _, log, _ = _run_tb(ghdl, TB_AXI, vdir, work, "script_g", "regdesc_script.txt", script, "regdesc",
-                                   timeout=300, n_lines=None)
+        lines, _, log, _ = _run_tb(
+            ghdl, TB_AXI, vdir, work, "script_g", "regdesc_script.txt", script, "regdesc", timeout=300, n_lines=None
+        )
         _, ops, bad = lines[-1].split()
         assert int(ops) == len(script.splitlines())
         return lines, int(bad)

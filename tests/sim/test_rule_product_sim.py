@@ -37,20 +37,39 @@ def test_rule_products_match_integer_products(ghdl, tmp_path: Path, n, m, mu_wid
     mus = [np.full((n, m), top), np.zeros((n, m), dtype=np.int64)]
     mus += [rng.integers(0, top + 1, (n, m)) for _ in range(30)]
     k = min(3, R)
-    (tmp_path / "vec.txt").write_text("".join(
-        " ".join(format(int(v), f"0{mu_width}b") for v in mu.reshape(-1)) + "\n" for mu in mus))
+    (tmp_path / "vec.txt").write_text(
+        "".join(" ".join(format(int(v), f"0{mu_width}b") for v in mu.reshape(-1)) + "\n" for mu in mus)
+    )
     # argmax input: rule weights 0..k-1 as non-negative signed words (a '0' above each)
     argmax_in = " & ".join(f"'0' & w({(r + 1) * w_width - 1} downto {r * w_width})" for r in reversed(range(k)))
     (tmp_path / "rp.vhd").write_text(render_generic_entity("rule_product"))
     (tmp_path / "am.vhd").write_text(render_generic_entity("argmax"))
-    (tmp_path / "tb.vhd").write_text(render_tb(
-        "tb_rule_product", n=n, m=m, rules=R, stages=max(n - 1, 1), mu_width=mu_width, w_width=w_width,
-        max_width=max(stage_width), stage_width=int_vector_literal(stage_width),
-        stage_shift=int_vector_literal(stage_shift), rule_mf=int_vector_literal(idx.reshape(-1)),
-        prefix=int_vector_literal(prefix_representatives(n, m)), n_cores=k, class_width=2,
-        argmax_input=argmax_in))
-    res = simulate(ghdl, [tmp_path / "rp.vhd", tmp_path / "am.vhd", tmp_path / "tb.vhd"], "tb_rule_product",
-                   tmp_path / "work", generics={"vectors_g": tmp_path / "vec.txt", "results_g": tmp_path / "res.txt"})
+    (tmp_path / "tb.vhd").write_text(
+        render_tb(
+            "tb_rule_product",
+            n=n,
+            m=m,
+            rules=R,
+            stages=max(n - 1, 1),
+            mu_width=mu_width,
+            w_width=w_width,
+            max_width=max(stage_width),
+            stage_width=int_vector_literal(stage_width),
+            stage_shift=int_vector_literal(stage_shift),
+            rule_mf=int_vector_literal(idx.reshape(-1)),
+            prefix=int_vector_literal(prefix_representatives(n, m)),
+            n_cores=k,
+            class_width=2,
+            argmax_input=argmax_in,
+        )
+    )
+    res = simulate(
+        ghdl,
+        [tmp_path / "rp.vhd", tmp_path / "am.vhd", tmp_path / "tb.vhd"],
+        "tb_rule_product",
+        tmp_path / "work",
+        generics={"vectors_g": tmp_path / "vec.txt", "results_g": tmp_path / "res.txt"},
+    )
     assert res.returncode == 0, res.stderr
     lines = (tmp_path / "res.txt").read_text().split("\n")[:-1]
     assert len(lines) == len(mus)

@@ -11,9 +11,9 @@ import pytest
 
 from dsgen.emit.vhdl import emit_vhdl, sources_in
 from dsgen.fidelity import trained_like_cores
+from dsgen.hwsynth.ghdl_synth import synth_unit
 from dsgen.spec.build import build_spec
 from dsgen.spec.options import SpecOptions
-from dsgen.hwsynth.ghdl_synth import synth_unit
 from dsgen.verify import ghdl as gh
 from dsgen.verify.run import compile_testbenches, run_stream_tb, verify_vhdl
 from dsgen.verify.vectors import make_vectors
@@ -51,8 +51,9 @@ CONFIGS = [
 @pytest.mark.parametrize("n,m,k,cscale,options", CONFIGS)
 def test_stream_random_configurations_are_bit_exact(ghdl, tmp_path: Path, n, m, k, cscale, options):
     rng = np.random.default_rng(100 * n + 10 * m + k)
-    spec = build_spec(random_cores(rng, n, m, k, cscale), np.zeros(n), np.ones(n),
-                      SpecOptions(arch="stream", **options))
+    spec = build_spec(
+        random_cores(rng, n, m, k, cscale), np.zeros(n), np.ones(n), SpecOptions(arch="stream", **options)
+    )
     emit_vhdl(spec, tmp_path / "vhdl")
     rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, seed=n, axi_vectors=2)
     assert rep.passed, rep.to_text()
@@ -67,8 +68,9 @@ def test_stream_testbench_catches_a_misaligned_pipeline(ghdl, tmp_path: Path):
     emit_vhdl(spec, out)
     core = out / "stream_core.vhd"
     text = core.read_text()
-    bad = (text.replace("rom_en(i)   <= vld_r(i - 1);", "rom_en(i)   <= valid_i;")
-           .replace("rom_addr(i) <= code_r(i - 1)(", "rom_addr(i) <= codes("))
+    bad = text.replace("rom_en(i)   <= vld_r(i - 1);", "rom_en(i)   <= valid_i;").replace(
+        "rom_addr(i) <= code_r(i - 1)(", "rom_addr(i) <= codes("
+    )
     assert bad != text
     core.write_text(bad)
     work = tmp_path / "work"
@@ -86,10 +88,16 @@ def test_stream_entities_synthesize_without_latches(ghdl, tmp_path: Path):
     work = tmp_path / "work"
     gh.analyse(ghdl, sources_in(out), work)
     tops = {
-        "stream_divider": {"n_width_g": spec.n_fmt.width, "d_width_g": spec.d_fmt.width,
-                           "a_width_g": spec.div_dividend_bits, "y_width_g": spec.y_fmt.width,
-                           "shift_g": spec.div_shift, "quot_bits_g": spec.div_quotient_bits,
-                           "bits_per_stage_g": 4, "n_stages_g": 8},
+        "stream_divider": {
+            "n_width_g": spec.n_fmt.width,
+            "d_width_g": spec.d_fmt.width,
+            "a_width_g": spec.div_dividend_bits,
+            "y_width_g": spec.y_fmt.width,
+            "shift_g": spec.div_shift,
+            "quot_bits_g": spec.div_quotient_bits,
+            "bits_per_stage_g": 4,
+            "n_stages_g": 8,
+        },
         "stream_core": {"core_g": 2, "rom_dir_g": rom},
         "anfis_axi": {"rom_dir_g": rom},
     }
@@ -108,10 +116,11 @@ def test_verify_command_takes_the_arch_of_the_folder(ghdl, small_model, tmp_path
     runner = CliRunner()
     r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "vhdl"), "--arch", "stream"])
     assert r.exit_code == 0, r.output
-    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "40",
-                            "--no-fidelity"])
+    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "40", "--no-fidelity"])
     assert r.exit_code == 0, r.output
     assert "VHDL verification: PASS" in r.output and "II 1" in r.output and "0 mismatches" in r.output
-    r = runner.invoke(cli, ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "10",
-                            "--no-fidelity", "--arch", "paper"])
+    r = runner.invoke(
+        cli,
+        ["verify", str(model), "--vhdl", str(tmp_path / "vhdl"), "--vectors", "10", "--no-fidelity", "--arch", "paper"],
+    )
     assert r.exit_code != 0 and "emit-vhdl" in r.output

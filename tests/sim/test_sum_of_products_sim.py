@@ -26,12 +26,12 @@ def _value(text: str, signed: bool) -> int:
 
 CASES = [
     # k, u_width, v_width, use_mult
-    (27, 17, 18, True),   # the paper's N module
-    (27, 17, 1, False),   # the paper's D module
+    (27, 17, 18, True),  # the paper's N module
+    (27, 17, 1, False),  # the paper's D module
     (2, 5, 4, True),
     (5, 8, 6, True),
     (16, 12, 1, False),
-    (125, 9, 7, True),    # n = 3, m = 5
+    (125, 9, 7, True),  # n = 3, m = 5
 ]
 
 
@@ -47,15 +47,31 @@ def test_sum_of_products_is_exact(ghdl, tmp_path: Path, k, u_width, v_width, use
     for _ in range(40):
         vectors.append(([rng.randint(0, umax) for _ in range(k)], [rng.randint(vmin, vmax) for _ in range(k)]))
     vec = tmp_path / "vectors.txt"
-    vec.write_text("".join(" ".join([_bits(x, u_width) for x in uu] + [_bits(x, v_width) for x in vv]) + "\n"
-                           for uu, vv in vectors))
+    vec.write_text(
+        "".join(
+            " ".join([_bits(x, u_width) for x in uu] + [_bits(x, v_width) for x in vv]) + "\n" for uu, vv in vectors
+        )
+    )
     (tmp_path / "sop.vhd").write_text(render_generic_entity("sum_of_products"))
-    (tmp_path / "tb.vhd").write_text(render_tb(
-        "tb_sum_of_products", k=k, u_width=u_width, v_width=v_width, acc_width=acc_width,
-        use_mult="true" if use_mult else "false", n_steps=len(half),
-        half=int_vector_literal(half)))
-    res = simulate(ghdl, [tmp_path / "sop.vhd", tmp_path / "tb.vhd"], "tb_sum_of_products", tmp_path / "work",
-                   generics={"vectors_g": vec, "results_g": tmp_path / "results.txt"})
+    (tmp_path / "tb.vhd").write_text(
+        render_tb(
+            "tb_sum_of_products",
+            k=k,
+            u_width=u_width,
+            v_width=v_width,
+            acc_width=acc_width,
+            use_mult="true" if use_mult else "false",
+            n_steps=len(half),
+            half=int_vector_literal(half),
+        )
+    )
+    res = simulate(
+        ghdl,
+        [tmp_path / "sop.vhd", tmp_path / "tb.vhd"],
+        "tb_sum_of_products",
+        tmp_path / "work",
+        generics={"vectors_g": vec, "results_g": tmp_path / "results.txt"},
+    )
     assert res.returncode == 0, res.stderr + res.stdout
     got = (tmp_path / "results.txt").read_text().split()
     assert len(got) == len(vectors)

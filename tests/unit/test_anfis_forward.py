@@ -33,8 +33,9 @@ def _both(p: AnfisParams, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_one_input_two_mfs_by_hand() -> None:
     # mu1 = 1/(1+|x/0.5|^2), mu2 = 1/(1+|(x-1)/0.5|^4); y = (mu1*1 + mu2*3)/(mu1+mu2)
-    p = AnfisParams(a=np.array([[0.5, 0.5]]), b=np.array([[1.0, 2.0]]),
-                    e=np.array([[0.0, 1.0]]), c=np.array([1.0, 3.0]))
+    p = AnfisParams(
+        a=np.array([[0.5, 0.5]]), b=np.array([[1.0, 2.0]]), e=np.array([[0.0, 1.0]]), c=np.array([1.0, 3.0])
+    )
     x = np.array([[0.5], [0.0], [1.0]])
     expected = np.array([2.0, 10.0 / 9.0, 8.0 / 3.0])  # (0.5,0.5); (1,1/17); (1/5,1)
     for y in _both(p, x):
@@ -47,8 +48,12 @@ def test_one_input_two_mfs_by_hand() -> None:
 def test_two_inputs_rule_order_by_hand() -> None:
     # input 1: MFs at 0 and 2 (a=1), input 2: MFs at 0 and 1 (a=0.5), all b=1
     # rules (last input fastest): (0,0) (0,1) (1,0) (1,1) with consequents 0 1 2 3
-    p = AnfisParams(a=np.array([[1.0, 1.0], [0.5, 0.5]]), b=np.ones((2, 2)),
-                    e=np.array([[0.0, 2.0], [0.0, 1.0]]), c=np.array([0.0, 1.0, 2.0, 3.0]))
+    p = AnfisParams(
+        a=np.array([[1.0, 1.0], [0.5, 0.5]]),
+        b=np.ones((2, 2)),
+        e=np.array([[0.0, 2.0], [0.0, 1.0]]),
+        c=np.array([0.0, 1.0, 2.0, 3.0]),
+    )
     x = np.array([[0.0, 0.5], [2.0, 0.0]])
     # x=(0,0.5): mu1=(1,1/5), mu2=(1/2,1/2) -> w=(1/2,1/2,1/10,1/10), y=1/1.2
     # x=(2,0):   mu1=(1/5,1), mu2=(1,1/5)   -> w=(1/5,1/25,1,1/5),   y=(66/25)/(36/25)
@@ -64,9 +69,12 @@ def test_two_inputs_rule_order_by_hand() -> None:
 @pytest.mark.parametrize("n,m", [(1, 3), (2, 2), (3, 3), (4, 2), (2, 5)])
 def test_jax_matches_numpy_reference(n: int, m: int) -> None:
     rng = np.random.default_rng(n * 10 + m)
-    p = AnfisParams(a=rng.uniform(0.1, 0.6, (n, m)) * rng.choice([-1, 1], (n, m)),
-                    b=rng.uniform(0.5, 3.0, (n, m)), e=rng.random((n, m)),
-                    c=rng.normal(size=m**n))
+    p = AnfisParams(
+        a=rng.uniform(0.1, 0.6, (n, m)) * rng.choice([-1, 1], (n, m)),
+        b=rng.uniform(0.5, 3.0, (n, m)),
+        e=rng.random((n, m)),
+        c=rng.normal(size=m**n),
+    )
     x = rng.random((40, n))
     x[0] = p.e[:, 0]  # exactly on centres
     y_jax, y_np = _both(p, x)
@@ -152,6 +160,7 @@ def test_x64_is_local() -> None:
 # genfis1
 # ---------------------------------------------------------------------------------------------
 
+
 def test_genfis1_grid_layout() -> None:
     x = np.array([[0.0, 2.0, -1.0], [1.0, 6.0, 1.0], [0.5, 3.0, 0.0]])
     p = genfis1(x, n_mfs=3)
@@ -174,13 +183,16 @@ def test_genfis1_explicit_ranges_and_shapes() -> None:
     assert rule_mf_indices(2, 4)[5].tolist() == [1, 1]
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    ({"x": np.zeros((5, 2)), "n_mfs": 3}, "empty range"),
-    ({"x": np.random.default_rng(0).random((5, 2)), "n_mfs": 1}, "n_mfs"),
-    ({"x": np.array([[0.0, np.nan], [1.0, 1.0]]), "n_mfs": 2}, "NaN"),
-    ({"x": np.zeros((0, 3)), "n_mfs": 2}, "non-empty"),
-    ({"x": None, "n_mfs": 2, "ranges": np.array([[1.0, 0.0]])}, "empty range"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"x": np.zeros((5, 2)), "n_mfs": 3}, "empty range"),
+        ({"x": np.random.default_rng(0).random((5, 2)), "n_mfs": 1}, "n_mfs"),
+        ({"x": np.array([[0.0, np.nan], [1.0, 1.0]]), "n_mfs": 2}, "NaN"),
+        ({"x": np.zeros((0, 3)), "n_mfs": 2}, "non-empty"),
+        ({"x": None, "n_mfs": 2, "ranges": np.array([[1.0, 0.0]])}, "empty range"),
+    ],
+)
 def test_genfis1_rejects_bad_input(kwargs: dict, match: str) -> None:
     with pytest.raises(DsgenError, match=match):
         genfis1(**kwargs)

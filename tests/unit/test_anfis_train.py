@@ -9,14 +9,27 @@ import numpy as np
 import pytest
 
 from dsgen.anfis import jax_forward as jf
-from dsgen.anfis.classifier import (ClassifierFit, accuracy, classify, confusion_matrix,
-                                    one_vs_rest_targets, per_class_accuracy, split_indices,
-                                    train_classifier)
+from dsgen.anfis.classifier import (
+    ClassifierFit,
+    accuracy,
+    classify,
+    confusion_matrix,
+    one_vs_rest_targets,
+    per_class_accuracy,
+    split_indices,
+    train_classifier,
+)
 from dsgen.anfis.init import genfis1
 from dsgen.anfis.params import AnfisParams
 from dsgen.anfis.step_size import step_size_schedule
-from dsgen.anfis.train import (BatchFit, TrainingHistory, TrainOptions, apply_guards,
-                               solve_consequents, train_anfis, train_batch)
+from dsgen.anfis.train import (
+    BatchFit,
+    TrainingHistory,
+    TrainOptions,
+    apply_guards,
+    solve_consequents,
+    train_anfis,
+)
 from dsgen.errors import DsgenError, ModelFileError
 from dsgen.io_util import dumps_json
 
@@ -49,8 +62,9 @@ def fit(data: dict[str, np.ndarray]) -> ClassifierFit:
 
 
 def _random_anfis(rng: np.random.Generator, n: int, m: int) -> AnfisParams:
-    return AnfisParams(a=rng.uniform(0.15, 0.4, (n, m)), b=rng.uniform(1.0, 3.0, (n, m)),
-                       e=rng.random((n, m)), c=rng.normal(size=m**n))
+    return AnfisParams(
+        a=rng.uniform(0.15, 0.4, (n, m)), b=rng.uniform(1.0, 3.0, (n, m)), e=rng.random((n, m)), c=rng.normal(size=m**n)
+    )
 
 
 _solve = jax.jit(solve_consequents)
@@ -119,8 +133,7 @@ def _small_problem(seed: int) -> tuple[AnfisParams, np.ndarray]:
 def test_training_stops_at_error_goal_with_exact_consequents() -> None:
     p, x = _small_problem(13)
     t = p.evaluate(x)
-    fit = train_anfis(x, t, x, t, initial=p,
-                      options=TrainOptions(epochs=SMALL_EPOCHS, error_goal=1e-9))
+    fit = train_anfis(x, t, x, t, initial=p, options=TrainOptions(epochs=SMALL_EPOCHS, error_goal=1e-9))
     assert fit.epochs_run.tolist() == [1]
     assert fit.best_epoch.tolist() == [1]
     np.testing.assert_allclose(fit.params[0].c, p.c, atol=1e-9)
@@ -141,8 +154,9 @@ def test_premise_change_has_length_step() -> None:
     # stop after epoch 2; checking data = training data, so epoch 2 is the best one and its
     # premises are exactly one normalized gradient step (length 0.05) from the start
     goal = 0.5 * (free.train_rmse[0, 0] + free.train_rmse[0, 1])
-    two = train_anfis(x, t, x, t, initial=init,
-                      options=TrainOptions(epochs=SMALL_EPOCHS, step_size=0.05, error_goal=goal))
+    two = train_anfis(
+        x, t, x, t, initial=init, options=TrainOptions(epochs=SMALL_EPOCHS, step_size=0.05, error_goal=goal)
+    )
     assert two.epochs_run.tolist() == [2] and two.best_epoch.tolist() == [2]
     q = two.params[0]
     moved = np.sqrt(sum(np.sum((getattr(q, n) - getattr(init, n)) ** 2) for n in "abe"))
@@ -160,6 +174,7 @@ def test_divergence_raises() -> None:
 # the classifier on blobs
 # ---------------------------------------------------------------------------------------------
 
+
 def test_classifier_accuracy_on_blobs(fit: ClassifierFit, data: dict[str, np.ndarray]) -> None:
     x, lab, te = data["x"], data["labels"], data["te"]
     pred, out = fit.classify(x[te])
@@ -172,8 +187,7 @@ def test_classifier_accuracy_on_blobs(fit: ClassifierFit, data: dict[str, np.nda
     assert accuracy(confusion_matrix(lab[data["tr"]], train_pred, 3)) >= 0.97
 
 
-def test_fit_shapes_and_best_epoch_bookkeeping(fit: ClassifierFit,
-                                               data: dict[str, np.ndarray]) -> None:
+def test_fit_shapes_and_best_epoch_bookkeeping(fit: ClassifierFit, data: dict[str, np.ndarray]) -> None:
     n_epochs = TrainOptions().epochs
     assert fit.train_rmse.shape == fit.check_rmse.shape == fit.step_size.shape == (3, n_epochs)
     assert fit.epochs_run.tolist() == [n_epochs] * 3
@@ -197,8 +211,7 @@ def test_step_history_follows_the_pure_rule(fit: ClassifierFit) -> None:
     assert len(np.unique(fit.step_size)) > 1
 
 
-def test_vmapped_batch_equals_separate_training(fit: ClassifierFit,
-                                                data: dict[str, np.ndarray]) -> None:
+def test_vmapped_batch_equals_separate_training(fit: ClassifierFit, data: dict[str, np.ndarray]) -> None:
     x, lab, tr, te = data["x"], data["labels"], data["tr"], data["te"]
     init = genfis1(x[tr])
     for k in (1, 3):
@@ -206,8 +219,7 @@ def test_vmapped_batch_equals_separate_training(fit: ClassifierFit,
         single = train_anfis(x[tr], y[tr], x[te], y[te], initial=init)
         # same computation; batched and unbatched XLA kernels may round differently
         np.testing.assert_allclose(single.train_rmse[0], fit.train_rmse[k - 1], rtol=1e-7)
-        np.testing.assert_allclose(single.params[0].evaluate(x), fit.params[k - 1].evaluate(x),
-                                   rtol=0, atol=1e-7)
+        np.testing.assert_allclose(single.params[0].evaluate(x), fit.params[k - 1].evaluate(x), rtol=0, atol=1e-7)
         assert single.best_epoch[0] == fit.best_epoch[k - 1]
 
 
@@ -240,8 +252,7 @@ def test_x64_flag_restored_after_training(fit: ClassifierFit) -> None:
 
 def test_guards() -> None:
     with jf.x64():
-        a, b = apply_guards(np.array([1e-9, -1e-9, 0.0, -0.5, 0.3]),
-                            np.array([-3.0, 0.0, 1e-4, 2.0, 0.5]), 1e-3, 0.01)
+        a, b = apply_guards(np.array([1e-9, -1e-9, 0.0, -0.5, 0.3]), np.array([-3.0, 0.0, 1e-4, 2.0, 0.5]), 1e-3, 0.01)
     np.testing.assert_array_equal(np.asarray(a), [1e-3, -1e-3, 1e-3, -0.5, 0.3])
     np.testing.assert_array_equal(np.asarray(b), [0.01, 0.01, 0.01, 2.0, 0.5])
 
@@ -254,14 +265,19 @@ def test_guards_hold_after_large_steps(data: dict[str, np.ndarray]) -> None:
         assert np.all(np.abs(p.a) >= 0.05) and np.all(p.b >= 0.5)
 
 
-@pytest.mark.parametrize("mutate,match", [
-    (lambda d: d.update(x_train=np.where(d["x_train"] > 0.9, np.nan, d["x_train"])), "NaN"),
-    (lambda d: d.update(labels_train=d["labels_train"] + 1), "not a cluster number"),
-    (lambda d: d.update(labels_train=np.where(d["labels_train"] == 1, 2, d["labels_train"])),
-     "cluster.* 1 have no training samples"),
-    (lambda d: d.update(x_check=d["x_check"][:, :2]), "inputs"),
-    (lambda d: d.update(labels_check=d["labels_check"][:-1]), "checking labels"),
-])
+@pytest.mark.parametrize(
+    "mutate,match",
+    [
+        (lambda d: d.update(x_train=np.where(d["x_train"] > 0.9, np.nan, d["x_train"])), "NaN"),
+        (lambda d: d.update(labels_train=d["labels_train"] + 1), "not a cluster number"),
+        (
+            lambda d: d.update(labels_train=np.where(d["labels_train"] == 1, 2, d["labels_train"])),
+            "cluster.* 1 have no training samples",
+        ),
+        (lambda d: d.update(x_check=d["x_check"][:, :2]), "inputs"),
+        (lambda d: d.update(labels_check=d["labels_check"][:-1]), "checking labels"),
+    ],
+)
 def test_bad_classifier_input(data: dict[str, np.ndarray], mutate, match: str) -> None:
     x, lab, tr, te = data["x"], data["labels"], data["tr"], data["te"]
     args = {"x_train": x[tr], "labels_train": lab[tr], "x_check": x[te], "labels_check": lab[te]}
@@ -270,11 +286,19 @@ def test_bad_classifier_input(data: dict[str, np.ndarray], mutate, match: str) -
         train_classifier(**args)
 
 
-@pytest.mark.parametrize("kwargs", [
-    {"epochs": 0}, {"epochs": 2.5}, {"step_size": 0.0}, {"decrease_rate": 1.0},
-    {"increase_rate": 0.9}, {"error_goal": -1.0}, {"min_width": float("nan")},
-    {"lse_rcond": 1.0},
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"epochs": 0},
+        {"epochs": 2.5},
+        {"step_size": 0.0},
+        {"decrease_rate": 1.0},
+        {"increase_rate": 0.9},
+        {"error_goal": -1.0},
+        {"min_width": float("nan")},
+        {"lse_rcond": 1.0},
+    ],
+)
 def test_bad_options(kwargs: dict) -> None:
     with pytest.raises(DsgenError, match="epochs|training option"):
         TrainOptions(**kwargs)
@@ -283,6 +307,7 @@ def test_bad_options(kwargs: dict) -> None:
 # ---------------------------------------------------------------------------------------------
 # split, confusion matrix, classify
 # ---------------------------------------------------------------------------------------------
+
 
 def test_split_is_stratified_sorted_and_seeded() -> None:
     _, labels = blobs(0)
@@ -319,8 +344,7 @@ def test_confusion_matrix_and_accuracies() -> None:
 
 def test_classify_ties_go_to_the_lowest_class() -> None:
     n, m = 1, 2
-    same = AnfisParams(a=np.full((n, m), 0.5), b=np.full((n, m), 2.0), e=np.array([[0.0, 1.0]]),
-                       c=np.array([1.0, 0.0]))
+    same = AnfisParams(a=np.full((n, m), 0.5), b=np.full((n, m), 2.0), e=np.array([[0.0, 1.0]]), c=np.array([1.0, 0.0]))
     higher = AnfisParams(a=same.a, b=same.b, e=same.e, c=np.array([0.0, 1.0]))
     cls, out = classify((same, same, higher), np.array([[0.0], [1.0]]))
     assert cls.tolist() == [1, 3]
@@ -330,6 +354,7 @@ def test_classify_ties_go_to_the_lowest_class() -> None:
 # ---------------------------------------------------------------------------------------------
 # serialization
 # ---------------------------------------------------------------------------------------------
+
 
 def test_fit_round_trips_through_json(fit: ClassifierFit) -> None:
     text = dumps_json(fit.to_dict())
@@ -342,13 +367,16 @@ def test_fit_round_trips_through_json(fit: ClassifierFit) -> None:
     assert hist.epochs == fit.options.epochs
 
 
-@pytest.mark.parametrize("breaker,match", [
-    (lambda d: d.pop("check_rmse"), "lacks check_rmse"),
-    (lambda d: d["train_rmse"][0].pop(), r"train_rmse\[0\] must have"),
-    (lambda d: d.update(best_epoch=[0, 1, 1]), "out of range"),
-    (lambda d: d["options"].update(bogus=1), "unknown training option"),
-    (lambda d: d.update(epochs=d["epochs"] + 1), "epochs"),
-])
+@pytest.mark.parametrize(
+    "breaker,match",
+    [
+        (lambda d: d.pop("check_rmse"), "lacks check_rmse"),
+        (lambda d: d["train_rmse"][0].pop(), r"train_rmse\[0\] must have"),
+        (lambda d: d.update(best_epoch=[0, 1, 1]), "out of range"),
+        (lambda d: d["options"].update(bogus=1), "unknown training option"),
+        (lambda d: d.update(epochs=d["epochs"] + 1), "epochs"),
+    ],
+)
 def test_malformed_fit_dict(fit: ClassifierFit, breaker, match: str) -> None:
     d = json.loads(dumps_json(fit.to_dict()))
     breaker(d)
@@ -360,9 +388,8 @@ def test_malformed_fit_dict(fit: ClassifierFit, breaker, match: str) -> None:
 # plots
 # ---------------------------------------------------------------------------------------------
 
-def test_training_plots_are_written_and_byte_stable(fit: ClassifierFit,
-                                                    data: dict[str, np.ndarray],
-                                                    tmp_path) -> None:
+
+def test_training_plots_are_written_and_byte_stable(fit: ClassifierFit, data: dict[str, np.ndarray], tmp_path) -> None:
     from dsgen.plots import training as tp
 
     x, lab, tr = data["x"], data["labels"], data["tr"]

@@ -37,8 +37,9 @@ def test_data_subcommands_have_help():
 def test_user_error_is_one_line_without_traceback(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("trip_id,driver_id,time_s,speed_mps,range_m,range_rate_mps,target_valid\nA,d,0,x,1,0,1\n")
-    proc = subprocess.run([sys.executable, "-m", "dsgen.cli", "data", "validate", str(bad)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "dsgen.cli", "data", "validate", str(bad)], capture_output=True, text=True
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip().splitlines() == [f"error: {bad}, line 2, column 'speed_mps': 'x' is not a number"]

@@ -17,11 +17,10 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from conftest import write_small_model
 
 from dsgen.cli import cli
 from dsgen.emit import manifest as manifest_mod
-
-from conftest import write_small_model
 
 
 @pytest.fixture(scope="module")
@@ -99,17 +98,22 @@ def test_output_below_a_file_is_one_line(inputs, tmp_path: Path, name: str) -> N
 
 def test_verify_checks_its_json_path_before_any_simulation(inputs, unwritable: Path) -> None:
     t0 = time.monotonic()
-    r = CliRunner().invoke(cli, ["verify", str(inputs["model"]), "--vhdl", str(inputs["dir"] / "none"),
-                                 "--json", str(unwritable / "r.json")])
+    r = CliRunner().invoke(
+        cli,
+        ["verify", str(inputs["model"]), "--vhdl", str(inputs["dir"] / "none"), "--json", str(unwritable / "r.json")],
+    )
     _one_line_error(r, "--json")
     assert time.monotonic() - t0 < 5
 
 
-@pytest.mark.parametrize("cmd", [
-    lambda p: ["features", str(p), "--out", str(p)],
-    lambda p: ["data", "validate", str(p), "--out", str(p)],
-    lambda p: ["cluster", str(p), "--json", str(p)],
-])
+@pytest.mark.parametrize(
+    "cmd",
+    [
+        lambda p: ["features", str(p), "--out", str(p)],
+        lambda p: ["data", "validate", str(p), "--out", str(p)],
+        lambda p: ["cluster", str(p), "--json", str(p)],
+    ],
+)
 def test_output_equal_to_the_input_is_refused(inputs, tmp_path: Path, cmd) -> None:
     same = tmp_path / "same.csv"
     same.write_bytes(inputs["trips"].read_bytes())
@@ -238,8 +242,13 @@ def test_interrupted_plots_leave_no_partial_set(inputs, tmp_path: Path, monkeypa
 
 # ------------------------------------------------------------------------------------ real signals
 def _dsgen(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "dsgen.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env={**os.environ, **(env or {})})
+    return subprocess.Popen(
+        [sys.executable, "-m", "dsgen.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, **(env or {})},
+    )
 
 
 @pytest.mark.slow
@@ -275,10 +284,13 @@ def test_a_spec_with_a_duplicate_key_is_refused(inputs, tmp_path: Path) -> None:
     _one_line_error(r, "dup.json", "'arch' appears twice")
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--arch", "paper", "--arch", "paper"], "--arch paper given twice"),
-    (["--json", "/sys/dsgen-unwritable/r.json"], "--json"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--arch", "paper", "--arch", "paper"], "--arch paper given twice"),
+        (["--json", "/sys/dsgen-unwritable/r.json"], "--json"),
+    ],
+)
 def test_synth_refuses_bad_outputs_and_repeats_before_any_run(inputs, args: list[str], needle: str) -> None:
     if os.geteuid() != 0 and "/sys/" in args[-1]:
         pytest.skip("the unwritable path is for root")
@@ -288,9 +300,11 @@ def test_synth_refuses_bad_outputs_and_repeats_before_any_run(inputs, args: list
 
 def test_train_checks_its_outputs_before_training(inputs, unwritable: Path, tmp_path: Path) -> None:
     t0 = time.monotonic()
-    for args, needle in ((["--out", str(unwritable / "m.json")], "--out"),
-                         (["--out", str(tmp_path / "m.json"), "--report", str(unwritable)], "--report"),
-                         (["--out", str(inputs["trips"])], "is the input")):
+    for args, needle in (
+        (["--out", str(unwritable / "m.json")], "--out"),
+        (["--out", str(tmp_path / "m.json"), "--report", str(unwritable)], "--report"),
+        (["--out", str(inputs["trips"])], "is the input"),
+    ):
         r = CliRunner().invoke(cli, ["train", str(inputs["trips"]), *args])
         _one_line_error(r, needle)
     assert time.monotonic() - t0 < 5  # refused before any training

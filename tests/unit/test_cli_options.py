@@ -36,11 +36,19 @@ def _driving_doc() -> dict[str, Any]:
 
     cores = trained_like_cores()
     return {
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": ["thw_rms", "teth", "tith"], "norm_lo": [0.6, 0.0, 0.0], "norm_hi": [3.0, 40.0, 12.0],
-                     "thw_star_s": 1.5, "premises": {}},
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "dsgen_version": "0.1.0",
+        "features": {
+            "names": ["thw_rms", "teth", "tith"],
+            "norm_lo": [0.6, 0.0, 0.0],
+            "norm_hi": [3.0, 40.0, 12.0],
+            "thw_star_s": 1.5,
+            "premises": {},
+        },
         "anfis": {"n_inputs": 3, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores]}
+        "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
+    }
 
 
 def _personalize(v: int) -> Any:
@@ -82,7 +90,8 @@ def _ranges() -> dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any]
 
     table: dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any], Any]]] = {
         ("spec", f"--{name.replace('_', '-')}"): (INT_RANGES[name], _spec_api(name))
-        for name in ("input_bits", "mu_bits", "prod_bits", "c_bits", "y_bits")}
+        for name in ("input_bits", "mu_bits", "prod_bits", "c_bits", "y_bits")
+    }
     table[("emit-c", "--learning-segments")] = (LEARNING_SEGMENTS_RANGE, _c_app("learning_segments"))
     table[("emit-c", "--poll-limit")] = (POLL_LIMIT_RANGE, _c_app("poll_limit"))
     table[("personalize", "--learning-segments")] = (LEARNING_SEGMENTS_RANGE, _personalize)
@@ -93,15 +102,34 @@ def _ranges() -> dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any]
 
 
 #: The options checked against a validator's table (:func:`_ranges`).
-VALIDATED = sorted([*(("spec", o) for o in ("--input-bits", "--mu-bits", "--prod-bits", "--c-bits", "--y-bits")),
-                    ("emit-c", "--learning-segments"), ("emit-c", "--poll-limit"), ("personalize", "--learning-segments"),
-                    ("train", "--seed"), ("cluster", "--seed"), ("verify", "--seed"), ("data synth", "--seed")])
+VALIDATED = sorted(
+    [
+        *(("spec", o) for o in ("--input-bits", "--mu-bits", "--prod-bits", "--c-bits", "--y-bits")),
+        ("emit-c", "--learning-segments"),
+        ("emit-c", "--poll-limit"),
+        ("personalize", "--learning-segments"),
+        ("train", "--seed"),
+        ("cluster", "--seed"),
+        ("verify", "--seed"),
+        ("data synth", "--seed"),
+    ]
+)
 #: Range options whose only validator is the CLI's own click type (the Python API takes any
 #: value that makes sense there, e.g. more epochs); their help and their check are one object.
-CLI_ONLY = {("train", "--epochs"), ("train", "--step-size"), ("train", "--increase-rate"),
-            ("train", "--decrease-rate"), ("train", "--error-goal"), ("train", "--mfs"),
-            ("cluster", "--clusters"), ("data synth", "--trips"), ("data synth", "--drivers"),
-            ("verify", "--vectors"), ("verify", "--jobs"), ("synth", "--jobs")}
+CLI_ONLY = {
+    ("train", "--epochs"),
+    ("train", "--step-size"),
+    ("train", "--increase-rate"),
+    ("train", "--decrease-rate"),
+    ("train", "--error-goal"),
+    ("train", "--mfs"),
+    ("cluster", "--clusters"),
+    ("data synth", "--trips"),
+    ("data synth", "--drivers"),
+    ("verify", "--vectors"),
+    ("verify", "--jobs"),
+    ("synth", "--jobs"),
+}
 #: Range options checked against another table (see their own tests below).
 OTHER = {("train", "--min-thw")}
 
@@ -157,13 +185,15 @@ def test_help_range_is_the_validators_range(key):
 
 
 def _cli_args(command: str, tmp: Path, model: Path) -> list[str]:
-    return {"train": ["train", "--out", str(tmp / "m.json")],
-            "cluster": ["cluster", str(tmp / "features.csv")],
-            "spec": ["spec", str(model), "--out", str(tmp / "s.json")],
-            "emit-c": ["emit-c", str(model), "--out", str(tmp / "c")],
-            "personalize": ["personalize", "--model", str(model)],
-            "verify": ["verify", str(model), "--vhdl", str(tmp / "v")],
-            "data synth": ["data", "synth", "--out", str(tmp / "t.csv")]}[command]
+    return {
+        "train": ["train", "--out", str(tmp / "m.json")],
+        "cluster": ["cluster", str(tmp / "features.csv")],
+        "spec": ["spec", str(model), "--out", str(tmp / "s.json")],
+        "emit-c": ["emit-c", str(model), "--out", str(tmp / "c")],
+        "personalize": ["personalize", "--model", str(model)],
+        "verify": ["verify", str(model), "--vhdl", str(tmp / "v")],
+        "data synth": ["data", "synth", "--out", str(tmp / "t.csv")],
+    }[command]
 
 
 @pytest.mark.parametrize("key", VALIDATED, ids=lambda k: " ".join(k))
@@ -182,8 +212,9 @@ def test_spec_y_bits_40_help_and_error_agree(tmp_path, small_model):
     lo, hi = INT_RANGES["y_bits"]
     assert (lo, hi) == (2, 32)
     assert "[2<=x<=32]" in _help("spec")
-    res = CliRunner().invoke(cli, ["spec", str(small_model(tmp_path / "m.json")), "--out", str(tmp_path / "s.json"),
-                                   "--y-bits", "40"])
+    res = CliRunner().invoke(
+        cli, ["spec", str(small_model(tmp_path / "m.json")), "--out", str(tmp_path / "s.json"), "--y-bits", "40"]
+    )
     assert res.exit_code == 2 and "2<=x<=32" in res.output and "8<=x<=64" not in _help("spec")
 
 
@@ -192,8 +223,11 @@ def test_spec_help_defaults_are_the_options_defaults():
 
     text = " ".join(_help("spec").split())
     d = SpecOptions()
-    for words in (f"input codes (default {d.input_bits})", f"consequents (default {d.c_bits})",
-                  f"output y (default {d.y_bits})"):
+    for words in (
+        f"input codes (default {d.input_bits})",
+        f"consequents (default {d.c_bits})",
+        f"output y (default {d.y_bits})",
+    ):
         assert words in text
 
 
@@ -238,8 +272,15 @@ def test_board_options_refuse_the_same_addresses(value, words):
         BoardOptions(base_address=int(value, 0))
 
 
-@pytest.mark.parametrize("value, literal", [("0x43C00000", "0x43C00000U"), ("1136656384", "0x43C00000U"),
-                                            ("0x80000000", "0x80000000U"), ("0xFFFFF000", "0xFFFFF000U")])
+@pytest.mark.parametrize(
+    "value, literal",
+    [
+        ("0x43C00000", "0x43C00000U"),
+        ("1136656384", "0x43C00000U"),
+        ("0x80000000", "0x80000000U"),
+        ("0xFFFFF000", "0xFFFFF000U"),
+    ],
+)
 def test_emit_c_accepts_aligned_addresses(tmp_path, value, literal):
     model = tmp_path / "model.json"
     model.write_text(json.dumps(_driving_doc()))

@@ -18,9 +18,18 @@ def table_from_raw(raw: np.ndarray) -> FeatureTable:
     lo, hi = norm_range(raw)
     n = len(raw)
     return FeatureTable(
-        trip_names=tuple(f"t{i // 4}" for i in range(n)), driver_ids=tuple(f"d{i // 8}" for i in range(n)),
-        start_s=np.zeros(n), duration_s=np.full(n, 30.0), raw=raw, norm=normalize(raw, lo, hi),
-        norm_lo=lo, norm_hi=hi, segments=None, n_trips=len({i // 4 for i in range(n)}), source="constructed")
+        trip_names=tuple(f"t{i // 4}" for i in range(n)),
+        driver_ids=tuple(f"d{i // 8}" for i in range(n)),
+        start_s=np.zeros(n),
+        duration_s=np.full(n, 30.0),
+        raw=raw,
+        norm=normalize(raw, lo, hi),
+        norm_lo=lo,
+        norm_hi=hi,
+        segments=None,
+        n_trips=len({i // 4 for i in range(n)}),
+        source="constructed",
+    )
 
 
 def three_styles(seed: int = 0) -> tuple[FeatureTable, np.ndarray]:

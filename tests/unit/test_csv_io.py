@@ -77,14 +77,26 @@ def test_missing_file(tmp_path):
 
 
 def test_other_names_and_units():
-    text = "\n".join([
-        "Trip,Driver,t_ms,Speed,Range,RangeRate",
-        "a,x,0,66,100,-3.3",
-        "a,x,100,66,,",
-    ]) + "\n"
+    text = (
+        "\n".join(
+            [
+                "Trip,Driver,t_ms,Speed,Range,RangeRate",
+                "a,x,0,66,100,-3.3",
+                "a,x,100,66,,",
+            ]
+        )
+        + "\n"
+    )
     fmt = InputFormat.from_options(
-        ["trip_id=Trip", "driver_id=Driver", "time_s=t_ms", "speed_mps=Speed", "range_m=Range",
-         "range_rate_mps=RangeRate", "target_valid="],
+        [
+            "trip_id=Trip",
+            "driver_id=Driver",
+            "time_s=t_ms",
+            "speed_mps=Speed",
+            "range_m=Range",
+            "range_rate_mps=RangeRate",
+            "target_valid=",
+        ],
         ["time=ms,speed=ft/s", "range=ft", "range_rate=ft/s"],
         range_rate_sign=-1,
     )
@@ -124,10 +136,14 @@ def test_snap_to_csv_grid_equals_the_csv_round_trip():
     n = 5000
     valid = rng.random(n) > 0.2
     t = Trips(
-        trip_names=("a", "b"), driver_of_trip=("x", "y"), trip_starts=np.array([0, 2000, n]),
+        trip_names=("a", "b"),
+        driver_of_trip=("x", "y"),
+        trip_starts=np.array([0, 2000, n]),
         time_s=np.concatenate([np.arange(2000), np.arange(n - 2000)]) * 0.1 + rng.normal(0, 1e-6, n),
-        speed_mps=rng.uniform(0, 40, n), range_m=np.where(valid, rng.uniform(0, 150, n), np.nan),
-        range_rate_mps=np.where(valid, rng.normal(0, 3, n), np.nan), target_valid=valid,
+        speed_mps=rng.uniform(0, 40, n),
+        range_m=np.where(valid, rng.uniform(0, 150, n), np.nan),
+        range_rate_mps=np.where(valid, rng.normal(0, 3, n), np.nan),
+        target_valid=valid,
     )
     snapped = snap_to_csv_grid(t)
     parsed = parse_trips_csv(trips_to_csv_bytes(t).decode())
@@ -149,7 +165,10 @@ def test_fixed_decimal_formatter_equals_printf_on_the_grid():
 
     rng = np.random.default_rng(3)
     for d in (2, 3):
-        v = np.round(np.concatenate([rng.normal(0, 50, 20000), [0.0, -0.0, -0.001, 0.0004, -0.0004, 1e4]]) * 10**d) / 10**d
+        v = (
+            np.round(np.concatenate([rng.normal(0, 50, 20000), [0.0, -0.0, -0.001, 0.0004, -0.0004, 1e4]]) * 10**d)
+            / 10**d
+        )
         expected = [("%.*f" % (d, x + 0.0)).replace("-0." + "0" * d, "0." + "0" * d) for x in v]
         assert _fmt_column(v, d).tolist() == expected
     assert _fmt_column(np.array([np.nan, 1.5]), 3).tolist() == ["", "1.500"]

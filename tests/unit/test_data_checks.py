@@ -44,14 +44,18 @@ def run(*args: str):
 
 # --- plausible bounds -----------------------------------------------------------------------
 
-@pytest.mark.parametrize("column, value, bound", [
-    ("speed_mps", "1e308", "<= 100 m/s"),
-    ("speed_mps", "101", "<= 100 m/s"),
-    ("range_m", "1e308", "<= 1000 m"),
-    ("range_rate_mps", "1e308", "between -100 and 100 m/s"),
-    ("range_rate_mps", "-250", "between -100 and 100 m/s"),
-    ("time_s", "1e308", "between -1e+10 and 1e+10 s"),
-])
+
+@pytest.mark.parametrize(
+    "column, value, bound",
+    [
+        ("speed_mps", "1e308", "<= 100 m/s"),
+        ("speed_mps", "101", "<= 100 m/s"),
+        ("range_m", "1e308", "<= 1000 m"),
+        ("range_rate_mps", "1e308", "between -100 and 100 m/s"),
+        ("range_rate_mps", "-250", "between -100 and 100 m/s"),
+        ("time_s", "1e308", "between -1e+10 and 1e+10 s"),
+    ],
+)
 def test_implausible_values_name_line_column_value_and_bound(column, value, bound):
     with pytest.raises(DataError) as exc:
         parse(csv(*steady_rows(**{column: value})))
@@ -62,8 +66,10 @@ def test_implausible_values_name_line_column_value_and_bound(column, value, boun
 
 def test_bounds_are_checked_after_unit_conversion():
     with pytest.raises(DataError, match=r"'200' km/h = 55\.5\d* m/s.*<= 50 m/s"):
-        parse(csv(*steady_rows(speed_mps="200")), InputFormat.from_options(unit_specs=["speed=km/h"],
-                                                                           limit_specs=["speed=50"]))
+        parse(
+            csv(*steady_rows(speed_mps="200")),
+            InputFormat.from_options(unit_specs=["speed=km/h"], limit_specs=["speed=50"]),
+        )
     with pytest.raises(DataError, match="range"):
         parse(csv(*steady_rows(range_m="1e308")), InputFormat(units={"range": "km"}))
 
@@ -73,16 +79,19 @@ def test_limits_can_be_raised():
     assert t.speed_mps[5] == 120.0
 
 
-@pytest.mark.parametrize("specs, words", [
-    (["speed=150", "speed=120"], "'speed' is given twice"),
-    (["speed=150,speed=120"], "'speed' is given twice"),
-    (["speed"], "quantity=MAX"),
-    (["furlongs=3"], "unknown quantity 'furlongs'"),
-    (["speed=abc"], "'abc' is not a number"),
-    (["speed=0"], "finite number > 0"),
-    (["speed=inf"], "finite number > 0"),
-    (["time=1e308"], r"at most 1e\+12"),
-])
+@pytest.mark.parametrize(
+    "specs, words",
+    [
+        (["speed=150", "speed=120"], "'speed' is given twice"),
+        (["speed=150,speed=120"], "'speed' is given twice"),
+        (["speed"], "quantity=MAX"),
+        (["furlongs=3"], "unknown quantity 'furlongs'"),
+        (["speed=abc"], "'abc' is not a number"),
+        (["speed=0"], "finite number > 0"),
+        (["speed=inf"], "finite number > 0"),
+        (["time=1e308"], r"at most 1e\+12"),
+    ],
+)
 def test_bad_limit_options(specs, words):
     with pytest.raises(DataError, match=words):
         InputFormat.from_options(limit_specs=specs)
@@ -105,8 +114,17 @@ def test_radar_values_of_samples_without_target_are_ignored():
 
 # --- no numpy warning reaches the user ---------------------------------------------------------
 
-@pytest.mark.parametrize("column, value", [("speed_mps", "1e308"), ("range_m", "1e308"), ("range_rate_mps", "1e308"),
-                                           ("time_s", "-1e308"), ("range_m", "1e300")])
+
+@pytest.mark.parametrize(
+    "column, value",
+    [
+        ("speed_mps", "1e308"),
+        ("range_m", "1e308"),
+        ("range_rate_mps", "1e308"),
+        ("time_s", "-1e308"),
+        ("range_m", "1e300"),
+    ],
+)
 def test_absurd_values_give_a_data_error_not_a_warning(tmp_path, column, value):
     f = tmp_path / "t.csv"
     f.write_text(csv(*steady_rows(**{column: value})))
@@ -122,7 +140,7 @@ def test_extreme_but_allowed_values_raise_no_warning():
     from dsgen.features import extract_features
 
     rows = steady_rows(speed_mps="1e-300", range_m="1000")
-    rows[6] = "t1,d1,0.60,20.0,1e-320,100,1"             # a subnormal range with a range rate
+    rows[6] = "t1,d1,0.60,20.0,1e-320,100,1"  # a subnormal range with a range rate
     rows[7] = "t1,d1,0.70,1e-320,1000,0,1"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -143,6 +161,7 @@ def test_streaming_features_of_extreme_but_allowed_values_raise_no_warning():
 
 # --- duplicates are errors ------------------------------------------------------------------------
 
+
 def test_duplicate_header_column_is_an_error():
     with pytest.raises(DataError) as exc:
         parse(csv("t1,d1,0.0,20,30,0,1,5", header=HEADER + ",speed_mps"))
@@ -152,8 +171,10 @@ def test_duplicate_header_column_is_an_error():
 
 def test_duplicate_mapped_header_column_is_an_error():
     with pytest.raises(DataError, match="column 'Speed': appears 2 times"):
-        parse(csv("t1,d1,0.0,20,30,0,1,5", header=HEADER.replace("speed_mps", "Speed") + ",Speed"),
-              InputFormat(columns={"speed_mps": "Speed"}))
+        parse(
+            csv("t1,d1,0.0,20,30,0,1,5", header=HEADER.replace("speed_mps", "Speed") + ",Speed"),
+            InputFormat(columns={"speed_mps": "Speed"}),
+        )
 
 
 def test_duplicate_unused_header_column_is_harmless():
@@ -161,11 +182,14 @@ def test_duplicate_unused_header_column_is_harmless():
     assert t.n_samples == 1
 
 
-@pytest.mark.parametrize("specs, words", [
-    (["speed=mph,speed=km/h"], "'speed' is given twice in --units (mph and km/h)"),
-    (["speed=mph", "speed=km/h"], "'speed' is given twice in --units (mph and km/h)"),
-    (["time=ms", "time=ms"], "'time' is given twice"),
-])
+@pytest.mark.parametrize(
+    "specs, words",
+    [
+        (["speed=mph,speed=km/h"], "'speed' is given twice in --units (mph and km/h)"),
+        (["speed=mph", "speed=km/h"], "'speed' is given twice in --units (mph and km/h)"),
+        (["time=ms", "time=ms"], "'time' is given twice"),
+    ],
+)
 def test_repeated_unit_is_an_error(specs, words):
     with pytest.raises(DataError) as exc:
         InputFormat.from_options(unit_specs=specs)
@@ -187,15 +211,19 @@ def test_two_numeric_columns_from_one_source_column_is_an_error():
 def test_repeated_options_on_the_command_line(tmp_path):
     f = tmp_path / "t.csv"
     f.write_text(csv(*steady_rows(10)))
-    for args in (["--units", "speed=mph,speed=km/h"], ["--units", "speed=mph", "--units", "speed=km/h"],
-                 ["--column", "speed_mps=speed_mps", "--column", "speed_mps=x"],
-                 ["--limit", "speed=10", "--limit", "speed=20"]):
+    for args in (
+        ["--units", "speed=mph,speed=km/h"],
+        ["--units", "speed=mph", "--units", "speed=km/h"],
+        ["--column", "speed_mps=speed_mps", "--column", "speed_mps=x"],
+        ["--limit", "speed=10", "--limit", "speed=20"],
+    ):
         res = run("data", "validate", str(f), *args)
         assert res.exit_code == 2, (args, res.output)
         assert "given twice" in res.output and "Traceback" not in res.output
 
 
 # --- the synthetic data set ------------------------------------------------------------------------
+
 
 def test_synthesize_refuses_more_drivers_than_trips():
     from dsgen.data.generator import synthesize
@@ -219,6 +247,7 @@ def test_data_synth_refuses_non_positive_values(tmp_path, args):
 
 # --- control characters are escaped in messages ------------------------------------------------------
 
+
 def test_printable_escapes_control_characters():
     from dsgen.data.csv_io import printable
 
@@ -228,13 +257,16 @@ def test_printable_escapes_control_characters():
     assert printable("Zürich km/h") == "Zürich km/h"
 
 
-@pytest.mark.parametrize("text", [
-    csv("t1,d1,0.0,2\x000,30,0,1"),                               # a number
-    csv("t1,d1,0.0,20,30,0,\x001"),                               # target_valid
-    csv("t1,d1,0.0,20,30,0,1", "t1,d\x00,0.1,20,30,0,1"),           # mixed drivers
-    csv("t\x00,d1,0.1,20,30,0,1", "t\x00,d1,0.0,20,30,0,1"),        # a trip name in a time message
-    csv("t1,d1,0.0,20,30,0,1", header=HEADER.replace("range_m", "r\x00")),   # the header
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        csv("t1,d1,0.0,2\x000,30,0,1"),  # a number
+        csv("t1,d1,0.0,20,30,0,\x001"),  # target_valid
+        csv("t1,d1,0.0,20,30,0,1", "t1,d\x00,0.1,20,30,0,1"),  # mixed drivers
+        csv("t\x00,d1,0.1,20,30,0,1", "t\x00,d1,0.0,20,30,0,1"),  # a trip name in a time message
+        csv("t1,d1,0.0,20,30,0,1", header=HEADER.replace("range_m", "r\x00")),  # the header
+    ],
+)
 def test_nul_in_a_field_is_printed_escaped(text):
     with pytest.raises(DataError) as exc:
         parse(text)
@@ -250,14 +282,24 @@ def test_nul_on_the_command_line_output(tmp_path):
 
 # --- the features CSV reader ------------------------------------------------------------------------
 
+
 def _features_file(tmp_path, **override: str):
     from dsgen.features import FEATURE_CSV_COLUMNS
 
     rows = []
     for i in range(4):
-        vals = {"trip_id": f"t{i}", "driver_id": "d", "start_s": "0.000", "duration_s": "30.000",
-                "thw_rms_s": f"{1.0 + i / 4:.6f}", "teth_s": "10.000000", "tith_s2": "2.000000",
-                "thw_rms_n": f"{i / 3:.6f}", "teth_n": "0.000000", "tith_n": "0.000000"}
+        vals = {
+            "trip_id": f"t{i}",
+            "driver_id": "d",
+            "start_s": "0.000",
+            "duration_s": "30.000",
+            "thw_rms_s": f"{1.0 + i / 4:.6f}",
+            "teth_s": "10.000000",
+            "tith_s2": "2.000000",
+            "thw_rms_n": f"{i / 3:.6f}",
+            "teth_n": "0.000000",
+            "tith_n": "0.000000",
+        }
         if i == 2:
             vals.update(override)
         rows.append(",".join(vals[c] for c in FEATURE_CSV_COLUMNS))
@@ -266,14 +308,17 @@ def _features_file(tmp_path, **override: str):
     return f
 
 
-@pytest.mark.parametrize("column, value, words", [
-    ("thw_rms_s", "1e308", "<= 4.5 s"),
-    ("thw_rms_n", "1e308", "between 0 and 1"),
-    ("teth_s", "61", "<= 59.9 s"),
-    ("tith_s2", "90", "<= 89.85 s^2"),
-    ("duration_s", "1e308", "<= 59.9 s"),
-    ("start_s", "1e308", "between -1e+10 and 1e+10 s"),
-])
+@pytest.mark.parametrize(
+    "column, value, words",
+    [
+        ("thw_rms_s", "1e308", "<= 4.5 s"),
+        ("thw_rms_n", "1e308", "between 0 and 1"),
+        ("teth_s", "61", "<= 59.9 s"),
+        ("tith_s2", "90", "<= 89.85 s^2"),
+        ("duration_s", "1e308", "<= 59.9 s"),
+        ("start_s", "1e308", "between -1e+10 and 1e+10 s"),
+    ],
+)
 def test_features_csv_implausible_values(tmp_path, column, value, words):
     from dsgen.features import read_features_csv
 

@@ -7,14 +7,16 @@ import pytest
 
 from dsgen.cluster import cluster_segments
 from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
-from dsgen.data.schema import SAMPLE_PERIOD_S
 from dsgen.data.generator import CALIBRATION_TARGETS, DEFAULT_SEED, synthesize
+from dsgen.data.schema import SAMPLE_PERIOD_S
 from dsgen.errors import DsgenError
 from dsgen.features import Premises, extract_features, summary
 
 #: The paper's numbers the defaults are calibrated to, and the relative tolerance.
-PAPER = {k: CALIBRATION_TARGETS[k] for k in ("n_trips_with_stretches", "n_stretches", "n_segments",
-                                             "mean_duration_s", "std_duration_s")}
+PAPER = {
+    k: CALIBRATION_TARGETS[k]
+    for k in ("n_trips_with_stretches", "n_stretches", "n_segments", "mean_duration_s", "std_duration_s")
+}
 PAPER_THW_RMS = CALIBRATION_TARGETS["thw_rms_by_cluster"]
 TOL = 0.15
 
@@ -79,12 +81,12 @@ def test_realistic_nuisances(default):
     v, r, rr, ok = default.speed_mps, default.range_m, default.range_rate_mps, default.target_valid
     p = Premises()
     starts = default.trip_starts[:-1]
-    assert 0.5 < ok.mean() < 0.95                                       # free driving: no target
-    assert (ok & (r > p.max_range_m)).sum() > 1000                      # leads beyond 120 m
-    assert (v < p.min_speed_mps).mean() > 0.05                          # jams and stops
-    assert (v > 25.0).mean() > 0.1                                      # highway portions
+    assert 0.5 < ok.mean() < 0.95  # free driving: no target
+    assert (ok & (r > p.max_range_m)).sum() > 1000  # leads beyond 120 m
+    assert (v < p.min_speed_mps).mean() > 0.05  # jams and stops
+    assert (v > 25.0).mean() > 0.1  # highway portions
     with np.errstate(invalid="ignore"):
-        assert (np.abs(rr / r) > p.max_abs_ttci).sum() > 10000          # approaching and braking
+        assert (np.abs(rr / r) > p.max_abs_ttci).sum() > 10000  # approaching and braking
     # short radar dropouts: an invalid run of <= 10 samples between valid ones
     edges = np.diff(ok.astype(np.int8))
     falls, rises = np.flatnonzero(edges == -1), np.flatnonzero(edges == 1)
@@ -104,10 +106,10 @@ def test_steady_following_has_natural_thw_spread(default, default_table):
     for _, a, b, _ in seg:
         thw = default.range_m[a:b] / default.speed_mps[a:b]
         within.append(np.std(np.log(thw)))
-    assert np.median(within) > 0.04                                     # not a constant headway
+    assert np.median(within) > 0.04  # not a constant headway
     teth = default_table.raw[:, 1]
     thw_rms = default_table.raw[:, 0]
-    assert (teth[thw_rms > 2.2] == 0).mean() > 0.9                      # TETH = 0 far above THW*
+    assert (teth[thw_rms > 2.2] == 0).mean() > 0.9  # TETH = 0 far above THW*
     assert (teth > 0).sum() > 20 and (teth == 0).sum() > 20
 
 
@@ -115,7 +117,7 @@ def test_calibrated_counts_near_the_paper(default_table):
     s = summary(default_table)
     for key, target in PAPER.items():
         assert abs(s[key] - target) <= TOL * target, (key, s[key], target)
-    assert s["n_trips"] - s["n_trips_with_stretches"] >= 14             # ~20 trips without any
+    assert s["n_trips"] - s["n_trips_with_stretches"] >= 14  # ~20 trips without any
 
 
 def test_calibrated_cluster_thw_rms_near_the_paper(default_table):

@@ -23,8 +23,10 @@ def trip_rows(trip: str, times, speed=None, rng=None, valid=None, driver: str = 
     speed = np.full(n, 20.0) if speed is None else np.asarray(speed, dtype=np.float64)
     rng = np.full(n, 30.0) if rng is None else np.asarray(rng, dtype=np.float64)
     valid = np.ones(n, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-    return [f"{trip},{driver},{t:.6f},{v:.6f}," + (f"{r:.6f},0.0,1" if ok else ",,0")
-            for t, v, r, ok in zip(times, speed, rng, valid)]
+    return [
+        f"{trip},{driver},{t:.6f},{v:.6f}," + (f"{r:.6f},0.0,1" if ok else ",,0")
+        for t, v, r, ok in zip(times, speed, rng, valid)
+    ]
 
 
 def text(*rows: list[str]) -> str:
@@ -41,12 +43,13 @@ def run(*args: str):
 
 # --- the period is checked ------------------------------------------------------------------
 
+
 def test_100_hz_file_is_refused_with_the_measured_period():
     with pytest.raises(DataError) as exc:
         parse(text(trip_rows("t1", np.arange(10) * 0.1), trip_rows("fast", np.arange(50) * 0.01)))
     err = exc.value
     msg = str(err)
-    assert err.line == 12 and err.column == "time_s"          # first row of trip 'fast'
+    assert err.line == 12 and err.column == "time_s"  # first row of trip 'fast'
     assert "trip 'fast'" in msg and "0.01 s (100 Hz" in msg and "expected 0.1 s (10 Hz)" in msg
     assert "--sample-period" in msg and "--resample" in msg
 
@@ -88,7 +91,7 @@ def test_gaps_are_accepted_and_reported_by_validate(tmp_path):
 
 def test_a_step_shorter_than_half_a_period_is_refused_with_its_line():
     times = np.arange(30) * 0.1
-    times[10:] += 0.03 - 0.1                       # step of 0.03 s between rows 10 and 11
+    times[10:] += 0.03 - 0.1  # step of 0.03 s between rows 10 and 11
     with pytest.raises(DataError) as exc:
         parse(text(trip_rows("t1", times)))
     assert exc.value.line == 12 and exc.value.column == "time_s"
@@ -96,7 +99,7 @@ def test_a_step_shorter_than_half_a_period_is_refused_with_its_line():
 
 
 def test_systematically_irregular_steps_are_refused():
-    steps = np.where(np.arange(99) % 5 < 3, 0.1, 0.14)     # median 0.1 s, mean 0.1158 s
+    steps = np.where(np.arange(99) % 5 < 3, 0.1, 0.14)  # median 0.1 s, mean 0.1158 s
     times = np.concatenate([[0.0], np.cumsum(steps)])
     with pytest.raises(DataError, match=r"trip 't1'.*average 0\.1158 s"):
         parse(text(trip_rows("t1", times)))
@@ -113,18 +116,27 @@ def test_one_sample_trips_and_the_synthetic_data_pass():
 
 def test_in_memory_trips_at_another_rate_are_refused_by_extract_features():
     n = 4000
-    trips = Trips(trip_names=("t",), driver_of_trip=("d",), trip_starts=np.array([0, n]),
-                  time_s=np.arange(n) * 0.01, speed_mps=np.full(n, 20.0), range_m=np.full(n, 30.0),
-                  range_rate_mps=np.zeros(n), target_valid=np.ones(n, dtype=bool), source="mem")
+    trips = Trips(
+        trip_names=("t",),
+        driver_of_trip=("d",),
+        trip_starts=np.array([0, n]),
+        time_s=np.arange(n) * 0.01,
+        speed_mps=np.full(n, 20.0),
+        range_m=np.full(n, 30.0),
+        range_rate_mps=np.zeros(n),
+        target_valid=np.ones(n, dtype=bool),
+        source="mem",
+    )
     with pytest.raises(DataError, match=r"trip 't' is sampled every 0\.01 s"):
         extract_features(trips)
 
 
 # --- resampling -----------------------------------------------------------------------------
 
+
 def test_sample_period_resamples_100_hz_onto_the_grid():
-    times = 3.0 + np.arange(501) * 0.01                     # 3.00 .. 8.00 s
-    speed = 10.0 + 2.0 * times                              # linear: interpolation is exact
+    times = 3.0 + np.arange(501) * 0.01  # 3.00 .. 8.00 s
+    speed = 10.0 + 2.0 * times  # linear: interpolation is exact
     rng = 50.0 - times
     t = parse(text(trip_rows("t1", times, speed, rng)), InputFormat(sample_period_s=0.01))
     np.testing.assert_allclose(t.time_s, np.arange(30, 81) / 10.0, atol=1e-12)
@@ -152,34 +164,36 @@ def test_1_hz_is_upsampled_linearly():
 
 
 def test_resample_measures_the_period_of_each_trip():
-    t = parse(text(trip_rows("a", np.arange(201) * 0.05, driver="x"), trip_rows("b", np.arange(21) * 0.5, driver="y")),
-              InputFormat(resample=True))
+    t = parse(
+        text(trip_rows("a", np.arange(201) * 0.05, driver="x"), trip_rows("b", np.arange(21) * 0.5, driver="y")),
+        InputFormat(resample=True),
+    )
     assert t.trip_names == ("a", "b")
     assert np.diff(t.trip_starts).tolist() == [101, 101]
     np.testing.assert_allclose(np.diff(t.time_s[t.trip_slice(0)]), 0.1, atol=1e-9)
 
 
 def test_resample_does_not_interpolate_across_radar_gaps():
-    times = np.arange(11) * 0.05                           # 20 Hz, 0.00 .. 0.50 s
+    times = np.arange(11) * 0.05  # 20 Hz, 0.00 .. 0.50 s
     valid = np.ones(11, dtype=bool)
-    valid[3] = False                                        # 0.15 s: no target
+    valid[3] = False  # 0.15 s: no target
     t = parse(text(trip_rows("t1", times, valid=valid)), InputFormat(sample_period_s=0.05))
     assert t.time_s.tolist() == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
     assert t.target_valid.tolist() == [True, True, True, True, True, True]
-    valid[4] = False                                        # 0.20 s lies on a sample without target
+    valid[4] = False  # 0.20 s lies on a sample without target
     t = parse(text(trip_rows("t1", times, valid=valid)), InputFormat(sample_period_s=0.05))
     assert t.target_valid.tolist() == [True, True, False, True, True, True]
     assert np.isnan(t.range_m[2]) and np.isnan(t.range_rate_mps[2])
-    times_mid = np.arange(11) * 0.05 + 0.025                # grid points fall between samples
+    times_mid = np.arange(11) * 0.05 + 0.025  # grid points fall between samples
     valid = np.ones(11, dtype=bool)
-    valid[4] = False                                        # 0.225 s: brackets 0.2 s
+    valid[4] = False  # 0.225 s: brackets 0.2 s
     t = parse(text(trip_rows("t1", times_mid, valid=valid)), InputFormat(sample_period_s=0.05))
     assert t.time_s.tolist() == pytest.approx([0.1, 0.2, 0.3, 0.4, 0.5])
     assert t.target_valid.tolist() == [True, False, True, True, True]
 
 
 def test_resample_keeps_time_gaps_as_gaps():
-    times = np.concatenate([np.arange(101) * 0.01, 3.0 + np.arange(101) * 0.01])   # 1 s, gap, 1 s
+    times = np.concatenate([np.arange(101) * 0.01, 3.0 + np.arange(101) * 0.01])  # 1 s, gap, 1 s
     t = parse(text(trip_rows("t1", times)), InputFormat(sample_period_s=0.01))
     assert t.time_s.tolist() == pytest.approx([k / 10 for k in range(11)] + [3.0 + k / 10 for k in range(11)])
 
@@ -197,6 +211,7 @@ def test_bad_sample_period_values_are_refused():
 
 # --- the CLI ----------------------------------------------------------------------------------
 
+
 def _steady_100hz(tmp_path, seconds: float = 40.0):
     times = np.arange(int(seconds * 100) + 1) * 0.01
     f = tmp_path / "fast.csv"
@@ -213,7 +228,7 @@ def test_features_of_100_hz_data_have_the_true_duration(tmp_path):
         res = run("features", str(f), "--out", str(out), *opts)
         assert res.exit_code == 0, res.output
         dur = float(out.read_text().splitlines()[1].split(",")[3])
-        assert dur == pytest.approx(40.1)                       # 401 samples on the 0.1 s grid, not 4001
+        assert dur == pytest.approx(40.1)  # 401 samples on the 0.1 s grid, not 4001
 
 
 def test_validate_says_that_it_resampled(tmp_path):

@@ -10,11 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dsgen.emit import manifest as manifest_mod
 from dsgen import archs
-from dsgen.emit.vhdl import (GENERIC_ENTITIES, build_design, emit_vhdl, halving_steps,
-                             int_vector_literal, prefix_representatives, render_design,
-                             sources_in)
+from dsgen.emit import manifest as manifest_mod
+from dsgen.emit.vhdl import (
+    GENERIC_ENTITIES,
+    build_design,
+    emit_vhdl,
+    halving_steps,
+    int_vector_literal,
+    prefix_representatives,
+    render_design,
+    sources_in,
+)
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
@@ -148,8 +155,9 @@ def test_an_unknown_register_is_refused(spec):
         build_design(odd)
 
 
-@pytest.mark.parametrize("n,m,k,opts", [(1, 5, 2, {}), (2, 2, 1, {"input_bits": 4}), (4, 5, 3, {}),
-                                        (3, 4, 6, {"y_bits": 16})])
+@pytest.mark.parametrize(
+    "n,m,k,opts", [(1, 5, 2, {}), (2, 2, 1, {"input_bits": 4}), (4, 5, 3, {}), (3, 4, 6, {"y_bits": 16})]
+)
 def test_parametric_configurations_render(n, m, k, opts):
     cores = trained_like_cores(n_inputs=n, n_mfs=m, n_cores=k, seed=n + m)
     spec = build_spec(cores, np.zeros(n), np.ones(n), SpecOptions(**opts))
@@ -196,4 +204,3 @@ def test_prefix_representatives_share_equal_prefixes(n, m):
             assert rep[s * R + q] == q
         # one representative per distinct prefix: m**(s+1) products at stage s
         assert len({rep[s * R + r] for r in range(R)}) == m**depth
-

@@ -14,9 +14,18 @@ BYOD = ROOT / "examples" / "byod"
 
 #: The mapping examples/byod/run.sh and examples/README.md give on the command line.
 BYOD_FORMAT = InputFormat.from_options(
-    ["trip_id=Trip", "driver_id=Driver", "time_s=Timestamp_ms", "speed_mps=VehicleSpeed_mph",
-     "range_m=RadarRange_ft", "range_rate_mps=RadarRangeRate_fps", "target_valid="],
-    ["time=ms,speed=mph,range=ft,range_rate=ft/s"], range_rate_sign=-1)
+    [
+        "trip_id=Trip",
+        "driver_id=Driver",
+        "time_s=Timestamp_ms",
+        "speed_mps=VehicleSpeed_mph",
+        "range_m=RadarRange_ft",
+        "range_rate_mps=RadarRangeRate_fps",
+        "target_valid=",
+    ],
+    ["time=ms,speed=mph,range=ft,range_rate=ft/s"],
+    range_rate_sign=-1,
+)
 
 
 def test_byod_csv_maps_onto_the_schema_and_has_segments():
@@ -29,8 +38,11 @@ def test_byod_csv_maps_onto_the_schema_and_has_segments():
 
 def test_byod_csv_is_what_make_example_writes(tmp_path):
     committed = (BYOD / "my_trips.csv").read_bytes()
-    script = (BYOD / "make_example.py").read_text().replace(
-        'HERE = Path(__file__).resolve().parent', f'HERE = Path({str(tmp_path)!r})')
+    script = (
+        (BYOD / "make_example.py")
+        .read_text()
+        .replace("HERE = Path(__file__).resolve().parent", f"HERE = Path({str(tmp_path)!r})")
+    )
     (tmp_path / "make.py").write_text(script)
     subprocess.run([sys.executable, str(tmp_path / "make.py")], check=True, capture_output=True)
     assert (tmp_path / "my_trips.csv").read_bytes() == committed
@@ -38,8 +50,12 @@ def test_byod_csv_is_what_make_example_writes(tmp_path):
 
 def test_run_sh_uses_the_same_mapping_and_scripts_parse():
     run = (BYOD / "run.sh").read_text()
-    for opt in ("--column trip_id=Trip", "--column target_valid=", "--range-rate-sign -1",
-                "--units time=ms,speed=mph,range=ft,range_rate=ft/s"):
+    for opt in (
+        "--column trip_id=Trip",
+        "--column target_valid=",
+        "--range-rate-sign -1",
+        "--units time=ms,speed=mph,range=ft,range_rate=ft/s",
+    ):
         assert opt in run
     for sh in (ROOT / "examples" / "paper_pipeline.sh", BYOD / "run.sh"):
         subprocess.run(["bash", "-n", str(sh)], check=True)

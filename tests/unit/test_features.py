@@ -12,17 +12,32 @@ from dsgen.commands.analysis import features_cmd, features_from_trips_file, load
 from dsgen.data.csv_io import write_trips_csv
 from dsgen.data.schema import Trips
 from dsgen.errors import DataError, DsgenError, NoSegmentsError
-from dsgen.features import (FEATURE_CSV_COLUMNS, FEATURE_NAMES, FeatureTable, Premises, Segment, extract_features,
-                            features_to_csv_text, find_stretches, normalize, norm_range, qualifying_mask,
-                            read_features_csv, split_stretches, summary, write_features_csv)
+from dsgen.features import (
+    FEATURE_CSV_COLUMNS,
+    FEATURE_NAMES,
+    FeatureTable,
+    Premises,
+    Segment,
+    extract_features,
+    features_to_csv_text,
+    find_stretches,
+    norm_range,
+    normalize,
+    qualifying_mask,
+    read_features_csv,
+    split_stretches,
+    summary,
+    write_features_csv,
+)
 
 P = Premises()
 
 
 def make_trips(*trips: dict[str, np.ndarray]) -> Trips:
     """Trips from per-trip dicts of columns (time defaults to 0.1 s steps, valid to True)."""
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("time_s", "speed_mps", "range_m", "range_rate_mps",
-                                                         "target_valid")}
+    cols: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("time_s", "speed_mps", "range_m", "range_rate_mps", "target_valid")
+    }
     lengths = []
     for t in trips:
         n = len(t["speed_mps"])
@@ -52,16 +67,20 @@ def stretch_rows(trips: Trips) -> list[list[int]]:
 
 # --- premises, each in isolation ---------------------------------------------------------
 
+
 def test_steady_trip_is_one_stretch():
     assert stretch_rows(make_trips(steady(700))) == [[0, 0, 700]]
 
 
-@pytest.mark.parametrize("column, bad, good", [
-    ("range_m", 120.0 + 1e-9, 120.0),                      # range <= 120 m
-    ("speed_mps", 20.0 / 3.6 - 1e-9, 20.0 / 3.6),          # speed >= 20 km/h
-    ("range_rate_mps", -1.51, -1.5),                       # |rr / range| <= 0.05 with range 30 m
-    ("range_rate_mps", 1.51, 1.5),
-])
+@pytest.mark.parametrize(
+    "column, bad, good",
+    [
+        ("range_m", 120.0 + 1e-9, 120.0),  # range <= 120 m
+        ("speed_mps", 20.0 / 3.6 - 1e-9, 20.0 / 3.6),  # speed >= 20 km/h
+        ("range_rate_mps", -1.51, -1.5),  # |rr / range| <= 0.05 with range 30 m
+        ("range_rate_mps", 1.51, 1.5),
+    ],
+)
 def test_each_premise_breaks_a_stretch_and_its_boundary_passes(column, bad, good):
     t = steady(700)
     t[column] = t[column].copy()
@@ -92,11 +111,11 @@ def test_valid_target_with_nan_or_zero_range_does_not_qualify():
 def test_time_gap_breaks_a_stretch_small_jitter_does_not():
     t = steady(700)
     time = np.arange(700) / 10.0
-    time[350:] += 0.1                                   # a 0.2 s step between 349 and 350
+    time[350:] += 0.1  # a 0.2 s step between 349 and 350
     t["time_s"] = time
     assert stretch_rows(make_trips(t)) == [[0, 0, 350], [0, 350, 700]]
     time = np.arange(700) / 10.0
-    time[350:] += 0.04                                  # 0.14 s <= 1.5 sample periods
+    time[350:] += 0.04  # 0.14 s <= 1.5 sample periods
     t["time_s"] = time
     assert stretch_rows(make_trips(t)) == [[0, 0, 700]]
 
@@ -113,16 +132,25 @@ def test_minimum_stretch_duration():
 
 # --- the split rule ------------------------------------------------------------------
 
-@pytest.mark.parametrize("length, pieces", [
-    (299, []), (300, [300]), (599, [599]), (600, [300, 300]), (601, [300, 301]), (905, [300, 300, 305]),
-])
+
+@pytest.mark.parametrize(
+    "length, pieces",
+    [
+        (299, []),
+        (300, [300]),
+        (599, [599]),
+        (600, [300, 300]),
+        (601, [300, 301]),
+        (905, [300, 300, 305]),
+    ],
+)
 def test_split_rule_piece_lengths(length, pieces):
     s = np.array([[0, 1000, 1000 + length]])
     out = split_stretches(s, P)
     assert (out[:, 2] - out[:, 1]).tolist() == pieces
     if pieces:
-        assert out[0, 1] == 1000 and out[-1, 2] == 1000 + length          # covers the stretch
-        assert (out[1:, 1] == out[:-1, 2]).all()                          # contiguous
+        assert out[0, 1] == 1000 and out[-1, 2] == 1000 + length  # covers the stretch
+        assert (out[1:, 1] == out[:-1, 2]).all()  # contiguous
         assert (out[:, 3] == 0).all() and (out[:, 0] == 0).all()
 
 
@@ -153,6 +181,7 @@ def test_premises_derived_sample_counts_and_checks():
 
 # --- feature formulas ------------------------------------------------------------------
 
+
 def test_feature_formulas_on_a_hand_computed_segment():
     # 300 samples at 20 m/s: 100 at THW 1.0 (range 20), 100 at exactly THW* = 1.5 (range 30),
     # 100 at THW 2.0 (range 40).
@@ -161,13 +190,13 @@ def test_feature_formulas_on_a_hand_computed_segment():
     tab = extract_features(make_trips(t), P)
     thw_rms, teth, tith = tab.raw[0]
     assert thw_rms == pytest.approx(math.sqrt((100 * 1.0 + 100 * 2.25 + 100 * 4.0) / 300), rel=1e-12)
-    assert teth == pytest.approx(200 * 0.1, rel=1e-12)        # THW <= 1.5 counts, inclusive
+    assert teth == pytest.approx(200 * 0.1, rel=1e-12)  # THW <= 1.5 counts, inclusive
     assert tith == pytest.approx(0.1 * 100 * (1.5 - 1.0), rel=1e-12)
     assert FEATURE_NAMES == ("thw_rms", "teth", "tith") == FeatureTable.FEATURE_NAMES
 
 
 def test_teth_tith_zero_when_thw_stays_above_threshold():
-    t = steady(300, rng=31.0)                                  # THW 1.55 s
+    t = steady(300, rng=31.0)  # THW 1.55 s
     tab = extract_features(make_trips(t), P)
     assert tab.raw[0].tolist() == [pytest.approx(1.55), 0.0, 0.0]
 
@@ -188,6 +217,7 @@ def test_no_segments_errors():
 
 # --- normalization -----------------------------------------------------------------------
 
+
 def test_normalization_min_max_and_constant_feature():
     raw = np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
     lo, hi = norm_range(raw)
@@ -207,6 +237,7 @@ def test_extracted_table_is_normalized_with_its_range():
 
 
 # --- summary and the features CSV ------------------------------------------------------------
+
 
 def test_summary_counts_and_sample_sd():
     tab = extract_features(make_trips(steady(905), steady(601), steady(100)), P)
@@ -236,16 +267,23 @@ def test_features_csv_round_trip_and_byte_stability(tmp_path):
     assert load_feature_table(path).n_segments == tab.n_segments
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda lines: ["trip,driver"] + lines[1:], "not a features file"),
-    (lambda lines: lines[:1], "no segment rows"),
-    (lambda lines: lines[:1] + [lines[1].replace(lines[1].split(",")[4], "abc", 1)], "line 2, column 'thw_rms_s'"),
-    (lambda lines: lines[:1] + [lines[1] + ",7"], "has 11 fields"),
-    (lambda lines: lines[:1] + [",".join(lines[1].split(",")[:5] + ["-1.0"] + lines[1].split(",")[6:])],
-     "column 'teth_s': is -1.0, expected a feature >= 0"),
-    (lambda lines: lines[:1] + [",".join(lines[1].split(",")[:3] + ["0.000"] + lines[1].split(",")[4:])],
-     "expected a duration > 0"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda lines: ["trip,driver"] + lines[1:], "not a features file"),
+        (lambda lines: lines[:1], "no segment rows"),
+        (lambda lines: lines[:1] + [lines[1].replace(lines[1].split(",")[4], "abc", 1)], "line 2, column 'thw_rms_s'"),
+        (lambda lines: lines[:1] + [lines[1] + ",7"], "has 11 fields"),
+        (
+            lambda lines: lines[:1] + [",".join(lines[1].split(",")[:5] + ["-1.0"] + lines[1].split(",")[6:])],
+            "column 'teth_s': is -1.0, expected a feature >= 0",
+        ),
+        (
+            lambda lines: lines[:1] + [",".join(lines[1].split(",")[:3] + ["0.000"] + lines[1].split(",")[4:])],
+            "expected a duration > 0",
+        ),
+    ],
+)
 def test_bad_features_file_errors(tmp_path, edit, message):
     tab = extract_features(make_trips(steady(300)), P)
     lines = features_to_csv_text(tab).splitlines()
@@ -262,6 +300,7 @@ def test_missing_features_file():
 
 
 # --- the command -------------------------------------------------------------------------
+
 
 def test_features_command(tmp_path):
     trips = tmp_path / "trips.csv"

@@ -5,7 +5,7 @@ import pytest
 
 from dsgen import reference as ref
 from dsgen.errors import SpecError
-from dsgen.fidelity import (TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, sweep, trained_like_cores)
+from dsgen.fidelity import TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, sweep, trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.spec.options import SpecOptions
 
@@ -42,8 +42,13 @@ def test_sweep_equals_brute_force(n, m, bits):
 
 def test_sweep_counts_dz():
     from dsgen.anfis.params import AnfisParams
-    p = AnfisParams(a=np.full((2, 2), 1e-3), b=np.full((2, 2), 200.0),
-                    e=np.array([[0.2, 0.8], [0.2, 0.8]]), c=np.array([1.0, 2.0, 3.0, 4.0]))
+
+    p = AnfisParams(
+        a=np.full((2, 2), 1e-3),
+        b=np.full((2, 2), 200.0),
+        e=np.array([[0.2, 0.8], [0.2, 0.8]]),
+        c=np.array([1.0, 2.0, 3.0, 4.0]),
+    )
     spec = build_spec([p], [0, 0], [1, 1])
     rep = sweep(spec, [p])
     _, tr, _, _ = brute_force(spec, [p])
@@ -81,6 +86,7 @@ def test_full_sweep_meets_targets_on_trained_like_default():
 
 def test_sample_sweep_matches_exhaustive_on_all_codes():
     from dsgen.fidelity import sample_sweep
+
     cores = trained_like_cores(n_inputs=2, n_mfs=3, n_cores=3, seed=4)
     spec = build_spec(cores, [0.0] * 2, [1.0] * 2, SpecOptions(input_bits=6))
     full = sweep(spec, cores)
@@ -93,6 +99,7 @@ def test_sample_sweep_matches_exhaustive_on_all_codes():
 
 def test_sample_sweep_on_32_bit_input_space():
     from dsgen.fidelity import sample_sweep
+
     cores = trained_like_cores(n_inputs=4, n_mfs=3, n_cores=3, seed=6)
     spec = build_spec(cores, [0.0] * 4, [1.0] * 4)
     rep = sample_sweep(spec, cores, 20000)
@@ -101,6 +108,7 @@ def test_sample_sweep_on_32_bit_input_space():
 
 def test_fidelity_picks_exhaustive_or_sample():
     from dsgen.fidelity import fidelity
+
     cores = trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2, seed=8)
     spec = build_spec(cores, [0.0] * 2, [1.0] * 2, SpecOptions(input_bits=5))
     assert fidelity(spec, cores) == sweep(spec, cores)

@@ -22,8 +22,9 @@ from dsgen.verify.run import emitted_arch, emitted_spec_hash
 
 @pytest.fixture(scope="module")
 def spec():
-    return build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2, seed=1), np.zeros(2), np.ones(2),
-                      SpecOptions(arch="stream"))
+    return build_spec(
+        trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2, seed=1), np.zeros(2), np.ones(2), SpecOptions(arch="stream")
+    )
 
 
 def test_vhdl_folder_describes_itself(spec, tmp_path: Path) -> None:
@@ -51,10 +52,15 @@ def test_c_folder_describes_itself(spec, tmp_path: Path) -> None:
         read_folder_info(out, "vhdl")
 
 
-@pytest.mark.parametrize("damage, match", [
-    ("missing", "no dsgen.json"), ("garbage", "unreadable folder description"),
-    ("schema", "not a dsgen folder description"), ("version", "emit the folder again"),
-])
+@pytest.mark.parametrize(
+    "damage, match",
+    [
+        ("missing", "no dsgen.json"),
+        ("garbage", "unreadable folder description"),
+        ("schema", "not a dsgen folder description"),
+        ("version", "emit the folder again"),
+    ],
+)
 def test_a_damaged_description_is_a_clear_error(spec, tmp_path: Path, damage: str, match: str) -> None:
     out = tmp_path / "v"
     emit_vhdl(spec, out)

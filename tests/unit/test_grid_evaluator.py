@@ -17,9 +17,14 @@ def random_spec(rng: np.random.Generator, n: int, m: int):
     cores = trained_like_cores(n_inputs=n, n_mfs=m, n_cores=int(rng.integers(1, 4)), seed=int(rng.integers(1000)))
     bits = int(rng.integers(2, 7)) if n > 2 else int(rng.integers(3, 9))
     mu_bits = int(rng.integers(4, 18))
-    opts = SpecOptions(input_bits=bits, mu_bits=mu_bits, prod_bits=int(rng.integers(mu_bits, 25)),
-                       c_bits=int(rng.integers(8, 19)), y_bits=int(rng.integers(8, 33)),
-                       mu_normalize=str(rng.choice(["fit", "max", "none"])))
+    opts = SpecOptions(
+        input_bits=bits,
+        mu_bits=mu_bits,
+        prod_bits=int(rng.integers(mu_bits, 25)),
+        c_bits=int(rng.integers(8, 19)),
+        y_bits=int(rng.integers(8, 33)),
+        mu_normalize=str(rng.choice(["fit", "max", "none"])),
+    )
     return build_spec(cores, [0.0] * n, [1.0] * n, opts)
 
 
@@ -68,8 +73,9 @@ def test_default_spec_block_and_int_path():
 
 def test_wide_spec_takes_the_int_path():
     cores = trained_like_cores(n_inputs=3, n_mfs=2, n_cores=2, seed=4)
-    spec = build_spec(cores, [0.0] * 3, [1.0] * 3,
-                      SpecOptions(input_bits=4, dsp_a_bits=41, prod_bits=40, dsp_b_bits=20, c_bits=20))
+    spec = build_spec(
+        cores, [0.0] * 3, [1.0] * 3, SpecOptions(input_bits=4, dsp_a_bits=41, prod_bits=40, dsp_b_bits=20, c_bits=20)
+    )
     grid = ref.GridEvaluator(spec)
     assert not grid.use_float
     with pytest.raises(SpecError, match="float64"):
@@ -92,8 +98,13 @@ def test_blocks_tile_the_grid_in_index_order():
 
 def test_grid_with_dz():
     from dsgen.anfis.params import AnfisParams
-    p = AnfisParams(a=np.full((2, 2), 1e-3), b=np.full((2, 2), 200.0),
-                    e=np.array([[0.2, 0.8], [0.2, 0.8]]), c=np.array([1.0, 2.0, 3.0, 4.0]))
+
+    p = AnfisParams(
+        a=np.full((2, 2), 1e-3),
+        b=np.full((2, 2), 200.0),
+        e=np.array([[0.2, 0.8], [0.2, 0.8]]),
+        c=np.array([1.0, 2.0, 3.0, 4.0]),
+    )
     with np.errstate(over="ignore"):
         spec = build_spec([p], [0, 0], [1, 1])
     grid = ref.GridEvaluator(spec)

@@ -11,9 +11,15 @@ from dsgen.errors import DataError, DsgenError, ToolError
 from dsgen.hwsynth.depth import logic_depth
 from dsgen.hwsynth.design import read_design
 from dsgen.hwsynth.report import LABEL, PAPER_TABLE3, ResourceReport, UnitResources
-from dsgen.hwsynth.verilog_fix import (_vhdl_value_to_verilog, find_pragma_comments, fix_ghdl_verilog,
-                                       fold_signed_multiplies, mark_block_roms, restore_case_defaults,
-                                       vhdl_case_defaults)
+from dsgen.hwsynth.verilog_fix import (
+    _vhdl_value_to_verilog,
+    find_pragma_comments,
+    fix_ghdl_verilog,
+    fold_signed_multiplies,
+    mark_block_roms,
+    restore_case_defaults,
+    vhdl_case_defaults,
+)
 from dsgen.hwsynth.yosys import count_resources, parse_stat
 
 # GHDL 2.0's rendering of p <= signed(a) * signed(b) (16 x 16) and of an unsigned 17 x 17 product
@@ -153,18 +159,41 @@ def test_fix_ghdl_verilog_switches_and_log():
 
 def test_find_pragma_comments(tmp_path: Path):
     p = tmp_path / "x.vhd"
-    p.write_text("-- a note on synthesis tools\n  -- Synthesis results are below\n"
-                 "y <= a; -- pragma translate_off\n--synopsys x\n", encoding="utf-8")
+    p.write_text(
+        "-- a note on synthesis tools\n  -- Synthesis results are below\n"
+        "y <= a; -- pragma translate_off\n--synopsys x\n",
+        encoding="utf-8",
+    )
     found = find_pragma_comments([p])
-    assert [(f.line, f.text) for f in found] == [(2, "-- Synthesis results are below"),
-                                                 (3, "y <= a; -- pragma translate_off"), (4, "--synopsys x")]
+    assert [(f.line, f.text) for f in found] == [
+        (2, "-- Synthesis results are below"),
+        (3, "y <= a; -- pragma translate_off"),
+        (4, "--synopsys x"),
+    ]
 
 
 STAT = {
     "creator": "Yosys 0.23",
-    "modules": {"\\top": {"num_cells": 12, "num_cells_by_type": {
-        "LUT1": 1, "LUT2": 2, "LUT6": 3, "INV": 1, "FDRE": 4, "FDCE": 1, "FDSE": 2, "DSP48E1": 5,
-        "RAMB18E1": 3, "RAMB36E1": 1, "CARRY4": 6, "MUXF7": 2, "BUFG": 1}}},
+    "modules": {
+        "\\top": {
+            "num_cells": 12,
+            "num_cells_by_type": {
+                "LUT1": 1,
+                "LUT2": 2,
+                "LUT6": 3,
+                "INV": 1,
+                "FDRE": 4,
+                "FDCE": 1,
+                "FDSE": 2,
+                "DSP48E1": 5,
+                "RAMB18E1": 3,
+                "RAMB36E1": 1,
+                "CARRY4": 6,
+                "MUXF7": 2,
+                "BUFG": 1,
+            },
+        }
+    },
 }
 
 
@@ -186,8 +215,10 @@ def _cell(ctype: str, ins: dict[str, list], outs: dict[str, list], params: dict 
 
 
 def _module(cells: dict, inputs: dict[str, list], outputs: dict[str, list]) -> dict:
-    ports = {**{k: {"direction": "input", "bits": v} for k, v in inputs.items()},
-             **{k: {"direction": "output", "bits": v} for k, v in outputs.items()}}
+    ports = {
+        **{k: {"direction": "input", "bits": v} for k, v in inputs.items()},
+        **{k: {"direction": "output", "bits": v} for k, v in outputs.items()},
+    }
     return {"ports": ports, "cells": cells}
 
 
@@ -208,8 +239,11 @@ def test_logic_depth_lut_chain_between_registers():
     assert rep.start == "FDRE ff0" and rep.end == "FDRE ff1 (D)"
     # with public net names the registers are named by the nets they drive
     mod = _module(cells, {"clk": [1], "x": [3]}, {"y": [7]})
-    mod["netnames"] = {"acc_r": {"hide_name": 0, "bits": [2, 99]}, "$auto$1": {"hide_name": 1, "bits": [7]},
-                       "y": {"hide_name": 0, "bits": [7]}}
+    mod["netnames"] = {
+        "acc_r": {"hide_name": 0, "bits": [2, 99]},
+        "$auto$1": {"hide_name": 1, "bits": [7]},
+        "y": {"hide_name": 0, "bits": [7]},
+    }
     rep = logic_depth(mod)
     assert rep.start == "FDRE acc_r[0]" and rep.end == "FDRE y (D)"
     assert rep.unknown_cells == ()
@@ -223,8 +257,9 @@ def test_logic_depth_carry_chain_and_dsp_registers():
         "c0": _cell("CARRY4", {"S": [4, 4, 4, 4], "CI": ["0"]}, {"CO": [5, 6, 7, 8], "O": [9, 10, 11, 12]}),
         "c1": _cell("CARRY4", {"S": [4, 4, 4, 4], "CI": [8]}, {"CO": [13, 14, 15, 16], "O": [17, 18, 19, 20]}),
         # DSP with PREG = 1 fed by the carry chain on A (AREG = 0): the path ends inside it (+1)
-        "dsp": _cell("DSP48E1", {"A": [20], "B": [3], "CLK": [1]}, {"P": [21]},
-                     {"AREG": 0, "BREG": 0, "MREG": 0, "PREG": "1"}),
+        "dsp": _cell(
+            "DSP48E1", {"A": [20], "B": [3], "CLK": [1]}, {"P": [21]}, {"AREG": 0, "BREG": 0, "MREG": 0, "PREG": "1"}
+        ),
         # its registered output starts a new path: P -> LUT -> FF
         "l2": _cell("LUT1", {"I0": [21]}, {"O": [22]}),
         "ffb": _cell("FDRE", {"C": [1], "D": [22]}, {"Q": [2]}),
@@ -262,8 +297,9 @@ def emitted(tmp_path_factory) -> Path:
     from dsgen.spec.options import SpecOptions
 
     out = tmp_path_factory.mktemp("vhdl")
-    spec = build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0.0] * 2, [1.0] * 2,
-                      SpecOptions(input_bits=6))
+    spec = build_spec(
+        trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0.0] * 2, [1.0] * 2, SpecOptions(input_bits=6)
+    )
     emit_vhdl(spec, out)
     return out
 
@@ -289,8 +325,12 @@ def test_read_design_reads_latency_and_initiation_interval(emitted: Path, tmp_pa
     d = read_design(emitted)
     assert d.latency_cycles is not None and d.latency_cycles > 10
     assert d.initiation_interval == d.latency_cycles  # paper: one classification at a time
-    spec = build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0.0] * 2, [1.0] * 2,
-                      SpecOptions(input_bits=6, arch="stream"))
+    spec = build_spec(
+        trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2),
+        [0.0] * 2,
+        [1.0] * 2,
+        SpecOptions(input_bits=6, arch="stream"),
+    )
     emit_vhdl(spec, tmp_path / "stream")
     s = read_design(tmp_path / "stream")
     assert s.arch == "stream" and s.latency_cycles == spec.latency_cycles and s.initiation_interval == 1
@@ -322,14 +362,27 @@ def test_read_design_notices_edits_and_bad_folders(emitted: Path, tmp_path: Path
 
 def _unit(name: str, lut: int, dsp: int) -> UnitResources:
     counts = count_resources({"LUT6": lut, "FDRE": 10, "DSP48E1": dsp, "RAMB18E1": 9, "CARRY4": 4})
-    return UnitResources(name=name, entity="e", generics={}, counts=counts, cells={"LUT6": lut}, depth=None,
-                         fixes={"signed_multiplies_folded": 3}, seconds={"yosys": 1.5})
+    return UnitResources(
+        name=name,
+        entity="e",
+        generics={},
+        counts=counts,
+        cells={"LUT6": lut},
+        depth=None,
+        fixes={"signed_multiplies_folded": 3},
+        seconds={"yosys": 1.5},
+    )
 
 
 def test_report_table_and_json_are_labelled_and_stable():
-    rep = ResourceReport(vhdl_dir="/x", arch="paper", top="anfis_axi",
-                         units=(_unit("core 0", 100, 81), _unit("core 1", 110, 80), _unit("top anfis_axi", 230, 161)),
-                         tools={"ghdl": "GHDL 2.0.0", "yosys": "Yosys 0.23"}, notes=("n1",))
+    rep = ResourceReport(
+        vhdl_dir="/x",
+        arch="paper",
+        top="anfis_axi",
+        units=(_unit("core 0", 100, 81), _unit("core 1", 110, 80), _unit("top anfis_axi", 230, 161)),
+        tools={"ghdl": "GHDL 2.0.0", "yosys": "Yosys 0.23"},
+        notes=("n1",),
+    )
     assert rep.cores_total()["lut"] == 210 and rep.cores_total()["dsp48e1"] == 161
     assert rep.top_unit is not None and rep.top_unit.name == "top anfis_axi"
     text = rep.text_table()
@@ -417,10 +470,18 @@ def test_restore_case_defaults_from_the_vhdl_netlist():
     assert vhdl_case_defaults(GHDL_CASE_VHDL) == {("cs", "n36_o"): "2'b10", ("cs", "n50_o"): "{30{1'bx}}"}
 
 
-@pytest.mark.parametrize("vhdl,verilog", [
-    ('"01X"', "3'b01x"), ("'1'", "1'b1"), ("(7 downto 0 => '0')", "{8{1'b0}}"), ("n5_o", "n5_o"),
-    ("n5_o (3 downto 1)", "n5_o[3:1]"), ("n5_o (2)", "n5_o[2]"), ("f(x) + 1", None),
-])
+@pytest.mark.parametrize(
+    "vhdl,verilog",
+    [
+        ('"01X"', "3'b01x"),
+        ("'1'", "1'b1"),
+        ("(7 downto 0 => '0')", "{8{1'b0}}"),
+        ("n5_o", "n5_o"),
+        ("n5_o (3 downto 1)", "n5_o[3:1]"),
+        ("n5_o (2)", "n5_o[2]"),
+        ("f(x) + 1", None),
+    ],
+)
 def test_vhdl_values_as_verilog(vhdl, verilog):
     assert _vhdl_value_to_verilog(vhdl) == verilog
 
@@ -429,12 +490,24 @@ def test_comparison_puts_architectures_beside_the_paper():
     from dsgen.hwsynth.report import comparison, comparison_text
 
     tools = {"ghdl": "GHDL 2.0.0", "yosys": "Yosys 0.23"}
-    paper = ResourceReport(vhdl_dir="/p", arch="paper", top="anfis_axi", tools=tools,
-                           units=(_unit("core 0", 100, 63), _unit("top anfis_axi", 320, 189)),
-                           latency_cycles=44, initiation_interval=44)
-    stream = ResourceReport(vhdl_dir="/s", arch="stream", top="anfis_axi", tools=tools,
-                            units=(_unit("core 0", 90, 63), _unit("core 1", 91, 63), _unit("core 2", 92, 63)),
-                            latency_cycles=18, initiation_interval=1)
+    paper = ResourceReport(
+        vhdl_dir="/p",
+        arch="paper",
+        top="anfis_axi",
+        tools=tools,
+        units=(_unit("core 0", 100, 63), _unit("top anfis_axi", 320, 189)),
+        latency_cycles=44,
+        initiation_interval=44,
+    )
+    stream = ResourceReport(
+        vhdl_dir="/s",
+        arch="stream",
+        top="anfis_axi",
+        tools=tools,
+        units=(_unit("core 0", 90, 63), _unit("core 1", 91, 63), _unit("core 2", 92, 63)),
+        latency_cycles=18,
+        initiation_interval=1,
+    )
     heads, rows = comparison([paper, stream], clock_mhz=100.0)
     assert heads == ["", "arch paper", "arch stream", f"paper Table 3 ({PAPER_TABLE3.device})"]
     by = {r[0]: r[1:] for r in rows}
@@ -476,11 +549,16 @@ def test_parse_sta_log_path_in_order():
     assert [a for a, _, _ in t.path] == [0, 2454, 5277, 5531]
     assert t.cells() == ["RAMB18E1", "DSP48E1"] and t.endpoint == "DSP48E1.A"
     assert t.describe() == "5.53 ns: RAMB18E1 -> DSP48E1 -> DSP48E1.A"
-    assert t.to_dict()["path"][1] == {"arrival_ps": 2454, "cell": "g_input_n2_g_mf_n1_i_rom.n144.0.0",
-                                      "arc": "RAMB18E1.CLKARDCLK->DOADO"}
+    assert t.to_dict()["path"][1] == {
+        "arrival_ps": 2454,
+        "cell": "g_input_n2_g_mf_n1_i_rom.n144.0.0",
+        "arc": "RAMB18E1.CLKARDCLK->DOADO",
+    }
     assert not t.unconnected_end
-    dangling = STA_LOG.replace("    5531 $flatten", "    5531 (<unknown>)\nWarning: Critical-path does not terminate in "
-                               "a recognised endpoint.\n    5531 $flatten")
+    dangling = STA_LOG.replace(
+        "    5531 $flatten",
+        "    5531 (<unknown>)\nWarning: Critical-path does not terminate in a recognised endpoint.\n    5531 $flatten",
+    )
     d = parse_sta_log(dangling, "anfis_core")
     assert d.unconnected_end and d.endpoint == "unconnected" and d.describe().endswith("-> unconnected")
     with pytest.raises(ToolError, match="no 'Latest arrival time' for module 'other'"):
@@ -492,7 +570,9 @@ def test_last_pass_reads_the_running_pass(tmp_path: Path):
 
     log = tmp_path / "u.log"
     assert last_pass(log) == ""  # no log yet
-    log.write_text("1. Executing Verilog-2005 frontend: x.v\n\n2.1. Executing PROC pass (convert processes).\n"
-                   "noise\n2.17.3. Executing TECHMAP pass (map to technology primitives).\nmore noise\n",
-                   encoding="utf-8")
+    log.write_text(
+        "1. Executing Verilog-2005 frontend: x.v\n\n2.1. Executing PROC pass (convert processes).\n"
+        "noise\n2.17.3. Executing TECHMAP pass (map to technology primitives).\nmore noise\n",
+        encoding="utf-8",
+    )
     assert last_pass(log) == "TECHMAP pass (map to technology primitives)"

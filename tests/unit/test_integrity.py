@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import flip_coe_word, flip_mem_word, reseal_manifest
 
 from dsgen.emit import manifest as manifest_mod
 from dsgen.emit.c import emit_c
@@ -21,8 +22,6 @@ from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
 from dsgen.verify.integrity import check_c_tables, check_rom_files, compare_with_render
 from dsgen.verify.run import integrity_findings
-
-from conftest import flip_coe_word, flip_mem_word, reseal_manifest
 
 
 @pytest.fixture(scope="module")
@@ -131,5 +130,7 @@ def test_compare_with_render_names_the_first_line(tmp_path: Path) -> None:
     (tmp_path / "a.txt").write_text("one\ntwo\nthree\n")
     found = compare_with_render(tmp_path, {"a.txt": "one\nTWO\nthree\n", "b.txt": "x\n"})
     assert [(f.path, f.message.split(",")[0]) for f in found] == [
-        ("a.txt", "differs from what the spec generates"), ("b.txt", "missing")]
+        ("a.txt", "differs from what the spec generates"),
+        ("b.txt", "missing"),
+    ]
     assert "line 2: expected 'TWO', found 'two'" in found[0].message

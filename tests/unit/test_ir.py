@@ -18,8 +18,9 @@ VHDL_SYNTAX = ("16#", 'x"', "std_logic", "downto", "resize(", "signed(", "intege
 
 @pytest.mark.parametrize("arch", ["paper", "stream"])
 def test_the_ir_holds_no_vhdl(arch: str) -> None:
-    spec = build_spec(trained_like_cores(n_inputs=3, n_mfs=2, n_cores=3, seed=4), np.zeros(3), np.ones(3),
-                      SpecOptions(arch=arch))
+    spec = build_spec(
+        trained_like_cores(n_inputs=3, n_mfs=2, n_cores=3, seed=4), np.zeros(3), np.ones(3), SpecOptions(arch=arch)
+    )
     ir = build_ir(spec)
     for g in ir.groups:
         for c in g.constants:

@@ -17,15 +17,24 @@ def make_doc(n: int = 3, m: int = 3, k: int = 3) -> dict:
     rng = np.random.default_rng(1)
     clusters = []
     for _ in range(k):
-        p = AnfisParams(a=rng.uniform(0.1, 0.3, (n, m)), b=rng.uniform(1, 3, (n, m)),
-                        e=rng.uniform(0, 1, (n, m)), c=rng.normal(size=m**n))
+        p = AnfisParams(
+            a=rng.uniform(0.1, 0.3, (n, m)),
+            b=rng.uniform(1, 3, (n, m)),
+            e=rng.uniform(0, 1, (n, m)),
+            c=rng.normal(size=m**n),
+        )
         clusters.append(p.to_dict())
     return {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "dsgen_version": "0.1.0",
-        "features": {"names": ["thw_rms", "teth", "tith"][:n], "norm_lo": [0.0] * n, "norm_hi": [1.0] * n,
-                     "thw_star_s": 1.5, "premises": {"max_range_m": 120.0}},
+        "features": {
+            "names": ["thw_rms", "teth", "tith"][:n],
+            "norm_lo": [0.0] * n,
+            "norm_hi": [1.0] * n,
+            "thw_star_s": 1.5,
+            "premises": {"max_range_m": 120.0},
+        },
         "anfis": {"n_inputs": n, "n_mfs": m, "clusters": clusters},
         "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in range(k)],
     }
@@ -65,10 +74,22 @@ def _mutate(doc, path, value):
         (("anfis",), KeyError, "field 'anfis': missing"),
         (("anfis", "n_inputs"), 0, "field 'anfis.n_inputs': expected an integer"),
         (("anfis", "clusters", 1, "c"), [0.0] * 26, "field 'anfis.clusters[1].c': expected a list of 27 entries"),
-        (("anfis", "clusters", 0, "b"), [[1, 1, -1], [1, 1, 1], [1, 1, 1]], "anfis.clusters[0].b[0][2]': expected 0.001 <= value <= 1000, got -1"),
-        (("anfis", "clusters", 2, "a"), [[0, 1, 1], [1, 1, 1], [1, 1, 1]], "a[0][0]': expected 1e-6 <= |value| <= 1e6, got 0"),
+        (
+            ("anfis", "clusters", 0, "b"),
+            [[1, 1, -1], [1, 1, 1], [1, 1, 1]],
+            "anfis.clusters[0].b[0][2]': expected 0.001 <= value <= 1000, got -1",
+        ),
+        (
+            ("anfis", "clusters", 2, "a"),
+            [[0, 1, 1], [1, 1, 1], [1, 1, 1]],
+            "a[0][0]': expected 1e-6 <= |value| <= 1e6, got 0",
+        ),
         (("anfis", "clusters", 0, "e"), [[0, "x", 1], [1, 1, 1], [1, 1, 1]], "expected a finite number"),
-        (("features", "norm_hi"), [0.0, 1.0, 1.0], "norm_hi[0]': expected norm_hi - norm_lo >= 1e-6, got norm_hi 0 with norm_lo 0"),
+        (
+            ("features", "norm_hi"),
+            [0.0, 1.0, 1.0],
+            "norm_hi[0]': expected norm_hi - norm_lo >= 1e-6, got norm_hi 0 with norm_lo 0",
+        ),
         (("planes",), [], "one plane per cluster"),
     ],
 )

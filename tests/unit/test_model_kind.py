@@ -27,9 +27,16 @@ def _doc(names: list[str]) -> dict:
     cores = trained_like_cores(n_inputs=n)
     lo_hi = {"thw_rms": (0.6, 3.0), "teth": (0.0, 40.0), "tith": (0.0, 12.0)}
     return {
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": names, "norm_lo": [lo_hi[f][0] for f in names],
-                     "norm_hi": [lo_hi[f][1] for f in names], "thw_star_s": 1.5, "premises": Premises().to_dict()},
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "dsgen_version": "0.1.0",
+        "features": {
+            "names": names,
+            "norm_lo": [lo_hi[f][0] for f in names],
+            "norm_hi": [lo_hi[f][1] for f in names],
+            "thw_star_s": 1.5,
+            "premises": Premises().to_dict(),
+        },
         "anfis": {"n_inputs": n, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
         "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
     }
@@ -86,9 +93,11 @@ def test_feature_commands_refuse_a_generic_model_in_one_line(tmp_path, which, co
     res = CliRunner().invoke(cli, _args(command, model, tmp_path))
     assert res.exit_code == 2, res.output
     assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
-    expected = (f"error: {model}: field 'features.names': {command} needs a driving-style model, whose inputs are "
-                f"the features {list(FEATURE_NAMES)} in this order; got {names} (spec, fidelity, emit-vhdl and "
-                f"verify --vhdl accept any model)")
+    expected = (
+        f"error: {model}: field 'features.names': {command} needs a driving-style model, whose inputs are "
+        f"the features {list(FEATURE_NAMES)} in this order; got {names} (spec, fidelity, emit-vhdl and "
+        f"verify --vhdl accept any model)"
+    )
     assert res.output.strip().splitlines() == [expected]
     assert not (tmp_path / "c").exists()  # refused before any work
 
@@ -111,12 +120,25 @@ def test_the_rule_is_one_function_for_the_python_api():
         render_c(spec, model)
 
 
-@pytest.mark.parametrize("field, value, words, got", [
-    ("norm_lo", [-1.0, 0.0, 0.0], "features.norm_lo[0]': classify needs a driving-style model, whose normalization "
-                                  "starts within the feature's range: expected 0 <= value <= 4.5 (thw_rms in s", "got -1"),
-    ("norm_lo", [0.6, 60.0, 0.0], "features.norm_lo[1]': classify needs a driving-style model, whose normalization "
-                                  "starts within the feature's range: expected 0 <= value <= 59.9 (teth in s", "got 60"),
-])
+@pytest.mark.parametrize(
+    "field, value, words, got",
+    [
+        (
+            "norm_lo",
+            [-1.0, 0.0, 0.0],
+            "features.norm_lo[0]': classify needs a driving-style model, whose normalization "
+            "starts within the feature's range: expected 0 <= value <= 4.5 (thw_rms in s",
+            "got -1",
+        ),
+        (
+            "norm_lo",
+            [0.6, 60.0, 0.0],
+            "features.norm_lo[1]': classify needs a driving-style model, whose normalization "
+            "starts within the feature's range: expected 0 <= value <= 59.9 (teth in s",
+            "got 60",
+        ),
+    ],
+)
 def test_driving_style_normalization_within_the_physical_range(tmp_path, field, value, words, got):
     doc = _doc(list(FEATURE_NAMES))
     doc["features"][field] = value

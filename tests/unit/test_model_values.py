@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+import dsgen.model_file as mf
 from dsgen.cli import cli
 from dsgen.errors import DsgenError, ModelFileError
 from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.fidelity import trained_like_cores
-import dsgen.model_file as mf
 from dsgen.model_file import SCHEMA, SCHEMA_VERSION, load_model, model_from_dict
 
 
@@ -27,9 +27,16 @@ def driving_doc(n_inputs: int = 3) -> dict:
     """A valid model document (the canonical features for 3 inputs, a prefix of them otherwise)."""
     cores = trained_like_cores(n_inputs=n_inputs)
     return {
-        "schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": "0.1.0",
-        "features": {"names": list(FEATURE_NAMES[:n_inputs]), "norm_lo": [0.6, 0.0, 0.0][:n_inputs],
-                     "norm_hi": [3.0, 40.0, 12.0][:n_inputs], "thw_star_s": 1.5, "premises": Premises().to_dict()},
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "dsgen_version": "0.1.0",
+        "features": {
+            "names": list(FEATURE_NAMES[:n_inputs]),
+            "norm_lo": [0.6, 0.0, 0.0][:n_inputs],
+            "norm_hi": [3.0, 40.0, 12.0][:n_inputs],
+            "thw_star_s": 1.5,
+            "premises": Premises().to_dict(),
+        },
         "anfis": {"n_inputs": n_inputs, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
         "planes": [{"coefficients": [0.5, 0.8, -0.3], "min_thw_s": 1.0, "points": []} for _ in cores],
     }
@@ -81,13 +88,19 @@ def test_the_message_is_one_line_from_every_command(tmp_path):
     p.write_text(json.dumps(_set(driving_doc(), ("anfis", "clusters", 1, "c", 5), 1e308)))
     feats = tmp_path / "f.csv"
     feats.write_text("unused\n")
-    for args in (["classify", str(p), str(feats)], ["spec", str(p), "--out", str(tmp_path / "s.json")],
-                 ["emit-vhdl", str(p), "--out", str(tmp_path / "v")], ["emit-c", str(p), "--out", str(tmp_path / "c")],
-                 ["personalize", "--model", str(p)], ["fidelity", str(p)]):
+    for args in (
+        ["classify", str(p), str(feats)],
+        ["spec", str(p), "--out", str(tmp_path / "s.json")],
+        ["emit-vhdl", str(p), "--out", str(tmp_path / "v")],
+        ["emit-c", str(p), "--out", str(tmp_path / "c")],
+        ["personalize", "--model", str(p)],
+        ["fidelity", str(p)],
+    ):
         res = CliRunner().invoke(cli, args)
         assert res.exit_code == 2, (args, res.output)
         assert res.output.strip().splitlines() == [
-            f"error: {p}: field 'anfis.clusters[1].c[5]': expected |value| <= 1e6, got 1e308"], args
+            f"error: {p}: field 'anfis.clusters[1].c[5]': expected |value| <= 1e6, got 1e308"
+        ], args
         assert not isinstance(res.exception, Exception) or isinstance(res.exception, SystemExit)
     assert not (tmp_path / "s.json").exists() and not (tmp_path / "v").exists() and not (tmp_path / "c").exists()
 
@@ -118,7 +131,9 @@ def _extreme_doc(n_inputs: int) -> dict:
         e[0, 2], e[-1, 1] = mf.MAX_ABS_VALUE, -mf.MAX_ABS_VALUE
         c[:] = np.where(np.arange(c.size) % 2, mf.MAX_ABS_VALUE, -mf.MAX_ABS_VALUE) if k == 0 else c
         cl.update(a=a.tolist(), b=b.tolist(), e=e.tolist(), c=c.tolist())
-    doc["planes"][0].update(coefficients=[mf.MAX_ABS_VALUE, -mf.MAX_ABS_VALUE, mf.MAX_ABS_VALUE], min_thw_s=mf.MAX_THW_S)
+    doc["planes"][0].update(
+        coefficients=[mf.MAX_ABS_VALUE, -mf.MAX_ABS_VALUE, mf.MAX_ABS_VALUE], min_thw_s=mf.MAX_THW_S
+    )
     doc["features"]["norm_hi"][-1] = doc["features"]["norm_lo"][-1] + mf.MIN_NORM_SPAN
     return doc
 
@@ -159,8 +174,11 @@ def test_classify_cli_at_the_limits_has_no_warning(tmp_path):
     model.write_text(json.dumps(_extreme_doc(3)))
     feats = tmp_path / "features.csv"
     write_features_csv(extract_features(default_trips().trips), feats)
-    proc = subprocess.run([sys.executable, "-W", "error", "-m", "dsgen.cli", "classify", str(model), str(feats)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-W", "error", "-m", "dsgen.cli", "classify", str(model), str(feats)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "Warning" not in proc.stderr and "Traceback" not in proc.stderr
 

@@ -15,8 +15,7 @@ from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_NAMES, Premises, extract_features
 from dsgen.fidelity import trained_like_cores
 from dsgen.model_file import SCHEMA, SCHEMA_VERSION, model_from_dict
-from dsgen.personalize import (compare_logs, log_columns, log_text, personalize, plane_thw,
-                               stream_segments)
+from dsgen.personalize import compare_logs, log_columns, log_text, personalize, plane_thw, stream_segments
 from dsgen.spec.build import spec_from_model
 
 P = Premises()
@@ -43,18 +42,37 @@ def make_trips(parts: list[list[tuple[int, float, int]]], *, speed: float = 25.0
         r_all.append(np.where(ok, rng_m, np.nan))
         rr_all.append(np.where(ok, rr, np.nan))
         ok_all.append(ok)
-    return Trips(tuple(names), tuple(drivers), np.array(starts, dtype=np.int64), np.concatenate(t_all),
-                 np.concatenate(v_all), np.concatenate(r_all), np.concatenate(rr_all), np.concatenate(ok_all))
+    return Trips(
+        tuple(names),
+        tuple(drivers),
+        np.array(starts, dtype=np.int64),
+        np.concatenate(t_all),
+        np.concatenate(v_all),
+        np.concatenate(r_all),
+        np.concatenate(rr_all),
+        np.concatenate(ok_all),
+    )
 
 
 def fake_model(min_thw: float = 1.0):
     cores = trained_like_cores()
-    doc = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "dsgen_version": __version__,
-           "features": {"names": list(FEATURE_NAMES), "thw_star_s": P.thw_star_s, "premises": P.to_dict(),
-                        "norm_lo": [0.6, 0.0, 0.0], "norm_hi": [3.0, 40.0, 12.0]},
-           "anfis": {"n_inputs": 3, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
-           "planes": [{"coefficients": [0.3 + 0.1 * k, 0.9, -0.6], "points": [[0.0] * 3] * 3, "min_thw_s": min_thw}
-                      for k in range(3)]}
+    doc = {
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "dsgen_version": __version__,
+        "features": {
+            "names": list(FEATURE_NAMES),
+            "thw_star_s": P.thw_star_s,
+            "premises": P.to_dict(),
+            "norm_lo": [0.6, 0.0, 0.0],
+            "norm_hi": [3.0, 40.0, 12.0],
+        },
+        "anfis": {"n_inputs": 3, "n_mfs": 3, "clusters": [c.to_dict() for c in cores]},
+        "planes": [
+            {"coefficients": [0.3 + 0.1 * k, 0.9, -0.6], "points": [[0.0] * 3] * 3, "min_thw_s": min_thw}
+            for k in range(3)
+        ],
+    }
     return model_from_dict(doc)
 
 
@@ -86,8 +104,13 @@ def c_like_stream(trips: Trips, p: Premises = P) -> list[tuple[int, int, int, tu
             return res
 
         for i in range(sl.start, sl.stop):
-            rng, v, rr, ok, t = (trips.range_m[i], trips.speed_mps[i], trips.range_rate_mps[i],
-                                 trips.target_valid[i], trips.time_s[i])
+            rng, v, rr, ok, t = (
+                trips.range_m[i],
+                trips.speed_mps[i],
+                trips.range_rate_mps[i],
+                trips.target_valid[i],
+                trips.time_s[i],
+            )
             q = bool(ok) and rng <= p.max_range_m and v >= p.min_speed_mps and abs(rr / rng) <= p.max_abs_ttci
             cont = in_stretch and q and (t - last_t) <= p.max_gap_s
             if in_stretch and not cont:
@@ -119,8 +142,10 @@ def c_like_stream(trips: Trips, p: Premises = P) -> list[tuple[int, int, int, tu
     return out
 
 
-@pytest.mark.parametrize("length, pieces", [(299, []), (300, [300]), (599, [599]), (600, [300, 300]),
-                                            (601, [300, 301]), (905, [300, 300, 305])])
+@pytest.mark.parametrize(
+    "length, pieces",
+    [(299, []), (300, [300]), (599, [599]), (600, [300, 300]), (601, [300, 301]), (905, [300, 300, 305])],
+)
 def test_split_rule(length, pieces):
     trips = make_trips([[(50, 1.2, 0), (length, 1.2, 1), (50, 1.2, 0)]])
     segs, raw = stream_segments(trips, P)
@@ -139,8 +164,16 @@ def test_time_gap_ends_the_stretch():
     trips = make_trips([[(700, 1.3, 1)]])
     t = trips.time_s.copy()
     t[400:] += 1.0  # a 1.1 s step between samples 399 and 400
-    trips = Trips(trips.trip_names, trips.driver_of_trip, trips.trip_starts, t, trips.speed_mps, trips.range_m,
-                  trips.range_rate_mps, trips.target_valid)
+    trips = Trips(
+        trips.trip_names,
+        trips.driver_of_trip,
+        trips.trip_starts,
+        t,
+        trips.speed_mps,
+        trips.range_m,
+        trips.range_rate_mps,
+        trips.target_valid,
+    )
     segs, _ = stream_segments(trips, P)
     # two stretches: 400 samples before the gap, exactly 300 (= min_stretch_samples) after it
     assert [(int(a), int(b)) for _, a, b, _ in segs] == [(0, 400), (400, 700)]
@@ -148,9 +181,14 @@ def test_time_gap_ends_the_stretch():
 
 
 def test_streaming_features_equal_the_pipeline_and_the_c_algorithm():
-    trips = make_trips([[(40, 1.0, 0), (905, 1.1, 1), (3, 1.0, 0), (640, 2.0, 1)],
-                        [(310, 0.9, 1), (1, 0.9, 0), (1250, 1.6, 1)],
-                        [(200, 1.2, 1)]], seed=3)
+    trips = make_trips(
+        [
+            [(40, 1.0, 0), (905, 1.1, 1), (3, 1.0, 0), (640, 2.0, 1)],
+            [(310, 0.9, 1), (1, 0.9, 0), (1250, 1.6, 1)],
+            [(200, 1.2, 1)],
+        ],
+        seed=3,
+    )
     segs, raw = stream_segments(trips, P)
     table = extract_features(trips, P)
     assert np.array_equal(segs, table.segments)

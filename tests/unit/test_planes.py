@@ -7,13 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from dsgen.anfis.planes import (MIN_SAFE_THW_S, Plane, fit_plane, fit_planes, plane_points)
+from dsgen.anfis.planes import MIN_SAFE_THW_S, Plane, fit_plane, fit_planes, plane_points
 from dsgen.errors import DsgenError, ModelFileError
 from dsgen.io_util import dumps_json
 
 
-def _cluster(seed: int, thw_mean: float, thw_sd: float, n: int = 40) -> tuple[np.ndarray,
-                                                                              np.ndarray]:
+def _cluster(seed: int, thw_mean: float, thw_sd: float, n: int = 40) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     thw = rng.normal(thw_mean, thw_sd, n)
     tith = np.clip(0.8 - 0.5 * (thw - thw.min()) + rng.normal(0, 0.05, n), 0, 1)
@@ -25,8 +24,7 @@ def test_three_points_are_the_papers() -> None:
     tith = np.array([0.9, 0.3, 0.2, 0.1])
     mean, sd = thw.mean(), thw.std(ddof=1)
     pts = plane_points(thw, tith)
-    np.testing.assert_allclose(pts, [[1.0, 0.9, mean - sd], [2.0, 0.1, mean + sd],
-                                     [mean, tith.mean(), mean]])
+    np.testing.assert_allclose(pts, [[1.0, 0.9, mean - sd], [2.0, 0.1, mean + sd], [mean, tith.mean(), mean]])
 
 
 def test_plane_passes_through_its_three_points() -> None:
@@ -74,11 +72,14 @@ def test_lstsq_fallback_for_constant_tith() -> None:
     assert not fit_plane(*_cluster(2, 1.6, 0.2), on_collinear="lstsq").degenerate
 
 
-@pytest.mark.parametrize("thw,tith,match", [
-    (np.array([1.0]), np.array([0.5]), "at least 2"),
-    (np.array([1.0, np.nan]), np.array([0.5, 0.2]), "NaN"),
-    (np.array([1.0, 2.0]), np.array([0.5]), "equal length"),
-])
+@pytest.mark.parametrize(
+    "thw,tith,match",
+    [
+        (np.array([1.0]), np.array([0.5]), "at least 2"),
+        (np.array([1.0, np.nan]), np.array([0.5, 0.2]), "NaN"),
+        (np.array([1.0, 2.0]), np.array([0.5]), "equal length"),
+    ],
+)
 def test_bad_plane_input(thw: np.ndarray, tith: np.ndarray, match: str) -> None:
     with pytest.raises(DsgenError, match=match):
         fit_plane(thw, tith)

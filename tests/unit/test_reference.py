@@ -87,15 +87,15 @@ def test_divider_matches_python_integers(cores, y_frac):
     spec = build_spec(cores, [0] * 3, [1] * 3, SpecOptions(y_frac=y_frac))
     rng = np.random.default_rng(5)
     nf, df = spec.n_fmt, spec.d_fmt
-    n = np.concatenate([rng.integers(nf.min_int // 2, nf.max_int // 2, 3000),
-                        [0, 1, -1, nf.max_int, nf.min_int, 12345, -12345, 7, -7]])
+    n = np.concatenate(
+        [rng.integers(nf.min_int // 2, nf.max_int // 2, 3000), [0, 1, -1, nf.max_int, nf.min_int, 12345, -12345, 7, -7]]
+    )
     d = np.concatenate([rng.integers(0, df.max_int, 3000), [1, 0, 3, 1, 1, 0, 1 << 20, 2, 2]])
     d[::97] = 0  # D = 0 cases
     d[5::89] = 1  # huge quotients: saturation
     y, dz = ref.divider(spec, n, d)
     yf, dzf = ref.divider_fast(spec, n, d)
-    expect = [py_divide(int(a), int(b), spec.div_shift, spec.div_quotient_bits, spec.y_fmt.width)
-              for a, b in zip(n, d)]
+    expect = [py_divide(int(a), int(b), spec.div_shift, spec.div_quotient_bits, spec.y_fmt.width) for a, b in zip(n, d)]
     assert y.tolist() == [e[0] for e in expect] and dz.tolist() == [e[1] for e in expect]
     assert np.array_equal(y, yf) and np.array_equal(dz, dzf)
     assert spec.y_fmt.fits(y)
@@ -103,8 +103,19 @@ def test_divider_matches_python_integers(cores, y_frac):
     assert dz.any() and (y == spec.y_fmt.max_int).any() and (y == spec.y_fmt.min_int).any()
 
 
-@pytest.mark.parametrize("shift,case", [(-70, "a_shift"), (-3, "a_shift"), (0, "a_shift"), (11, "a_shift"),
-                                        (20, "d_shift"), (72, "d_shift"), (73, "any"), (81, "any")])
+@pytest.mark.parametrize(
+    "shift,case",
+    [
+        (-70, "a_shift"),
+        (-3, "a_shift"),
+        (0, "a_shift"),
+        (11, "a_shift"),
+        (20, "d_shift"),
+        (72, "d_shift"),
+        (73, "any"),
+        (81, "any"),
+    ],
+)
 def test_divider_cases_every_branch(cores, shift, case):
     """Every branch of divider_cases (also shifts no built spec has) against plain integers."""
     built = build_spec(cores, [0] * 3, [1] * 3, SpecOptions(y_bits=12))
@@ -160,8 +171,13 @@ def test_classify_end_to_end(spec):
 def test_dz_when_every_membership_is_zero():
     # a core whose MFs are so narrow that some codes get no membership at all
     from dsgen.anfis.params import AnfisParams
-    p = AnfisParams(a=np.full((2, 2), 1e-3), b=np.full((2, 2), 200.0),
-                    e=np.array([[0.2, 0.8], [0.2, 0.8]]), c=np.array([1.0, 2.0, 3.0, 4.0]))
+
+    p = AnfisParams(
+        a=np.full((2, 2), 1e-3),
+        b=np.full((2, 2), 200.0),
+        e=np.array([[0.2, 0.8], [0.2, 0.8]]),
+        c=np.array([1.0, 2.0, 3.0, 4.0]),
+    )
     with np.errstate(over="ignore"):
         spec = build_spec([p], [0, 0], [1, 1])
     assert spec.d_min_bound == 0

@@ -55,14 +55,27 @@ def read_svd(text: str) -> dict:
     regs = {}
     for r in per.findall("registers/register"):
         regs[r.findtext("name")] = {
-            "offset": int(r.findtext("addressOffset"), 0), "access": r.findtext("access"),
-            "reset": int(r.findtext("resetValue"), 0), "size": int(r.findtext("size")),
+            "offset": int(r.findtext("addressOffset"), 0),
+            "access": r.findtext("access"),
+            "reset": int(r.findtext("resetValue"), 0),
+            "size": int(r.findtext("size")),
             "signed": r.findtext("dataType") == "int32_t",
-            "fields": {f.findtext("name"): (int(f.findtext("bitOffset")), int(f.findtext("bitWidth")),
-                                            f.findtext("access"), f.findtext("modifiedWriteValues"))
-                       for f in r.findall("fields/field")}}
-    return {"base": int(per.findtext("baseAddress"), 0), "block": int(per.findtext("addressBlock/size"), 0),
-            "regs": regs, "constants": dev.findtext("vendorExtensions/dsgen/constantRegisters").split()}
+            "fields": {
+                f.findtext("name"): (
+                    int(f.findtext("bitOffset")),
+                    int(f.findtext("bitWidth")),
+                    f.findtext("access"),
+                    f.findtext("modifiedWriteValues"),
+                )
+                for f in r.findall("fields/field")
+            },
+        }
+    return {
+        "base": int(per.findtext("baseAddress"), 0),
+        "block": int(per.findtext("addressBlock/size"), 0),
+        "regs": regs,
+        "constants": dev.findtext("vendorExtensions/dsgen/constantRegisters").split(),
+    }
 
 
 SVD_ACCESS = {"RO": "read-only", "RW": "read-write", "WO": "write-only"}
@@ -72,10 +85,16 @@ def assert_svd_matches(svd: dict, rm: RegisterMap) -> None:
     assert list(svd["regs"]) == [r.name for r in rm]
     for r in rm:
         got = svd["regs"][r.name]
-        assert (got["offset"], got["access"], got["reset"], got["size"], got["signed"]) == \
-            (r.offset, SVD_ACCESS[r.access], r.reset, 32, r.signed), r.name
-        assert got["fields"] == {f.name: (f.lsb, f.width, SVD_ACCESS[r.access],
-                                          "oneToSet" if f.self_clearing else None) for f in r.fields}, r.name
+        assert (got["offset"], got["access"], got["reset"], got["size"], got["signed"]) == (
+            r.offset,
+            SVD_ACCESS[r.access],
+            r.reset,
+            32,
+            r.signed,
+        ), r.name
+        assert got["fields"] == {
+            f.name: (f.lsb, f.width, SVD_ACCESS[r.access], "oneToSet" if f.self_clearing else None) for f in r.fields
+        }, r.name
     assert svd["block"] == rm.span_bytes
 
 
@@ -95,8 +114,9 @@ def test_json_round_trip_and_canonical(spec):
         for rd, r in zip(doc["registers"], spec.regmap):
             assert (rd["name"], rd["offset"], rd["access"], rd["reset"]) == (r.name, r.offset, r.access, r.reset)
             assert rd.get("address") == (None if base is None else base + r.offset)
-            assert [(f["bit_offset"], f["bit_width"], f["access"], f["self_clearing"]) for f in rd["fields"]] == \
-                [(f.lsb, f.width, r.access, f.self_clearing) for f in r.fields]
+            assert [(f["bit_offset"], f["bit_width"], f["access"], f["self_clearing"]) for f in rd["fields"]] == [
+                (f.lsb, f.width, r.access, f.self_clearing) for f in r.fields
+            ]
 
 
 def _edit(text: str, fn) -> str:
@@ -105,20 +125,23 @@ def _edit(text: str, fn) -> str:
     return json.dumps(doc)
 
 
-@pytest.mark.parametrize("edit,match", [
-    (lambda d: d.update(format_version=2), "format_version"),
-    (lambda d: d.update(format="csr"), "format"),
-    (lambda d: d.update(extra=1), "unknown"),
-    (lambda d: d["registers"][0].pop("reset"), "missing"),
-    (lambda d: d["registers"][0].update(offset=True), "expected an integer"),
-    (lambda d: d["registers"][5]["fields"][0].update(access="RW"), "differs from its register"),
-    (lambda d: d["registers"][1].update(address=0x43C00008), "base_address"),
-    (lambda d: d.update(span_bytes=256), "span_bytes"),
-    (lambda d: d.update(spec_hash="0" * 64), "SPEC_HASH"),
-    (lambda d: d.update(dsgen_version="9.9.9"), "VERSION"),
-    (lambda d: d["registers"][1].update(offset=0, address=DEFAULT_BASE_ADDRESS), "share offset"),
-    (lambda d: d.update(base_address=0x43C00004), "aligned"),
-])
+@pytest.mark.parametrize(
+    "edit,match",
+    [
+        (lambda d: d.update(format_version=2), "format_version"),
+        (lambda d: d.update(format="csr"), "format"),
+        (lambda d: d.update(extra=1), "unknown"),
+        (lambda d: d["registers"][0].pop("reset"), "missing"),
+        (lambda d: d["registers"][0].update(offset=True), "expected an integer"),
+        (lambda d: d["registers"][5]["fields"][0].update(access="RW"), "differs from its register"),
+        (lambda d: d["registers"][1].update(address=0x43C00008), "base_address"),
+        (lambda d: d.update(span_bytes=256), "span_bytes"),
+        (lambda d: d.update(spec_hash="0" * 64), "SPEC_HASH"),
+        (lambda d: d.update(dsgen_version="9.9.9"), "VERSION"),
+        (lambda d: d["registers"][1].update(offset=0, address=DEFAULT_BASE_ADDRESS), "share offset"),
+        (lambda d: d.update(base_address=0x43C00004), "aligned"),
+    ],
+)
 def test_json_errors(default_spec, edit, match):
     text = regdesc.regmap_json(default_spec, "dsgen", base_address=DEFAULT_BASE_ADDRESS)
     with pytest.raises(SpecError, match=match):
@@ -134,8 +157,13 @@ def test_svd_round_trip(spec):
     assert regdesc.register_descriptions(spec, "acc0", base_address=0x40000000)["acc0.svd"] == text  # byte-stable
     dev = regdesc.parse_svd(text)
     assert dev.regmap == spec.regmap == regdesc.svd_to_regmap(text)
-    assert (dev.name, dev.peripheral, dev.base_address, dev.version, dev.spec_hash) == \
-        ("acc0", "ACC0", 0x40000000, spec.dsgen_version, spec.spec_hash)
+    assert (dev.name, dev.peripheral, dev.base_address, dev.version, dev.spec_hash) == (
+        "acc0",
+        "ACC0",
+        0x40000000,
+        spec.dsgen_version,
+        spec.spec_hash,
+    )
     assert dev.block_size == spec.regmap.span_bytes
     assert_svd_matches(read_svd(text), spec.regmap)
     # and the JSON of the same folder holds the same map
@@ -144,22 +172,84 @@ def test_svd_round_trip(spec):
 
 #: Child order of the CMSIS-SVD 1.3 schema's sequences (CMSIS-SVD.xsd), for the elements written.
 SCHEMA_ORDER = {
-    "device": ["vendor", "vendorID", "name", "series", "version", "description", "licenseText", "cpu",
-               "headerSystemFilename", "headerDefinitionsPrefix", "addressUnitBits", "width", "size", "access",
-               "protection", "resetValue", "resetMask", "peripherals", "vendorExtensions"],
-    "peripheral": ["name", "version", "description", "alternatePeripheral", "groupName", "prependToName",
-                   "appendToName", "headerStructName", "disableCondition", "baseAddress", "size", "access",
-                   "protection", "resetValue", "resetMask", "addressBlock", "interrupt", "registers"],
+    "device": [
+        "vendor",
+        "vendorID",
+        "name",
+        "series",
+        "version",
+        "description",
+        "licenseText",
+        "cpu",
+        "headerSystemFilename",
+        "headerDefinitionsPrefix",
+        "addressUnitBits",
+        "width",
+        "size",
+        "access",
+        "protection",
+        "resetValue",
+        "resetMask",
+        "peripherals",
+        "vendorExtensions",
+    ],
+    "peripheral": [
+        "name",
+        "version",
+        "description",
+        "alternatePeripheral",
+        "groupName",
+        "prependToName",
+        "appendToName",
+        "headerStructName",
+        "disableCondition",
+        "baseAddress",
+        "size",
+        "access",
+        "protection",
+        "resetValue",
+        "resetMask",
+        "addressBlock",
+        "interrupt",
+        "registers",
+    ],
     "addressBlock": ["offset", "size", "usage", "protection"],
-    "register": ["name", "displayName", "description", "alternateGroup", "addressOffset", "size", "access",
-                 "protection", "resetValue", "resetMask", "dataType", "modifiedWriteValues", "writeConstraint",
-                 "readAction", "fields"],
-    "field": ["name", "description", "bitOffset", "bitWidth", "access", "modifiedWriteValues", "writeConstraint",
-              "readAction", "enumeratedValues"],
+    "register": [
+        "name",
+        "displayName",
+        "description",
+        "alternateGroup",
+        "addressOffset",
+        "size",
+        "access",
+        "protection",
+        "resetValue",
+        "resetMask",
+        "dataType",
+        "modifiedWriteValues",
+        "writeConstraint",
+        "readAction",
+        "fields",
+    ],
+    "field": [
+        "name",
+        "description",
+        "bitOffset",
+        "bitWidth",
+        "access",
+        "modifiedWriteValues",
+        "writeConstraint",
+        "readAction",
+        "enumeratedValues",
+    ],
 }
-REQUIRED = {"device": {"name", "version", "description", "addressUnitBits", "width", "peripherals"},
-            "peripheral": {"name", "baseAddress"}, "addressBlock": {"offset", "size", "usage"},
-            "register": {"name", "addressOffset"}, "field": {"name", "bitOffset"}}
+REQUIRED = {
+    "device": {"name", "version", "description", "addressUnitBits", "width", "peripherals"},
+    "peripheral": {"name", "baseAddress"},
+    "addressBlock": {"offset", "size", "usage"},
+    "register": {"name", "addressOffset"},
+    "field": {"name", "bitOffset"},
+}
 SCALED = re.compile(r"[+]?(0x|0X|#)?[0-9a-fA-F]+[kmgtKMGT]?$")
 
 
@@ -181,23 +271,38 @@ def test_svd_follows_the_1_3_schema(default_spec):
             assert len(tags) == len(set(tags)), el.tag
         if el.tag in ("name",):
             assert re.fullmatch(r"[_A-Za-z][_A-Za-z0-9]*", el.text), el.text
-        if el.tag in ("addressOffset", "baseAddress", "resetValue", "resetMask", "bitOffset", "bitWidth", "offset",
-                      "addressUnitBits", "width") or (el.tag == "size" and el.text):
+        if el.tag in (
+            "addressOffset",
+            "baseAddress",
+            "resetValue",
+            "resetMask",
+            "bitOffset",
+            "bitWidth",
+            "offset",
+            "addressUnitBits",
+            "width",
+        ) or (el.tag == "size" and el.text):
             assert SCALED.match(el.text), (el.tag, el.text)
         if el.tag == "description":
             assert el.text and all(ord(c) < 256 for c in el.text)
         if el.tag == "access":
             assert el.text in ("read-only", "write-only", "read-write")
-    assert [root.findtext(t) for t in ("addressUnitBits", "width", "size", "resetValue", "resetMask")] == \
-        ["8", "32", "32", "0x00000000", "0xFFFFFFFF"]
+    assert [root.findtext(t) for t in ("addressUnitBits", "width", "size", "resetValue", "resetMask")] == [
+        "8",
+        "32",
+        "32",
+        "0x00000000",
+        "0xFFFFFFFF",
+    ]
     assert root.findtext("peripherals/peripheral/baseAddress") == f"0x{DEFAULT_BASE_ADDRESS:08X}"
     assert root.findtext("peripherals/peripheral/addressBlock/usage") == "registers"
     control = [r for r in root.iter("register") if r.findtext("name") == "CONTROL"][0]
     for f in control.iter("field"):  # self-clearing write-1 pulses
         assert (f.findtext("access"), f.findtext("modifiedWriteValues")) == ("write-only", "oneToSet")
     assert root.find(".//readAction") is None  # no register has a read side effect
-    assert root.findtext("vendorExtensions/dsgen/constantRegisters").split() == \
-        [r.name for r in default_spec.regmap if r.constant]
+    assert root.findtext("vendorExtensions/dsgen/constantRegisters").split() == [
+        r.name for r in default_spec.regmap if r.constant
+    ]
 
 
 def _svd_edit(text: str, old: str, new: str, count: int = 1) -> str:
@@ -209,10 +314,20 @@ def test_svd_parse_errors(default_spec):
     text = regdesc.register_descriptions(default_spec, "dsgen")["dsgen.svd"]
     cases = [
         (_svd_edit(text, "<modifiedWriteValues>oneToSet", "<modifiedWriteValues>oneToClear"), "oneToClear"),
-        (_svd_edit(text, "<access>write-only</access>\n              <modifiedWriteValues>",
-                   "<access>read-write</access>\n              <modifiedWriteValues>"), "differs from its register"),
-        (_svd_edit(text, "<size>32</size>\n          <access>read-only",
-                   "<size>16</size>\n          <access>read-only"), "size 16"),
+        (
+            _svd_edit(
+                text,
+                "<access>write-only</access>\n              <modifiedWriteValues>",
+                "<access>read-write</access>\n              <modifiedWriteValues>",
+            ),
+            "differs from its register",
+        ),
+        (
+            _svd_edit(
+                text, "<size>32</size>\n          <access>read-only", "<size>16</size>\n          <access>read-only"
+            ),
+            "size 16",
+        ),
         (_svd_edit(text, "<dataType>int32_t", "<dataType>int16_t"), "dataType"),
         (_svd_edit(text, "<addressOffset>0x04<", "<addressOffset>0x00<"), "share offset"),
         (_svd_edit(text, "</peripheral>", "</peripheral><peripheral><name>X</name></peripheral>"), "2 peripherals"),
@@ -295,7 +410,7 @@ def test_c_header_and_board_address_agree_with_the_svd(default_spec):
     assert svd["base"] == base and regmap_json_meta(files[regdesc.REGMAP_JSON])["base_address"] == base
     assert RegisterMap.from_json(files[regdesc.REGMAP_JSON]) == regdesc.svd_to_regmap(files["dsgen.svd"])
     macros = hw_h_macros(files["src/dsgen_hw.h"])
-    offsets = {k[len("DSGEN_"):-len("_OFFSET")]: v for k, v in macros.items() if k.endswith("_OFFSET")}
+    offsets = {k[len("DSGEN_") : -len("_OFFSET")]: v for k, v in macros.items() if k.endswith("_OFFSET")}
     assert offsets == {name: r["offset"] for name, r in svd["regs"].items()}
     assert macros["DSGEN_SPAN_BYTES"] == svd["block"]
     for name, r in svd["regs"].items():
@@ -305,8 +420,9 @@ def test_c_header_and_board_address_agree_with_the_svd(default_spec):
             if width < 32:
                 assert macros[f"DSGEN_{name}_{fname.upper()}_SHIFT"] == lsb
                 assert macros[f"DSGEN_{name}_{fname.upper()}_MASK"] == ((1 << width) - 1) << lsb
-    assert {n for n, r in svd["regs"].items() if f"DSGEN_{n}_VALUE" in macros} == \
-        {r.name for r in default_spec.regmap if r.constant}
+    assert {n for n, r in svd["regs"].items() if f"DSGEN_{n}_VALUE" in macros} == {
+        r.name for r in default_spec.regmap if r.constant
+    }
     xpar = hw_h_macros(files["bsp/xparameters.h"].replace("U\n", "u\n"))
     assert xpar["XPAR_DSGEN_0_S_AXI_BASEADDR"] == base
     assert xpar["XPAR_DSGEN_0_S_AXI_HIGHADDR"] == base + svd["block"] - 1

@@ -8,21 +8,40 @@ from dsgen import __version__
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
 from dsgen.spec.build import build_spec
-from dsgen.spec.regmap import (ID_MAGIC, MAX_CORES, Field, Register, RegisterMap, default_regmap,
-                               pack_version)
+from dsgen.spec.regmap import ID_MAGIC, MAX_CORES, Field, Register, RegisterMap, default_regmap, pack_version
 
 EXPECTED_OFFSETS = {
-    "ID": 0x00, "VERSION": 0x04, "CONFIG": 0x08, "SPEC_HASH": 0x0C, "LATENCY": 0x10, "CONTROL": 0x14,
-    "STATUS": 0x18, "CLASS": 0x1C, "FEATURE_0": 0x20, "FEATURE_1": 0x24, "FEATURE_2": 0x28,
-    "OUTPUT_0": 0x40, "OUTPUT_1": 0x44, "OUTPUT_2": 0x48,
+    "ID": 0x00,
+    "VERSION": 0x04,
+    "CONFIG": 0x08,
+    "SPEC_HASH": 0x0C,
+    "LATENCY": 0x10,
+    "CONTROL": 0x14,
+    "STATUS": 0x18,
+    "CLASS": 0x1C,
+    "FEATURE_0": 0x20,
+    "FEATURE_1": 0x24,
+    "FEATURE_2": 0x28,
+    "OUTPUT_0": 0x40,
+    "OUTPUT_1": 0x44,
+    "OUTPUT_2": 0x48,
 }
 
 
 def rm(n=3, K=3, **kw):
     from dsgen import archs
 
-    args = dict(n_inputs=n, n_mfs=3, n_cores=K, input_bits=8, arch_id=0, arch_ids=archs.builtin_ids(),
-                class_bits=max(1, K.bit_length()), latency_cycles=44, version="1.2.3")
+    args = dict(
+        n_inputs=n,
+        n_mfs=3,
+        n_cores=K,
+        input_bits=8,
+        arch_id=0,
+        arch_ids=archs.builtin_ids(),
+        class_bits=max(1, K.bit_length()),
+        latency_cycles=44,
+        version="1.2.3",
+    )
     args.update(kw)
     return default_regmap(**args)
 
@@ -108,27 +127,36 @@ def test_spec_regmap_carries_hash_and_version():
 def test_c_header_compiles_and_agrees(tmp_path):
     import shutil
     import subprocess
+
     if shutil.which("gcc") is None:
         pytest.fail("gcc is required for this test (marker gcc)")
     spec = build_spec(trained_like_cores(), [0] * 3, [1] * 3)
     from dsgen.emit.banner import banner
+
     (tmp_path / "dsgen_hw.h").write_text(spec.regmap.render_c_header("DSGEN", banner=banner(spec, "/*")))
-    checks = [f"_Static_assert(DSGEN_{name}_OFFSET == {off}u, \"{name}\");" for name, off in EXPECTED_OFFSETS.items()]
-    checks += ["_Static_assert(DSGEN_ID_VALUE == 0x4453474Eu, \"id\");",
-               f"_Static_assert(DSGEN_SPEC_HASH_VALUE == {spec.spec_hash32}u, \"hash\");",
-               f"_Static_assert(DSGEN_LATENCY_VALUE == {spec.latency_cycles}u, \"latency\");",
-               "_Static_assert((DSGEN_CONFIG_VALUE & DSGEN_CONFIG_N_CORES_MASK) >> DSGEN_CONFIG_N_CORES_SHIFT == 3u, \"K\");"]
+    checks = [f'_Static_assert(DSGEN_{name}_OFFSET == {off}u, "{name}");' for name, off in EXPECTED_OFFSETS.items()]
+    checks += [
+        '_Static_assert(DSGEN_ID_VALUE == 0x4453474Eu, "id");',
+        f'_Static_assert(DSGEN_SPEC_HASH_VALUE == {spec.spec_hash32}u, "hash");',
+        f'_Static_assert(DSGEN_LATENCY_VALUE == {spec.latency_cycles}u, "latency");',
+        '_Static_assert((DSGEN_CONFIG_VALUE & DSGEN_CONFIG_N_CORES_MASK) >> DSGEN_CONFIG_N_CORES_SHIFT == 3u, "K");',
+    ]
     for name, value, _ in spec.regmap.c_macros("DSGEN"):
-        checks.append(f"_Static_assert({name} == {int(value.rstrip('u'), 0)}u, \"{name}\");")
+        checks.append(f'_Static_assert({name} == {int(value.rstrip("u"), 0)}u, "{name}");')
     (tmp_path / "t.c").write_text('#include "dsgen_hw.h"\n' + "\n".join(checks) + "\nint main(void){return 0;}\n")
-    out = subprocess.run(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "t.c"],
-                         cwd=tmp_path, capture_output=True, text=True)
+    out = subprocess.run(
+        ["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "t.c"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 0, out.stderr
     assert "DSGEN_SPEC_HASH_VALUE" in (tmp_path / "dsgen_hw.h").read_text()
 
 
 def test_json_description_round_trip():
     from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, regmap_json_meta
+
     m = rm(spec_hash32=0x12345678)
     h = "12345678" + "ab" * 28
     for base in (None, DEFAULT_BASE_ADDRESS):
@@ -139,11 +167,11 @@ def test_json_description_round_trip():
         assert list(doc) == sorted(doc) and doc["spec_hash"] == h and doc["dsgen_version"] == "1.2.3"
         ctrl = doc["registers"][5]
         assert (ctrl["name"], ctrl["offset"], ctrl["access"], ctrl["reset"]) == ("CONTROL", 0x14, "WO", 0)
-        assert [(f["name"], f["bit_offset"], f["bit_width"], f["access"], f["self_clearing"])
-                for f in ctrl["fields"]] == [("start", 0, 1, "WO", True), ("soft_reset", 1, 1, "WO", True)]
+        assert [
+            (f["name"], f["bit_offset"], f["bit_width"], f["access"], f["self_clearing"]) for f in ctrl["fields"]
+        ] == [("start", 0, 1, "WO", True), ("soft_reset", 1, 1, "WO", True)]
         assert doc.get("base_address") == base
-        assert [r.get("address") for r in doc["registers"]][:2] == ([None, None] if base is None else
-                                                                     [base, base + 4])
+        assert [r.get("address") for r in doc["registers"]][:2] == ([None, None] if base is None else [base, base + 4])
     with pytest.raises(SpecError, match="SPEC_HASH"):
         RegisterMap.from_json(m.to_json(spec_hash="0" * 64))
     with pytest.raises(SpecError, match="base_address"):

@@ -1,8 +1,8 @@
 """ROM images (.mem, .coe), banner and manifest: exact widths, round trips, byte stability."""
 
 import re
-import subprocess
 import shutil
+import subprocess
 
 import pytest
 
@@ -50,12 +50,14 @@ def test_rom_files_round_trip(spec):
                 text = files[rom.mu_rom_filename(k, i, j)]
                 head = banner_mod.banner(spec, comment="//")
                 assert text.startswith(head)  # the banner in the file, as '//' comments
-                lines = text[len(head):].splitlines()
+                lines = text[len(head) :].splitlines()
                 assert len(lines) == 1 << spec.input_bits
                 assert all(len(ln) == spec.mu_fmt.width for ln in lines)
                 assert tuple(rom.parse_mem(text, spec.mu_fmt)) == spec.mf_rom[k][i][j]
-                assert tuple(rom.parse_coe(files[rom.mu_rom_filename(k, i, j, "coe")], spec.mu_fmt)) == \
-                    spec.mf_rom[k][i][j]
+                assert (
+                    tuple(rom.parse_coe(files[rom.mu_rom_filename(k, i, j, "coe")], spec.mu_fmt))
+                    == spec.mf_rom[k][i][j]
+                )
         ctext = files[rom.c_rom_filename(k)]
         assert tuple(rom.parse_mem(ctext, spec.c_fmt)) == spec.c_rom[k]
         assert tuple(rom.parse_coe(files[rom.c_rom_filename(k, "coe")], spec.c_fmt)) == spec.c_rom[k]
@@ -90,8 +92,9 @@ def test_write_and_manifest_byte_stable(spec, tmp_path):
     (a / rom.c_rom_filename(0)).write_text("0" * spec.c_fmt.width + "\n")
     assert manifest_mod.check_manifest(a) == [rom.c_rom_filename(0)]
     assert shutil.which("sha256sum"), "coreutils sha256sum is needed to check the manifest format"
-    ok = subprocess.run(["sha256sum", "-c", "--quiet", manifest_mod.MANIFEST_NAME], cwd=b,
-                        capture_output=True, text=True)
+    ok = subprocess.run(
+        ["sha256sum", "-c", "--quiet", manifest_mod.MANIFEST_NAME], cwd=b, capture_output=True, text=True
+    )
     assert ok.returncode == 0 and ok.stderr == "", ok.stdout + ok.stderr
 
 

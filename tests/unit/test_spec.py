@@ -10,10 +10,10 @@ from dsgen import reference as ref
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
+from dsgen.spec import range_analysis as ra
 from dsgen.spec.build import build_spec
 from dsgen.spec.design import DesignSpec
 from dsgen.spec.options import SpecOptions
-from dsgen.spec import range_analysis as ra
 
 LO, HI = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
 
@@ -96,16 +96,19 @@ def test_d_min_bound_is_a_lower_bound(cores):
     assert spec.d_min_bound > 2 ** (spec.w_fmt.width - 2)
 
 
-@pytest.mark.parametrize("opts,needle", [
-    (dict(mu_bits=18), "mu_bits=18"),
-    (dict(prod_bits=25), "prod_bits=25"),
-    (dict(c_bits=19), "c_bits=19"),
-    (dict(c_int_bits=2), "minimum safe value is 5"),
-    (dict(y_frac=30), "maximum safe y_frac is"),
-    (dict(prod_shifts=(5, 17)), "minimum safe shift is 10"),
-    (dict(prod_shifts=(10,)), "prod_shifts has 1 entries"),
-    (dict(mu_frac=18, mu_bits=17), "mu_frac=18"),
-])
+@pytest.mark.parametrize(
+    "opts,needle",
+    [
+        (dict(mu_bits=18), "mu_bits=18"),
+        (dict(prod_bits=25), "prod_bits=25"),
+        (dict(c_bits=19), "c_bits=19"),
+        (dict(c_int_bits=2), "minimum safe value is 5"),
+        (dict(y_frac=30), "maximum safe y_frac is"),
+        (dict(prod_shifts=(5, 17)), "minimum safe shift is 10"),
+        (dict(prod_shifts=(10,)), "prod_shifts has 1 entries"),
+        (dict(mu_frac=18, mu_bits=17), "mu_frac=18"),
+    ],
+)
 def test_refused_overrides(cores, opts, needle):
     with pytest.raises(SpecError, match=needle.replace("(", r"\(")):
         build_spec(cores, LO, HI, SpecOptions(**opts))
@@ -121,8 +124,7 @@ def test_bad_option_values():
 
 
 def test_accepted_overrides(cores):
-    s = build_spec(cores, LO, HI, SpecOptions(mu_bits=12, prod_bits=(20, 18), c_bits=16, y_frac=20,
-                                               input_bits=6))
+    s = build_spec(cores, LO, HI, SpecOptions(mu_bits=12, prod_bits=(20, 18), c_bits=16, y_frac=20, input_bits=6))
     assert s.mu_fmt.width == 12 and [f.width for f in s.prod_fmts] == [20, 18]
     assert s.c_fmt.width == 16 and s.y_fmt.frac_bits == 20 and len(s.mf_rom[0][0][0]) == 64
     ref.accelerator(s, corner_and_random_codes(s), check=True)
@@ -210,13 +212,17 @@ def test_mu_tables_rounding_rule(cores):
     assert np.all((top <= fmt.max_int) & (top > fmt.max_int - 64))
     rel = mu / mu.max(axis=2, keepdims=True)  # (Q, n, m)
     assert np.array_equal(tf, np.floor(rel * top.T[:, :, None] + 0.5).astype(np.int64).transpose(1, 2, 0))
+
     # the fitted scale rounds at least as well as full scale
-    res = lambda t, s: (np.abs(rel * s[:, :, None] - t.transpose(2, 0, 1))**2).sum()
+    def res(t, s):
+        return (np.abs(rel * s[:, :, None] - t.transpose(2, 0, 1)) ** 2).sum()
+
     assert res(tf, top.T.astype(float)) <= res(tn, np.full(top.T.shape, float(fmt.max_int)))
 
 
 def test_save_and_load(spec, tmp_path):
     from dsgen.spec.design import load_spec, save_spec
+
     p = tmp_path / "spec.json"
     save_spec(spec, p)
     first = p.read_bytes()

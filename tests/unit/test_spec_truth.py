@@ -65,8 +65,10 @@ def test_every_spec_field_is_hashed(cores, arch: str) -> None:
 
 
 def _all_files(spec: DesignSpec) -> dict[str, str]:
-    return {**{f"vhdl/{k}": v for k, v in render_design(spec).items()},
-            **{f"c/{k}": v for k, v in render_c(spec, None).items()}}
+    return {
+        **{f"vhdl/{k}": v for k, v in render_design(spec).items()},
+        **{f"c/{k}": v for k, v in render_c(spec, None).items()},
+    }
 
 
 def test_emission_depends_on_nothing_outside_the_spec(cores, monkeypatch) -> None:
@@ -92,12 +94,15 @@ def test_a_stream_parameter_changes_the_design_and_the_hash(cores) -> None:
     assert three.latency.sum_of_products == len(stream_mod.sop_lengths(9, 3))
 
 
-@pytest.mark.parametrize("params, match", [
-    ({"sop_fan_in": 1}, "sop_fan_in=1: expected 2..16"),
-    ({"div_bits_per_stage": 9}, "div_bits_per_stage=9: expected 1..8"),
-    ({"fan_out": 2}, "has no parameter 'fan_out'"),
-    ({"sop_fan_in": "4"}, "must be an integer"),
-])
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"sop_fan_in": 1}, "sop_fan_in=1: expected 2..16"),
+        ({"div_bits_per_stage": 9}, "div_bits_per_stage=9: expected 1..8"),
+        ({"fan_out": 2}, "has no parameter 'fan_out'"),
+        ({"sop_fan_in": "4"}, "must be an integer"),
+    ],
+)
 def test_bad_architecture_parameters_are_refused(params, match) -> None:
     with pytest.raises(SpecError, match=match):
         SpecOptions(arch="stream", arch_params=params)

@@ -10,21 +10,21 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from dsgen.cli import cli
 from dsgen import archs
+from dsgen import reference as ref
 from dsgen.archs.stream import div_stages as stream_div_stages
 from dsgen.archs.stream import sop_lengths as stream_sop_lengths
+from dsgen.cli import cli
 from dsgen.emit.vhdl import multiplier_count, render_design
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen import reference as ref
 from dsgen.spec.build import build_spec
+from dsgen.spec.options import SpecOptions
 
 STREAM = archs.get("stream")
 STREAM_SOP_FAN_IN = STREAM.params["sop_fan_in"]
 STREAM_DIV_BITS_PER_STAGE = STREAM.params["div_bits_per_stage"]
 stream_schedule = STREAM.schedule
-from dsgen.spec.options import SpecOptions
 
 
 @pytest.fixture(scope="module")
@@ -81,18 +81,34 @@ def test_multiplier_count(specs):
     m = multiplier_count(stream)
     assert m == {"rule_product": 9 + 27, "sum_n": 27, "sum_d": 0, "divider": 0, "per_core": 63, "total": 189}
     assert m["total"] < 294 and multiplier_count(paper) == m
-    two = build_spec(trained_like_cores(n_inputs=2, n_mfs=4, n_cores=2, seed=1), np.zeros(2), np.ones(2),
-                     SpecOptions(arch="stream"))
-    assert multiplier_count(two) == {"rule_product": 16, "sum_n": 16, "sum_d": 0, "divider": 0,
-                                     "per_core": 32, "total": 64}
+    two = build_spec(
+        trained_like_cores(n_inputs=2, n_mfs=4, n_cores=2, seed=1), np.zeros(2), np.ones(2), SpecOptions(arch="stream")
+    )
+    assert multiplier_count(two) == {
+        "rule_product": 16,
+        "sum_n": 16,
+        "sum_d": 0,
+        "divider": 0,
+        "per_core": 32,
+        "total": 64,
+    }
 
 
 def test_stream_files_and_package(specs):
     paper, stream = specs
     files = render_design(stream)
     src = files["sources.f"].split()
-    assert src == ["dsgen_pkg.vhd", "mf_rom.vhd", "rule_product.vhd", "argmax.vhd", "stream_sop.vhd",
-                   "stream_divider.vhd", "stream_core.vhd", "accelerator.vhd", "anfis_axi.vhd"]
+    assert src == [
+        "dsgen_pkg.vhd",
+        "mf_rom.vhd",
+        "rule_product.vhd",
+        "argmax.vhd",
+        "stream_sop.vhd",
+        "stream_divider.vhd",
+        "stream_core.vhd",
+        "accelerator.vhd",
+        "anfis_axi.vhd",
+    ]
     assert files["tb_sources.f"].split() == ["tb/tb_accelerator.vhd", "tb/tb_anfis_axi.vhd", "tb/tb_stream.vhd"]
     assert "anfis_core.vhd" not in files and "entity accelerator is" in files["accelerator.vhd"]
     pkg = files["dsgen_pkg.vhd"]
@@ -115,8 +131,19 @@ def test_cli_arch_options(small_model, tmp_path: Path):
     assert r.exit_code == 0 and "arch paper" in r.output and (tmp_path / "p" / "anfis_core.vhd").is_file()
     r = runner.invoke(cli, ["spec", str(model), "--out", str(tmp_path / "spec.json"), "--arch", "stream"])
     assert r.exit_code == 0, r.output
-    r = runner.invoke(cli, ["emit-vhdl", str(model), "--out", str(tmp_path / "x"), "--spec",
-                            str(tmp_path / "spec.json"), "--arch", "paper"])
+    r = runner.invoke(
+        cli,
+        [
+            "emit-vhdl",
+            str(model),
+            "--out",
+            str(tmp_path / "x"),
+            "--spec",
+            str(tmp_path / "spec.json"),
+            "--arch",
+            "paper",
+        ],
+    )
     assert r.exit_code != 0 and "arch stream" in r.output and "Traceback" not in r.output
 
 

@@ -96,9 +96,14 @@ def results_text(spec, trace) -> str:
     for v in range(len(trace.cls)):
         parts = [str(spec.latency_cycles), str(int(trace.cls[v]))]
         for tr in trace.cores:
-            parts += [_hex(tr.mu[v].reshape(-1), spec.mu_fmt.width), _hex(tr.w[v], spec.w_fmt.width),
-                      _hex([tr.n[v]], spec.n_fmt.width), _hex([tr.d[v]], spec.d_fmt.width),
-                      _hex([tr.y[v]], spec.y_fmt.width), str(int(tr.dz[v]))]
+            parts += [
+                _hex(tr.mu[v].reshape(-1), spec.mu_fmt.width),
+                _hex(tr.w[v], spec.w_fmt.width),
+                _hex([tr.n[v]], spec.n_fmt.width),
+                _hex([tr.d[v]], spec.d_fmt.width),
+                _hex([tr.y[v]], spec.y_fmt.width),
+                str(int(tr.dz[v])),
+            ]
         lines.append(" ".join(parts))
     lines.append(f"end {len(trace.cls)} 0")
     return "\n".join(lines) + "\n"
