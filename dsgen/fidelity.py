@@ -164,7 +164,13 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
         mismatches += int(np.count_nonzero(blk.cls != argmax_cores(y_flt)))
         if grid.n_prefix and pi % 32 == 31:
             progress(f"fidelity sweep: {pi + 1}/{n_blocks} blocks")
-    n_codes = Q**n
+    return _report(Q**n, max_err, worst, sum_err, mismatches, dz_count)
+
+
+def _report(
+    n_codes: int, max_err: np.ndarray, worst: list[tuple[int, ...]], sum_err: float, mismatches: int, dz_count: int
+) -> FidelityReport:
+    """The :class:`FidelityReport` of a sweep over *n_codes* code vectors (per-core maxima)."""
     kw = int(np.argmax(max_err))
     return FidelityReport(
         n_codes=n_codes,
@@ -172,7 +178,7 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
         worst_code=worst[kw],
         worst_core=kw,
         per_core_max_abs_error=tuple(float(v) for v in max_err),
-        mean_abs_error_vs_float=sum_err / (n_codes * K),
+        mean_abs_error_vs_float=sum_err / (n_codes * len(max_err)),
         class_agreement_vs_float=1.0 - mismatches / n_codes,
         class_mismatches=mismatches,
         dz_count=dz_count,
@@ -221,19 +227,7 @@ def sample_sweep(
         mismatches += int(np.count_nonzero(tr.cls != argmax_cores(y_flt.T)))
         dz_count += int(tr.dz.sum())
         progress(f"fidelity sample: {min(start + chunk, len(codes_all))}/{len(codes_all)} codes")
-    total = len(codes_all)
-    kw = int(np.argmax(max_err))
-    return FidelityReport(
-        n_codes=total,
-        max_abs_error_vs_float=float(max_err[kw]),
-        worst_code=worst[kw],
-        worst_core=kw,
-        per_core_max_abs_error=tuple(float(v) for v in max_err),
-        mean_abs_error_vs_float=sum_err / (total * K),
-        class_agreement_vs_float=1.0 - mismatches / total,
-        class_mismatches=mismatches,
-        dz_count=dz_count,
-    )
+    return _report(len(codes_all), max_err, worst, sum_err, mismatches, dz_count)
 
 
 def fidelity(

@@ -37,6 +37,14 @@ class _BaseAddress(click.ParamType):
         return address
 
 
+_learning_segments_option = click.option(
+    "--learning-segments",
+    type=click.IntRange(*LEARNING_SEGMENTS_RANGE),
+    default=None,
+    help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).",
+)
+
+
 @click.command("emit-c")
 @click.argument("model_json", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
@@ -46,12 +54,7 @@ class _BaseAddress(click.ParamType):
     help="Folder to write the C application into (created if missing).",
 )
 @spec_option
-@click.option(
-    "--learning-segments",
-    type=click.IntRange(*LEARNING_SEGMENTS_RANGE),
-    default=None,
-    help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).",
-)
+@_learning_segments_option
 @click.option(
     "--poll-limit",
     type=click.IntRange(*POLL_LIMIT_RANGE),
@@ -119,12 +122,7 @@ def emit_c_cmd(
     help="Write the classification log (the C host program's format) to this CSV.",
 )
 @spec_option
-@click.option(
-    "--learning-segments",
-    type=click.IntRange(*LEARNING_SEGMENTS_RANGE),
-    default=None,
-    help=f"Valid classifications of a drive before the first THW is sent (default: {DEFAULT_LEARNING_SEGMENTS}).",
-)
+@_learning_segments_option
 @input_format_options
 def personalize_cmd(
     trips_csv: Path | None,
