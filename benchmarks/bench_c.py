@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from dsgen.emit.c import emit_c, host_program
-    from dsgen.spec.build import spec_from_model
+    from dsgen.quantized.build import spec_from_model
     from dsgen.verify.gcc import build_host
 
     model = _model(args.model)

@@ -201,8 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     from dsgen.hwsynth import synthesize_resources
     from dsgen.io_util import atomic_write_text
     from dsgen.progress import to_stderr
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import spec_from_model
+    from dsgen.quantized.options import SpecOptions
 
     t0 = time.monotonic()
     work = Path(args.work_dir) if args.work_dir else Path(tempfile.mkdtemp(prefix="dsgen_bench_hw_"))

@@ -59,7 +59,7 @@ def main() -> int:
     args = ap.parse_args()
 
     from dsgen.fidelity import trained_like_cores
-    from dsgen.spec.build import build_spec, spec_from_model
+    from dsgen.quantized.build import build_spec, spec_from_model
     from dsgen.verify.ghdl import find_ghdl
     from dsgen.verify.run import default_jobs
 

@@ -21,6 +21,8 @@ import numpy as np
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.progress import ProgressFn, silent
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.range_analysis import code_values, mu_tables
 from dsgen.reference import (
     MAX_SWEEP_BITS,
     GridEvaluator,
@@ -30,8 +32,6 @@ from dsgen.reference import (
     sweep_fits,
     y_to_float,
 )
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.range_analysis import code_values, mu_tables
 
 __all__ = [
     "MAX_SWEEP_BITS",

@@ -41,7 +41,7 @@ from dsgen.errors import DsgenError
 from dsgen.features import FEATURE_CSV_COLUMNS, FEATURE_NAMES, Premises, find_stretches, split_stretches
 from dsgen.io_util import atomic_write_text
 from dsgen.model_file import TrainedModel, require_driving_style
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 
 #: Default number of valid classifications of a drive before the first THW is sent.
 DEFAULT_LEARNING_SEGMENTS: int = 3
@@ -247,7 +247,7 @@ def personalize(
     Args:
         trips: the trips; each one is a drive.
         model: the trained model (premises, planes; and the spec if *spec* is None).
-        spec: the design spec of the accelerator (default: :func:`dsgen.spec.build.spec_from_model`).
+        spec: the design spec of the accelerator (default: :func:`dsgen.quantized.build.spec_from_model`).
         learning_segments: valid classifications of a drive before the first THW is sent.
 
     Raises:
@@ -263,7 +263,7 @@ def personalize(
         raise DsgenError(f"learning_segments must be an integer in {lo}..{hi}, got {learning_segments!r}")
     require_driving_style(model, "personalize")
     if spec is None:
-        from dsgen.spec.build import spec_from_model
+        from dsgen.quantized.build import spec_from_model
 
         spec = spec_from_model(model)
     if spec.n_cores != model.n_clusters or spec.n_inputs != model.n_inputs:

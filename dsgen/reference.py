@@ -1,7 +1,7 @@
 """The bit-accurate integer reference of the accelerator, one function per hardware stage.
 
 Every function is named after the VHDL entity it models, reads its widths, shifts and tables
-from the :class:`~dsgen.spec.design.DesignSpec` only, and works on integer numpy arrays
+from the :class:`~dsgen.quantized.design.DesignSpec` only, and works on integer numpy arrays
 vectorized over many inputs (leading axis ``N``). The VHDL testbench and the C code are
 checked bit for bit against these functions. The arithmetic is ``docs/datapath.md``.
 
@@ -34,8 +34,8 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from dsgen.errors import DataError, SpecError
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.fixed import FixFormat, FixRound, FixSaturate
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.fixed import FixFormat, FixRound, FixSaturate
 
 __all__ = [
     "CoreTrace",

@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING, Callable, Mapping, Union
 from dsgen.errors import SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from dsgen.quantized.design import DesignSpec, StageLatency
     from dsgen.reference import ArchStages
-    from dsgen.spec.design import DesignSpec, StageLatency
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from dsgen.archs.base import Architecture, Schedule, TemplateSet, pipeline_sched
 from dsgen.errors import SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from dsgen.quantized.design import DesignSpec, StageLatency
     from dsgen.reference import ArchStages
-    from dsgen.spec.design import DesignSpec, StageLatency
 
 
 def halving_steps(k: int) -> tuple[int, ...]:
@@ -32,7 +32,7 @@ def halving_steps(k: int) -> tuple[int, ...]:
 
 def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping[str, int]) -> "StageLatency":
     """Cycles per stage (``docs/datapath.md``, Latency)."""
-    from dsgen.spec.design import StageLatency
+    from dsgen.quantized.design import StageLatency
 
     return StageLatency(
         mf_rom=1,

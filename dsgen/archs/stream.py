@@ -18,7 +18,7 @@ from dsgen.archs.base import Architecture, ConstantSpec, Schedule, TemplateSet, 
 from dsgen.errors import SpecError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from dsgen.spec.design import DesignSpec, StageLatency
+    from dsgen.quantized.design import DesignSpec, StageLatency
 
 #: Default parameters: registers summed per adder-tree register; quotient bits per divider register.
 PARAMS: dict[str, int] = {"sop_fan_in": 4, "div_bits_per_stage": 4}
@@ -47,7 +47,7 @@ def check_params(params: Mapping[str, int]) -> None:
 
 def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping[str, int]) -> "StageLatency":
     """Cycles per stage: products, one register per adder-tree level, divider registers + 2."""
-    from dsgen.spec.design import StageLatency
+    from dsgen.quantized.design import StageLatency
 
     return StageLatency(
         mf_rom=1,

@@ -125,7 +125,7 @@ SPEC_HELP: str = (
 
 
 def spec_option(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Add ``--spec`` (parameter ``spec_json``); resolve it with :func:`dsgen.spec.resolve.spec_for_model`."""
+    """Add ``--spec`` (parameter ``spec_json``); resolve it with :func:`dsgen.quantized.resolve.spec_for_model`."""
     return click.option(
         "--spec", "spec_json", type=click.Path(dir_okay=False, path_type=Path), default=None, help=SPEC_HELP
     )(func)

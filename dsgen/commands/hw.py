@@ -35,7 +35,7 @@ def emit_vhdl_cmd(
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.io_util import check_not_input
     from dsgen.model_file import load_model
-    from dsgen.spec.resolve import spec_for_model
+    from dsgen.quantized.resolve import spec_for_model
 
     check_not_input(out, (model_json, spec_json), folder=True)
     spec = spec_for_model(load_model(model_json), spec_json, model_source=str(model_json), arch=arch)
@@ -121,7 +121,7 @@ def verify_cmd(
     if vhdl_dir is None and c_dir is None:
         raise DsgenError("nothing to verify: give --vhdl DIR (from emit-vhdl) and/or --c DIR (from emit-c)")
     from dsgen.io_util import check_outputs
-    from dsgen.spec.resolve import spec_for_model
+    from dsgen.quantized.resolve import spec_for_model
 
     check_outputs([model_json, spec_json, vhdl_dir, c_dir], files={"--json": json_path, "--wave": wave})
     model = load_model(model_json)

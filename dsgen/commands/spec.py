@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from dsgen.commands.common import arch_option, echo_progress, spec_option
-from dsgen.spec.options import INT_RANGES, MU_NORMALIZE, SpecOptions
+from dsgen.quantized.options import INT_RANGES, MU_NORMALIZE, SpecOptions
 
 _DEFAULTS = SpecOptions()
 
@@ -47,9 +47,9 @@ def spec_cmd(
 
     from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.design import save_spec
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import spec_from_model
+    from dsgen.quantized.design import save_spec
+    from dsgen.quantized.options import SpecOptions
 
     given = dict(
         arch=arch,
@@ -84,7 +84,7 @@ def fidelity_cmd(model_json: Path, spec_json: Path | None, json_path: Path | Non
     from dsgen.fidelity import TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, fidelity
     from dsgen.io_util import atomic_write_json, check_outputs
     from dsgen.model_file import load_model
-    from dsgen.spec.resolve import spec_for_model
+    from dsgen.quantized.resolve import spec_for_model
 
     check_outputs([model_json, spec_json], files={"--json": json_path})
     model = load_model(model_json)

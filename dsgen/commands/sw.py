@@ -12,7 +12,7 @@ import click
 from dsgen.commands.common import echo_progress, force_option, input_format_from, input_format_options, spec_option
 from dsgen.emit.c_decls import POLL_LIMIT_PER_LATENCY_CYCLE, POLL_LIMIT_RANGE
 from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE
-from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, address_rule
+from dsgen.quantized.regmap import DEFAULT_BASE_ADDRESS, address_rule
 
 
 class _BaseAddress(click.ParamType):
@@ -88,7 +88,7 @@ def emit_c_cmd(
     from dsgen.emit.c_decls import BoardOptions, CAppOptions
     from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model, require_driving_style
-    from dsgen.spec.resolve import spec_for_model
+    from dsgen.quantized.resolve import spec_for_model
 
     check_outputs([model_json, spec_json], folders={"--out": out})
     model = load_model(model_json)
@@ -146,7 +146,7 @@ def personalize_cmd(
     from dsgen.model_file import load_model, require_driving_style
     from dsgen.personalize import personalize, write_log
     from dsgen.pipeline import load_trips
-    from dsgen.spec.resolve import spec_for_model
+    from dsgen.quantized.resolve import spec_for_model
 
     check_outputs([trips_csv, model_json, spec_json], files={"--log": log_path})
     model = load_model(model_json)

@@ -31,8 +31,8 @@ def _emit_for_model(model_json: Path, archs: tuple[str, ...], root: Path) -> lis
     """Emit the VHDL of *model_json* for each architecture into ``root/<arch>/vhdl``."""
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.model_file import load_model
-    from dsgen.spec.build import spec_from_model
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import spec_from_model
+    from dsgen.quantized.options import SpecOptions
 
     model = load_model(model_json)
     out = []

@@ -1,4 +1,4 @@
-"""Emitters: turn a :class:`~dsgen.spec.design.DesignSpec` into files (banner, ROM images, manifest).
+"""Emitters: turn a :class:`~dsgen.quantized.design.DesignSpec` into files (banner, ROM images, manifest).
 
 Shared helpers live here (:mod:`dsgen.emit.banner`, :mod:`dsgen.emit.rom`,
 :mod:`dsgen.emit.manifest`); the VHDL and C emitters build on them. Emitters read every

@@ -5,7 +5,7 @@ No timestamps or paths: the same spec gives byte-identical banners (and files).
 
 from __future__ import annotations
 
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 
 #: Supported comment styles: line prefixes, and ``"/*"`` for a C block comment.
 COMMENT_STYLES: tuple[str, ...] = ("--", "//", "#", ";", "/*")

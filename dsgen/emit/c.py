@@ -33,7 +33,7 @@ from dsgen.errors import DsgenError
 from dsgen.io_util import atomic_folder
 from dsgen.model_file import TrainedModel
 from dsgen.progress import ProgressFn, silent
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 from dsgen.templates import environment
 
 #: Compiler flags of the generated Makefile.

@@ -1,7 +1,7 @@
 """The declarations of the generated C, prepared in Python: the one place that turns the design
 spec and the model file into C literals, tables and names (the templates only loop over them).
 
-From the :class:`~dsgen.spec.design.DesignSpec`: every hardware number (formats, shifts, ROM
+From the :class:`~dsgen.quantized.design.DesignSpec`: every hardware number (formats, shifts, ROM
 and consequent tables, divider constants, latency, normalization ranges, quantization) and the
 register map, which renders ``<design>_hw.h`` itself (:meth:`RegisterMap.render_c_header`).
 From the :class:`~dsgen.model_file.TrainedModel`: what the spec does not (yet) carry, the
@@ -20,9 +20,9 @@ from dsgen.errors import DsgenError, SpecError
 from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.model_file import TrainedModel, require_driving_style
 from dsgen.personalize import DEFAULT_LEARNING_SEGMENTS, LEARNING_SEGMENTS_RANGE, LogColumn, log_columns, premises_of
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.regmap import ADDRESS_BLOCK_BYTES, DEFAULT_BASE_ADDRESS, check_base_address
 from dsgen.reference import divider_cases
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.regmap import ADDRESS_BLOCK_BYTES, DEFAULT_BASE_ADDRESS, check_base_address
 
 #: Macro prefix of the register map and the C names (``DSGEN_ID_OFFSET``, ``dsgen_app_t``).
 PREFIX: str = "DSGEN"

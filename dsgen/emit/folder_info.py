@@ -16,7 +16,7 @@ from typing import Any, Iterable
 
 from dsgen.errors import DsgenError
 from dsgen.io_util import dumps_json
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 
 #: File name of the description inside an emitted folder.
 FOLDER_INFO: str = "dsgen.json"

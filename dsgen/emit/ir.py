@@ -1,6 +1,6 @@
 """The language-neutral emission IR: what is built, not how a language spells it.
 
-:func:`build_ir` turns a :class:`~dsgen.spec.design.DesignSpec` into a :class:`DesignIR`:
+:func:`build_ir` turns a :class:`~dsgen.quantized.design.DesignSpec` into a :class:`DesignIR`:
 the design's named integer constants (dimensions, widths, the product structure, the sums'
 steps, the divider, latency and the controller schedule, identification, the architecture's
 own constants, the register map), the register bindings (which signal each field of each
@@ -20,8 +20,8 @@ from dsgen.archs import ConstantSpec, Schedule
 from dsgen.archs.paper import halving_steps
 from dsgen.emit import rom as rom_mod
 from dsgen.errors import SpecError
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.regmap import Register
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.regmap import Register
 
 #: Folder of the ROM init files inside an emitted folder.
 ROM_SUBDIR = "rom"

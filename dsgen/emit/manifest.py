@@ -14,7 +14,7 @@ from typing import Iterable, Mapping
 from dsgen.emit.banner import banner
 from dsgen.errors import DataError
 from dsgen.io_util import atomic_write_text, sha256_bytes, sha256_file
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 
 MANIFEST_NAME: str = "MANIFEST.sha256"
 

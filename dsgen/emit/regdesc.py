@@ -1,16 +1,16 @@
 """Machine-readable register descriptions of the accelerator: ``regmap.json`` and CMSIS-SVD.
 
-The register map (:class:`~dsgen.spec.regmap.RegisterMap`) is described once; the VHDL AXI
+The register map (:class:`~dsgen.quantized.regmap.RegisterMap`) is described once; the VHDL AXI
 decoder, the C ``_hw.h`` and these descriptions are all generated from it. In the manner of
 LiteX's ``csr.json`` and ``.svd`` exports, both emitted folders carry
 
 * ``regmap.json`` (:data:`REGMAP_JSON`): :meth:`RegisterMap.to_json
-  <dsgen.spec.regmap.RegisterMap.to_json>`, canonical JSON with the dsgen version and the
+  <dsgen.quantized.regmap.RegisterMap.to_json>`, canonical JSON with the dsgen version and the
   spec hash (and, in the C folder, the board's base address);
 * ``<design>.svd`` (:func:`svd_name`): a CMSIS-SVD 1.3 device with one peripheral, what
   embedded debuggers and register viewers load for the PS software (the peripheral at the
   base address of the C board options; in the VHDL folder, which knows no bus address, at
-  :data:`~dsgen.spec.regmap.DEFAULT_BASE_ADDRESS`, Vivado's first M_AXI_GP0 slave).
+  :data:`~dsgen.quantized.regmap.DEFAULT_BASE_ADDRESS`, Vivado's first M_AXI_GP0 slave).
 
 :func:`parse_svd` (:func:`svd_to_regmap`) reads an SVD back into an equal register map,
 which is how the round trip is tested. Both texts are byte-stable: the same spec, design
@@ -44,8 +44,8 @@ from dataclasses import dataclass
 
 from dsgen.emit.banner import banner_lines
 from dsgen.errors import SpecError
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.regmap import DATA_WIDTH, DEFAULT_BASE_ADDRESS, Field, Register, RegisterMap, check_base_address
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.regmap import DATA_WIDTH, DEFAULT_BASE_ADDRESS, Field, Register, RegisterMap, check_base_address
 
 #: The JSON description's file name in both emitted folders.
 REGMAP_JSON: str = "regmap.json"
@@ -186,7 +186,7 @@ def register_descriptions(spec: DesignSpec, design: str, *, base_address: int | 
     """``{REGMAP_JSON: ..., "<design>.svd": ...}`` of an emitted folder.
 
     *base_address* None (the VHDL folder): the JSON records none and the SVD places the
-    peripheral at :data:`~dsgen.spec.regmap.DEFAULT_BASE_ADDRESS`.
+    peripheral at :data:`~dsgen.quantized.regmap.DEFAULT_BASE_ADDRESS`.
     """
     lines = tuple(banner_lines(spec))
     svd_lines = lines + (

@@ -21,8 +21,8 @@ from typing import Iterable, Sequence
 from dsgen.emit.banner import banner
 from dsgen.errors import DataError
 from dsgen.io_util import atomic_write_text
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.fixed import FixFormat
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.fixed import FixFormat
 
 
 def mu_rom_filename(core: int, inp: int, mf: int, ext: str = "mem") -> str:

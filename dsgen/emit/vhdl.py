@@ -4,7 +4,7 @@ In the manner of hls4ml, three things are kept apart:
 
 * the IR, :class:`VhdlDesign` (built by :func:`build_design`): every name, width, table,
   schedule cycle and register binding the templates need, prepared here from the
-  :class:`~dsgen.spec.design.DesignSpec` (templates do no arithmetic);
+  :class:`~dsgen.quantized.design.DesignSpec` (templates do no arithmetic);
 * the templates, ``templates/vhdl/*.vhd.j2`` (layout only);
 * the writer, :func:`emit_vhdl`, which renders the templates of ``spec.arch`` (its
   :mod:`dsgen.archs` entry: templates, schedule, extra package constants), writes the
@@ -43,8 +43,8 @@ from dsgen.emit.ir import (  # noqa: F401
 )
 from dsgen.errors import SpecError
 from dsgen.io_util import atomic_folder
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.regmap import Register
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.regmap import Register
 from dsgen.templates import environment
 
 #: Banner of generic entities rendered without a spec (unit testbenches).

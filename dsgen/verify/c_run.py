@@ -41,8 +41,8 @@ from dsgen.io_util import atomic_write_bytes
 from dsgen.model_file import TrainedModel
 from dsgen.personalize import compare_logs, personalize, premises_of
 from dsgen.progress import ProgressFn, silent
+from dsgen.quantized.design import DesignSpec
 from dsgen.reference import MAX_SWEEP_BITS, GridEvaluator, check_sweep_fits, sweep_fits
-from dsgen.spec.design import DesignSpec
 from dsgen.verify.c_report import CReport
 from dsgen.verify.integrity import Finding, check_c_tables, compare_with_render
 

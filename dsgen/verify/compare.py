@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from dsgen.errors import ToolError
+from dsgen.quantized.design import DesignSpec
 from dsgen.reference import AcceleratorTrace
-from dsgen.spec.design import DesignSpec
 
 #: Stages in pipeline order; the first one that differs is reported.
 STAGES: tuple[str, ...] = ("mu", "w", "N", "D", "y", "dz", "class", "latency")

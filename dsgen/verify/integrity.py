@@ -29,8 +29,8 @@ import numpy as np
 from dsgen.emit import rom as rom_mod
 from dsgen.emit.manifest import MANIFEST_NAME
 from dsgen.errors import DataError
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.fixed import FixFormat
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.fixed import FixFormat
 
 #: Characters of a line quoted in a finding.
 _QUOTE = 60

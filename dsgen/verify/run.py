@@ -36,7 +36,7 @@ from dsgen.emit.vhdl import (
 )
 from dsgen.errors import DsgenError, ToolError
 from dsgen.progress import ProgressFn, silent
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 from dsgen.verify import compare as cmp
 from dsgen.verify import ghdl as gh
 from dsgen.verify import integrity

@@ -26,8 +26,8 @@ import numpy as np
 from dsgen import reference
 from dsgen.errors import DsgenError
 from dsgen.io_util import atomic_write_text
+from dsgen.quantized.design import DesignSpec
 from dsgen.seeds import check_seed
-from dsgen.spec.design import DesignSpec
 
 #: Vector kinds, in the order they are generated.
 KINDS: tuple[str, ...] = ("corner", "min_d", "mf_centre", "random")

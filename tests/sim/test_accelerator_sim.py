@@ -10,8 +10,8 @@ import pytest
 
 from dsgen.emit.vhdl import emit_vhdl
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 from dsgen.verify.run import verify_vhdl
 
 from .conftest import random_cores

@@ -10,7 +10,7 @@ import pytest
 from dsgen.archs.paper import schedule as paper_schedule
 from dsgen.emit.vhdl import int_vector_literal, render_generic_entity
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify.ghdl import simulate
 
 from .conftest import render_tb

@@ -15,8 +15,8 @@ from dsgen import reference
 from dsgen.anfis.params import AnfisParams
 from dsgen.emit.c import emit_c
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 from dsgen.verify import c_run, gcc
 from dsgen.verify.vectors import make_vectors
 

@@ -186,8 +186,8 @@ def test_verify_c_report_section(setup: Setup) -> None:
 
 def test_a_folder_of_another_spec_is_refused(setup: Setup) -> None:
     from dsgen.errors import VerificationError
-    from dsgen.spec.build import build_spec
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import build_spec
+    from dsgen.quantized.options import SpecOptions
 
     other = build_spec(setup.model.anfis, setup.model.norm_lo, setup.model.norm_hi, SpecOptions(c_bits=16))
     with pytest.raises(VerificationError, match="emitted from spec"):

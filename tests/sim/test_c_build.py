@@ -27,7 +27,7 @@ from dsgen.emit.c_decls import check_spec_for_c
 from dsgen.emit.manifest import check_manifest
 from dsgen.errors import SpecError, ToolError
 from dsgen.model_file import TrainedModel, save_model
-from dsgen.spec.design import DesignSpec
+from dsgen.quantized.design import DesignSpec
 from dsgen.verify import gcc
 
 pytestmark = pytest.mark.gcc
@@ -73,7 +73,7 @@ def default_setup() -> Setup:
     """The default model (pipeline on the embedded default trips), emitted and host-built once."""
     require_gcc()
     from dsgen.pipeline import default_trips, train
-    from dsgen.spec.build import spec_from_model
+    from dsgen.quantized.build import spec_from_model
 
     root = _tmpdir("dsgen_c_test_")
     loaded = default_trips()
@@ -164,7 +164,7 @@ def test_board_cross_build_is_bare_metal(setup: Setup) -> None:
 def test_spec_too_wide_for_the_c_model_is_refused(setup: Setup) -> None:
     import dataclasses
 
-    from dsgen.spec.fixed import FixFormat
+    from dsgen.quantized.fixed import FixFormat
 
     wide = dataclasses.replace(setup.spec, spec_hash="", d_fmt=FixFormat(0, 40, 24))
     with pytest.raises(SpecError, match="D needs 64 bits"):

@@ -16,7 +16,7 @@ from dsgen import reference
 from dsgen.emit.c import DRIVER_SOURCES, TARGET_ELF, emit_c, host_program, render_c
 from dsgen.emit.c_decls import XSTATUS, selftest_decls
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify import gcc
 from dsgen.verify.c_run import fault_checks
 

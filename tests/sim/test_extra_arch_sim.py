@@ -13,8 +13,8 @@ import pytest
 from dsgen import archs
 from dsgen.emit.vhdl import emit_vhdl
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 from dsgen.verify.run import verify_vhdl
 
 pytestmark = pytest.mark.ghdl

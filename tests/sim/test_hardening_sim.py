@@ -19,7 +19,7 @@ from conftest import flip_coe_word, flip_mem_word, reseal_manifest, write_small_
 from dsgen.cli import cli
 from dsgen.emit.c import emit_c
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify import gcc
 from dsgen.verify.c_run import fault_checks
 

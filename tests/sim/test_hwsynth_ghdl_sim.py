@@ -11,7 +11,7 @@ from dsgen.emit.vhdl import emit_vhdl, halving_steps, int_vector_literal, prefix
 from dsgen.errors import ToolError
 from dsgen.fidelity import trained_like_cores
 from dsgen.hwsynth.ghdl_synth import synth_unit, synthesize
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify.ghdl import analyse
 
 pytestmark = pytest.mark.ghdl

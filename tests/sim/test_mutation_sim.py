@@ -14,7 +14,7 @@ from dsgen.emit.rom import c_rom_filename, mu_rom_filename
 from dsgen.emit.vhdl import emit_vhdl
 from dsgen.errors import VerificationError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify import compare as cmp
 from dsgen.verify.run import compile_testbenches, run_accelerator_tb, verify_vhdl
 from dsgen.verify.vectors import VectorSet, make_vectors

@@ -21,9 +21,9 @@ import pytest
 from dsgen.emit.regdesc import REGMAP_JSON, svd_name
 from dsgen.emit.vhdl import SOURCES_LIST, TB_SOURCES_LIST, emit_vhdl, sources_in
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
-from dsgen.spec.regmap import RegisterMap
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
+from dsgen.quantized.regmap import RegisterMap
 from dsgen.verify import ghdl as gh
 from dsgen.verify.run import TB_AXI, _run_tb
 from dsgen.verify.vectors import RESP_OKAY, RESP_SLVERR

@@ -12,8 +12,8 @@ import pytest
 from dsgen.emit.vhdl import emit_vhdl, sources_in
 from dsgen.fidelity import trained_like_cores
 from dsgen.hwsynth.ghdl_synth import synth_unit
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 from dsgen.verify import ghdl as gh
 from dsgen.verify.run import compile_testbenches, run_stream_tb, verify_vhdl
 from dsgen.verify.vectors import make_vectors

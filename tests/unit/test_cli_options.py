@@ -18,7 +18,7 @@ from dsgen.errors import DsgenError
 
 
 def _spec_api(name: str) -> Callable[[int], Any]:
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.options import SpecOptions
 
     return lambda v: SpecOptions(**{name: v})
 
@@ -75,7 +75,7 @@ def _synthesize(seed: int) -> Any:
 
 def _vectors(seed: int) -> Any:
     from dsgen.fidelity import trained_like_cores
-    from dsgen.spec.build import build_spec
+    from dsgen.quantized.build import build_spec
     from dsgen.verify.vectors import make_vectors
 
     return make_vectors(build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), [0, 0], [1, 1]), 4, seed=seed)
@@ -86,7 +86,7 @@ def _ranges() -> dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any]
     from dsgen.cluster import SEED_RANGE
     from dsgen.emit.c_decls import POLL_LIMIT_RANGE
     from dsgen.personalize import LEARNING_SEGMENTS_RANGE
-    from dsgen.spec.options import INT_RANGES
+    from dsgen.quantized.options import INT_RANGES
 
     table: dict[tuple[str, str], tuple[tuple[float, float], Callable[[Any], Any]]] = {
         ("spec", f"--{name.replace('_', '-')}"): (INT_RANGES[name], _spec_api(name))
@@ -207,7 +207,7 @@ def test_value_just_outside_is_refused_with_the_range(key, tmp_path, small_model
 
 
 def test_spec_y_bits_40_help_and_error_agree(tmp_path, small_model):
-    from dsgen.spec.options import INT_RANGES
+    from dsgen.quantized.options import INT_RANGES
 
     lo, hi = INT_RANGES["y_bits"]
     assert (lo, hi) == (2, 32)
@@ -219,7 +219,7 @@ def test_spec_y_bits_40_help_and_error_agree(tmp_path, small_model):
 
 
 def test_spec_help_defaults_are_the_options_defaults():
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.options import SpecOptions
 
     text = " ".join(_help("spec").split())
     d = SpecOptions()
@@ -290,7 +290,7 @@ def test_emit_c_accepts_aligned_addresses(tmp_path, value, literal):
 
 
 def test_base_address_help_states_the_rule():
-    from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, address_rule
+    from dsgen.quantized.regmap import DEFAULT_BASE_ADDRESS, address_rule
 
     text = _option_help("emit-c", "--base-address")
     assert address_rule() in text and f"0x{DEFAULT_BASE_ADDRESS:08X}" in text

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dsgen.emit.manifest import MANIFEST_NAME
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 
 
 def _spec():

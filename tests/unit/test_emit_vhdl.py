@@ -24,9 +24,9 @@ from dsgen.emit.vhdl import (
 )
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
-from dsgen.spec.regmap import Field, Register, RegisterMap
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
+from dsgen.quantized.regmap import Field, Register, RegisterMap
 from dsgen.templates import templates_dir
 
 

@@ -6,8 +6,8 @@ import pytest
 from dsgen import reference as ref
 from dsgen.errors import SpecError
 from dsgen.fidelity import TARGET_CLASS_AGREEMENT, TARGET_MAX_ABS_ERROR, sweep, trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 
 
 def brute_force(spec, cores):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dsgen.spec.fixed import FixFormat
+from dsgen.quantized.fixed import FixFormat
 
 
 def test_unsigned_and_signed_ranges():
@@ -46,7 +46,7 @@ def test_dict_order_and_str():
 def test_every_rounding_rule_agrees_between_reals_and_shifts():
     import numpy as np
 
-    from dsgen.spec.fixed import FixRound
+    from dsgen.quantized.fixed import FixRound
 
     v = np.arange(-300, 301)
     for rule in FixRound:
@@ -63,7 +63,7 @@ def test_saturation_rules():
     import numpy as np
     import pytest
 
-    from dsgen.spec.fixed import FixFormat, FixSaturate
+    from dsgen.quantized.fixed import FixFormat, FixSaturate
 
     fmt = FixFormat(1, 2, 0)  # -4 .. 3
     assert FixSaturate.SATURATE.apply(np.array([-9, -4, 3, 7]), fmt).tolist() == [-4, -4, 3, 3]
@@ -80,8 +80,8 @@ def test_the_spec_records_and_enforces_the_datapath_rules():
 
     from dsgen.errors import SpecError
     from dsgen.fidelity import trained_like_cores
-    from dsgen.spec.build import build_spec
-    from dsgen.spec.fixed import DATAPATH_RULES
+    from dsgen.quantized.build import build_spec
+    from dsgen.quantized.fixed import DATAPATH_RULES
 
     spec = build_spec(trained_like_cores(n_inputs=2, n_mfs=2, n_cores=2), np.zeros(2), np.ones(2))
     for name, rule in DATAPATH_RULES.items():

@@ -15,8 +15,8 @@ from dsgen.emit.vhdl import emit_vhdl
 from dsgen.errors import DsgenError
 from dsgen.fidelity import trained_like_cores
 from dsgen.hwsynth.design import read_design
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 from dsgen.verify.run import emitted_arch, emitted_spec_hash
 
 

@@ -8,8 +8,8 @@ import pytest
 from dsgen import reference as ref
 from dsgen.errors import DataError, SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 
 
 def random_spec(rng: np.random.Generator, n: int, m: int):

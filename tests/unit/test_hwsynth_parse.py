@@ -293,8 +293,8 @@ def test_logic_depth_unknown_cells_and_loops():
 def emitted(tmp_path_factory) -> Path:
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.fidelity import trained_like_cores
-    from dsgen.spec.build import build_spec
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import build_spec
+    from dsgen.quantized.options import SpecOptions
 
     out = tmp_path_factory.mktemp("vhdl")
     spec = build_spec(
@@ -319,8 +319,8 @@ def test_read_design_finds_top_core_and_cores(emitted: Path):
 def test_read_design_reads_latency_and_initiation_interval(emitted: Path, tmp_path: Path):
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.fidelity import trained_like_cores
-    from dsgen.spec.build import build_spec
-    from dsgen.spec.options import SpecOptions
+    from dsgen.quantized.build import build_spec
+    from dsgen.quantized.options import SpecOptions
 
     d = read_design(emitted)
     assert d.latency_cycles is not None and d.latency_cycles > 10

@@ -19,7 +19,7 @@ from dsgen.emit.c import emit_c
 from dsgen.emit.rom import c_rom_filename, mu_rom_filename
 from dsgen.emit.vhdl import emit_vhdl, emitted_design
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify.integrity import check_c_tables, check_rom_files, compare_with_render
 from dsgen.verify.run import integrity_findings
 

@@ -10,8 +10,8 @@ import pytest
 from dsgen.emit.ir import KINDS, build_ir
 from dsgen.emit.vhdl import build_design
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 
 VHDL_SYNTAX = ("16#", 'x"', "std_logic", "downto", "resize(", "signed(", "integer_vector", ":=", "_r(", "_v")
 

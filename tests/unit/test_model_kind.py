@@ -107,7 +107,7 @@ def test_the_rule_is_one_function_for_the_python_api():
     from dsgen.model_file import require_driving_style
     from dsgen.personalize import personalize
     from dsgen.pipeline import default_trips
-    from dsgen.spec.build import spec_from_model
+    from dsgen.quantized.build import spec_from_model
 
     model = model_from_dict(_doc(GENERIC["reordered"]), source="m.json")
     spec = spec_from_model(model)

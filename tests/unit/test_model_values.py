@@ -144,7 +144,7 @@ def test_values_at_the_limits_run_without_runtime_warnings(tmp_path):
     from dsgen.fidelity import fidelity
     from dsgen.personalize import personalize
     from dsgen.pipeline import default_trips
-    from dsgen.spec.build import spec_from_model
+    from dsgen.quantized.build import spec_from_model
 
     model = model_from_dict(_extreme_doc(3))
     trips = default_trips().trips

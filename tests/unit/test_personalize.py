@@ -16,7 +16,7 @@ from dsgen.features import FEATURE_NAMES, Premises, extract_features
 from dsgen.fidelity import trained_like_cores
 from dsgen.model_file import SCHEMA, SCHEMA_VERSION, model_from_dict
 from dsgen.personalize import compare_logs, log_columns, log_text, personalize, plane_thw, stream_segments
-from dsgen.spec.build import spec_from_model
+from dsgen.quantized.build import spec_from_model
 
 P = Premises()
 

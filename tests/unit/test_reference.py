@@ -8,8 +8,8 @@ import pytest
 from dsgen import reference as ref
 from dsgen.errors import DataError
 from dsgen.fidelity import TARGET_MAX_ABS_ERROR, trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 
 
 @pytest.fixture(scope="module")

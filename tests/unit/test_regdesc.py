@@ -19,9 +19,9 @@ from dsgen.emit.c_decls import BoardOptions, CAppOptions
 from dsgen.emit.vhdl import build_design, emit_vhdl, render_design
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
-from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, RegisterMap, regmap_json_meta
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
+from dsgen.quantized.regmap import DEFAULT_BASE_ADDRESS, RegisterMap, regmap_json_meta
 from dsgen.verify.integrity import compare_with_render
 
 CONFIGS = [  # n_inputs, n_mfs, n_cores, options

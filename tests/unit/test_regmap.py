@@ -7,8 +7,8 @@ import pytest
 from dsgen import __version__
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.regmap import ID_MAGIC, MAX_CORES, Field, Register, RegisterMap, default_regmap, pack_version
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.regmap import ID_MAGIC, MAX_CORES, Field, Register, RegisterMap, default_regmap, pack_version
 
 EXPECTED_OFFSETS = {
     "ID": 0x00,
@@ -155,7 +155,7 @@ def test_c_header_compiles_and_agrees(tmp_path):
 
 
 def test_json_description_round_trip():
-    from dsgen.spec.regmap import DEFAULT_BASE_ADDRESS, regmap_json_meta
+    from dsgen.quantized.regmap import DEFAULT_BASE_ADDRESS, regmap_json_meta
 
     m = rm(spec_hash32=0x12345678)
     h = "12345678" + "ab" * 28

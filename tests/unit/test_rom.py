@@ -11,8 +11,8 @@ from dsgen.emit import manifest as manifest_mod
 from dsgen.emit import rom
 from dsgen.errors import DataError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.fixed import FixFormat
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.fixed import FixFormat
 
 
 @pytest.fixture(scope="module")

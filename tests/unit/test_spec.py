@@ -10,10 +10,10 @@ from dsgen import reference as ref
 from dsgen.anfis.params import AnfisParams
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec import range_analysis as ra
-from dsgen.spec.build import build_spec
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized import range_analysis as ra
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.options import SpecOptions
 
 LO, HI = [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
 
@@ -221,7 +221,7 @@ def test_mu_tables_rounding_rule(cores):
 
 
 def test_save_and_load(spec, tmp_path):
-    from dsgen.spec.design import load_spec, save_spec
+    from dsgen.quantized.design import load_spec, save_spec
 
     p = tmp_path / "spec.json"
     save_spec(spec, p)

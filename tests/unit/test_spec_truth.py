@@ -15,10 +15,10 @@ from dsgen.emit.c import render_c
 from dsgen.emit.vhdl import render_design
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.design import DesignSpec
-from dsgen.spec.fixed import FixFormat
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.fixed import FixFormat
+from dsgen.quantized.options import SpecOptions
 
 
 @pytest.fixture(scope="module")

@@ -18,8 +18,8 @@ from dsgen.cli import cli
 from dsgen.emit.vhdl import multiplier_count, render_design
 from dsgen.errors import SpecError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.build import build_spec
+from dsgen.quantized.options import SpecOptions
 
 STREAM = archs.get("stream")
 STREAM_SOP_FAN_IN = STREAM.params["sop_fan_in"]

@@ -10,7 +10,7 @@ import pytest
 from dsgen import reference
 from dsgen.errors import DsgenError, ToolError
 from dsgen.fidelity import trained_like_cores
-from dsgen.spec.build import build_spec
+from dsgen.quantized.build import build_spec
 from dsgen.verify import compare as cmp
 from dsgen.verify.vectors import KINDS, axi_script, make_vectors, twos, vectors_text
 

@@ -1,4 +1,4 @@
-"""Build a :class:`~dsgen.spec.design.DesignSpec` from ANFIS parameters or a trained model."""
+"""Build a :class:`~dsgen.quantized.design.DesignSpec` from ANFIS parameters or a trained model."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import numpy as np
 from dsgen import __version__, archs
 from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams
 from dsgen.errors import SpecError
-from dsgen.spec import range_analysis as ra
-from dsgen.spec.design import SPEC_SCHEMA_VERSION, DesignSpec
-from dsgen.spec.fixed import DATAPATH_RULES, FixFormat
-from dsgen.spec.options import SpecOptions
-from dsgen.spec.regmap import default_regmap
+from dsgen.quantized import range_analysis as ra
+from dsgen.quantized.design import SPEC_SCHEMA_VERSION, DesignSpec
+from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat
+from dsgen.quantized.options import SpecOptions
+from dsgen.quantized.regmap import default_regmap
 
 if TYPE_CHECKING:  # pragma: no cover
     from dsgen.model_file import TrainedModel

@@ -5,8 +5,8 @@ and the C code use is a field of :class:`DesignSpec`; none of them computes one.
 arithmetic each field controls is described in ``docs/datapath.md``; the field names there
 and here are the same.
 
-A spec is built by :func:`dsgen.spec.build.build_spec` (from ANFIS parameters) or
-:func:`dsgen.spec.build.spec_from_model` (from a loaded model file), and can be written and
+A spec is built by :func:`dsgen.quantized.build.build_spec` (from ANFIS parameters) or
+:func:`dsgen.quantized.build.spec_from_model` (from a loaded model file), and can be written and
 read back as canonical JSON (:meth:`DesignSpec.to_json`, :meth:`DesignSpec.from_dict`).
 
 ``spec_hash`` is the SHA-256 of the canonical JSON of every other field, with the
@@ -29,8 +29,8 @@ import numpy as np
 from dsgen.anfis.params import rule_mf_indices
 from dsgen.errors import SpecError
 from dsgen.io_util import atomic_write_text, dumps_json
-from dsgen.spec.fixed import DATAPATH_RULES, FixFormat
-from dsgen.spec.regmap import RegisterMap
+from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat
+from dsgen.quantized.regmap import RegisterMap
 
 #: Schema of the spec's JSON form (bump on an incompatible change of the field set).
 SPEC_SCHEMA_VERSION: int = 1
@@ -118,7 +118,7 @@ class DesignSpec:
         d_min_bound: a lower bound of ``D`` (in ``d_fmt`` LSBs) over all codes and cores,
             from the separable exact ``D`` minus the product truncation loss (0: D may be 0).
         dsp_a_bits, dsp_b_bits: DSP multiplier port widths the products were sized for.
-        regmap: the AXI4-Lite register map (:mod:`dsgen.spec.regmap`).
+        regmap: the AXI4-Lite register map (:mod:`dsgen.quantized.regmap`).
         arch_params: the architecture's own parameters (:mod:`dsgen.archs`, e.g. the
             ``stream`` adder-tree fan-in); left out of the JSON (and the hash) when empty.
         spec_hash: SHA-256 hex of the canonical JSON of everything else (see module doc).

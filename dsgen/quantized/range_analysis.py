@@ -31,8 +31,8 @@ import numpy as np
 
 from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
-from dsgen.spec.fixed import DATAPATH_RULES, FixFormat, FixRound
-from dsgen.spec.options import SpecOptions
+from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat, FixRound
+from dsgen.quantized.options import SpecOptions
 
 #: Widest integer the reference's int64 hot path may hold (sign bit excluded).
 INT64_BITS: int = 63

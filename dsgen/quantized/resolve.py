@@ -12,7 +12,7 @@ import os
 from typing import TYPE_CHECKING
 
 from dsgen.errors import SpecError
-from dsgen.spec.design import DesignSpec, load_spec
+from dsgen.quantized.design import DesignSpec, load_spec
 
 if TYPE_CHECKING:  # pragma: no cover
     from dsgen.model_file import TrainedModel
@@ -58,8 +58,8 @@ def spec_for_model(
             than an *arch* given explicitly.
     """
     if spec_path is None:
-        from dsgen.spec.build import spec_from_model
-        from dsgen.spec.options import SpecOptions
+        from dsgen.quantized.build import spec_from_model
+        from dsgen.quantized.options import SpecOptions
 
         return spec_from_model(model, SpecOptions(arch=arch or "paper"))
     spec = load_spec(spec_path)

@@ -1,6 +1,6 @@
 """User options of the design spec: every knob with a documented default.
 
-``None`` means "derive from the model" (range analysis, :mod:`dsgen.spec.range_analysis`).
+``None`` means "derive from the model" (range analysis, :mod:`dsgen.quantized.range_analysis`).
 An explicit value is checked: one that can overflow, or whose multiplier operands exceed the
 DSP48 ports, is refused with a :class:`~dsgen.errors.SpecError` naming the option and the
 safe limit.
@@ -13,7 +13,7 @@ from typing import Any
 
 from dsgen.errors import SpecError
 
-#: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.spec.range_analysis.mu_tables`.
+#: MF ROM scalings (option ``mu_normalize``), see :func:`dsgen.quantized.range_analysis.mu_tables`.
 MU_NORMALIZE: tuple[str, ...] = ("fit", "max", "none")
 
 #: Accepted range ``(lo, hi)`` of every integer option (of each entry of a tuple option): the
@@ -38,7 +38,7 @@ INT_RANGES: dict[str, tuple[int, int]] = {
 
 @dataclass(frozen=True)
 class SpecOptions:
-    """Options of :func:`dsgen.spec.build.build_spec`.
+    """Options of :func:`dsgen.quantized.build.build_spec`.
 
     Attributes:
         arch: hardware architecture, a name of the registry :mod:`dsgen.archs`: ``"paper"``, the paper's core

@@ -121,7 +121,7 @@ class FixSaturate(str, Enum):
 
 #: The rounding and saturation of every stage of dsgen's datapath (docs/datapath.md), the one
 #: table that the spec records (its ``*_rounding`` / ``*_saturation`` fields), the table builds
-#: (:mod:`dsgen.spec.range_analysis`) and the reference (:mod:`dsgen.reference`) apply, and the
+#: (:mod:`dsgen.quantized.range_analysis`) and the reference (:mod:`dsgen.reference`) apply, and the
 #: VHDL and C implement. A spec naming another rule is refused (no template implements it).
 DATAPATH_RULES: dict[str, FixRound | FixSaturate] = {
     "input_rounding": FixRound.HALF_UP,  # x in [0, 1] -> code (PS side, C and Python)
