@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dsgen.data.schema import CANONICAL_COLUMNS
+from dsgen.emit.ir import register_binding
 from dsgen.errors import DsgenError, SpecError
 from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.model_file import TrainedModel, require_driving_style
@@ -334,6 +335,20 @@ def check_model_matches_spec(spec: DesignSpec, model: TrainedModel) -> None:
         raise DsgenError("the spec's normalization ranges differ from the model's")
 
 
+def _offsets_of(spec: DesignSpec, source: str, count: int) -> list[str]:
+    """The ``_hw.h`` offset macros of the registers whose field reads *source* (``feature``:
+    input i's code, ``output``: core k's y), by index: the register bindings of the same IR the
+    VHDL decoder implements (:func:`dsgen.emit.ir.register_binding`)."""
+    found: dict[int, str] = {}
+    for r in spec.regmap:
+        for f in register_binding(spec, r).reads:
+            if f.source == source and f.index is not None:
+                found[f.index] = f"{PREFIX}_{r.name}_OFFSET"
+    if sorted(found) != list(range(count)):
+        raise SpecError(f"the register map binds {source} registers {sorted(found)}, expected 0..{count - 1}")
+    return [found[i] for i in range(count)]
+
+
 def c_declarations(
     spec: DesignSpec, model: TrainedModel | None, options: CAppOptions = CAppOptions()
 ) -> dict[str, Any]:
@@ -390,8 +405,8 @@ def c_declarations(
         ],
         "w_name": "mu0" if n == 1 else f"p{n - 1}",
         "c_rom": [_rows([int(v) for v in spec.c_rom[k]], 6, c_int64) for k in range(K)],
-        "feature_offsets": [f"{PREFIX}_FEATURE_{i}_OFFSET" for i in range(n)],
-        "output_offsets": [f"{PREFIX}_OUTPUT_{k}_OFFSET" for k in range(K)],
+        "feature_offsets": _offsets_of(spec, "feature", n),
+        "output_offsets": _offsets_of(spec, "output", K),
         "poll_limit": options.poll_limit or POLL_LIMIT_PER_LATENCY_CYCLE * spec.latency_cycles,
         "mock_cycles_per_access": options.mock_cycles_per_access,
         "xstatus": XSTATUS,
