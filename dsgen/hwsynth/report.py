@@ -292,14 +292,7 @@ def comparison(
             per_second(p.latency_cycles),
         ),
     ]
-    for key, head in (
-        ("lut", "LUT"),
-        ("ff", "FF"),
-        ("dsp48e1", "DSP48E1"),
-        ("ramb18e1", "RAMB18E1"),
-        ("ramb36e1", "RAMB36E1"),
-        ("bram36", "BRAM tiles"),
-    ):
+    for key, head in (c for c in COLUMNS if c[0] != "carry4"):  # the paper's Table 3 has no CARRY4 row
         rows.append(row(head, [_fmt(f[1].get(key)) if f else "-" for f in figures], _fmt(paper_counts.get(key))))
     depths = []
     for r in reports:
