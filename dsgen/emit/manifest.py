@@ -25,7 +25,6 @@ def manifest_text(
     files: Iterable[str | os.PathLike[str]],
     *,
     kind: str = "",
-    meta: Mapping[str, str] | None = None,
 ) -> str:
     """The manifest text for *files* (absolute or relative to *out_dir*), sorted by path."""
     root = Path(out_dir).resolve()
@@ -40,23 +39,19 @@ def manifest_text(
         if rel == MANIFEST_NAME:
             continue
         rows[rel] = sha256_file(p)
-    return _manifest(spec, rows, kind, meta)
+    return _manifest(spec, rows, kind)
 
 
-def manifest_of(
-    spec: DesignSpec | None, files: Mapping[str, str], *, kind: str = "", meta: Mapping[str, str] | None = None
-) -> str:
+def manifest_of(spec: DesignSpec | None, files: Mapping[str, str], *, kind: str = "") -> str:
     """The manifest text of in-memory *files* (``{relative POSIX path: text}``, UTF-8)."""
     rows = {rel: sha256_bytes(text.encode("utf-8")) for rel, text in files.items() if rel != MANIFEST_NAME}
-    return _manifest(spec, rows, kind, meta)
+    return _manifest(spec, rows, kind)
 
 
-def _manifest(spec: DesignSpec | None, rows: Mapping[str, str], kind: str, meta: Mapping[str, str] | None) -> str:
+def _manifest(spec: DesignSpec | None, rows: Mapping[str, str], kind: str) -> str:
     head = banner(spec, comment="#") if spec is not None else "# dsgen manifest - generated file - DO NOT EDIT\n"
     if kind:
         head += f"# kind {kind}\n"
-    for key, value in (meta or {}).items():
-        head += f"# {key} {value}\n"
     return head + "".join(f"{rows[r]}  {r}\n" for r in sorted(rows))
 
 
