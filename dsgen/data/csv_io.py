@@ -10,6 +10,11 @@ bounds (:data:`~dsgen.data.schema.PLAUSIBLE_MAX`, overridable), no duplicate col
 every trip sampled at the configured period (:mod:`dsgen.data.sampling`), or resampled onto its
 grid when :attr:`InputFormat.sample_period_s` or :attr:`InputFormat.resample` asks for it.
 
+Files are parsed with pyarrow (typed columns, the configured delimiter) and every check runs
+vectorized on the columns (:func:`_parse_fast`). The files that path does not take (rows of
+the wrong width, malformed quoting, bad UTF-8, empty lines or identifiers, ...) are read by the
+pure-Python reader (:func:`_parse_python`), so every message, line and column stays that reader's.
+
 Real data rarely arrives in the canonical form, so :class:`InputFormat` maps other column
 names and units onto it, for example feet and ft/s::
 
@@ -26,9 +31,12 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pa_csv
 
 from dsgen.data import sampling
 from dsgen.data.schema import CANONICAL_COLUMNS, PLAUSIBLE_MAX, SAMPLE_PERIOD_S, Trips, printable
@@ -303,20 +311,34 @@ def read_trips_csv(path: str | os.PathLike[str], fmt: InputFormat | None = None)
             sampled at another period than the expected one.
     """
     fmt = fmt or InputFormat()
-    return parse_trips_csv(read_text_file(path), fmt, source=str(path))
+    src = str(path)
+    p = Path(path)
+    if p.is_file():
+        try:
+            data = p.read_bytes()
+        except OSError:
+            data = None
+        if data is not None:
+            trips = _parse_fast(data[3:] if data.startswith(_BOM) else data, fmt, src)
+            if trips is not None:
+                return trips
+    return _parse_python(read_text_file(path), fmt, source=src)
 
 
 def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = "<string>") -> Trips:
     """Parse CSV *text*; see :func:`read_trips_csv`."""
     fmt = fmt or InputFormat()
-    reader = csv.reader(io.StringIO(text), delimiter=fmt.delimiter)
     try:
-        header = next(reader)
-    except StopIteration:
-        raise DataError("the file is empty (expected a header line and at least one data row)", source=source) from None
-    except csv.Error as exc:
-        raise DataError(f"malformed CSV: {exc}", source=source, line=1) from None
-    header = [h.strip() for h in header]
+        data = text.encode("utf-8")
+    except UnicodeEncodeError:
+        data = None
+    trips = None if data is None else _parse_fast(data, fmt, source)
+    return trips if trips is not None else _parse_python(text, fmt, source=source)
+
+
+def _header_index(header: list[str], fmt: InputFormat, source: str) -> dict[str, int]:
+    """Field number of every canonical column in the (stripped) *header*; a missing or repeated
+    column is a DataError on line 1."""
     index: dict[str, int] = {}
     for canon in CANONICAL_COLUMNS:
         name = fmt.source_name(canon)
@@ -340,6 +362,21 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
                 column=printable(name),
             )
         index[canon] = header.index(name)
+    return index
+
+
+def _parse_python(text: str, fmt: InputFormat, *, source: str) -> Trips:
+    """The pure-Python reader (:mod:`csv`): the reference of every message, used for the files
+    the pyarrow path does not take (see :func:`_parse_fast`)."""
+    reader = csv.reader(io.StringIO(text), delimiter=fmt.delimiter)
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise DataError("the file is empty (expected a header line and at least one data row)", source=source) from None
+    except csv.Error as exc:
+        raise DataError(f"malformed CSV: {exc}", source=source, line=1) from None
+    header = [h.strip() for h in header]
+    index = _header_index(header, fmt, source)
     width = len(header)
     rows: list[list[str]] = []
     try:
@@ -400,7 +437,7 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
                 column=printable(fmt.source_name(canon)),
             )
     for canon, arr in arrays.items():
-        _check_plausible(arr, col(canon), canon, fmt, valid if canon in _RADAR else None, source, first)
+        _check_plausible(arr, col(canon).__getitem__, canon, fmt, valid if canon in _RADAR else None, source, first)
     # Invalid radar samples carry no range information, whatever the file says.
     for canon in _RADAR:
         arrays[canon] = np.where(valid, arrays[canon], np.nan)
@@ -458,9 +495,277 @@ def parse_trips_csv(text: str, fmt: InputFormat | None = None, *, source: str = 
     return _onto_the_grid(trips, fmt, first + perm, printable(fmt.source_name("time_s")))
 
 
+_BOM = b"\xef\xbb\xbf"
+
+
+class _Fallback(Exception):
+    """The pyarrow path does not take this file: the pure-Python reader reads it (same messages)."""
+
+
+def _parse_fast(data: bytes, fmt: InputFormat, source: str) -> Trips | None:
+    """Parse and validate *data* (UTF-8 bytes, no BOM) with pyarrow, every check vectorized.
+
+    Gives exactly the Trips and the DataError of :func:`_parse_python`. Returns ``None`` (the
+    caller then runs :func:`_parse_python`, which names the problem exactly as it always did)
+    for everything it does not take: a file that is not valid UTF-8, a header with quotes, a
+    carriage return or a NUL, a file without data rows, any row pyarrow cannot parse (wrong
+    field count, malformed quoting), a value pyarrow does not read as a number, an empty
+    identifier (or empty line), an identifier holding a carriage return, and a non-finite value
+    spelled in a way Python's ``float`` does not read.
+    """
+    try:
+        return _parse_arrow(data, fmt, source)
+    except (_Fallback, pa.ArrowException):
+        return None
+
+
+def _parse_arrow(data: bytes, fmt: InputFormat, source: str) -> Trips:
+    delim = fmt.delimiter
+    if delim in '"\r\n' or (not data.isascii() and not _is_utf8(data)):
+        raise _Fallback
+    nl = data.find(b"\n")
+    if nl < 0:
+        raise _Fallback
+    line = data[:nl][:-1] if data[:nl].endswith(b"\r") else data[:nl]
+    if not line or any(ch in line for ch in (b'"', b"\r", b"\x00")):
+        raise _Fallback
+    header = [h.strip() for h in line.decode("utf-8").split(delim)]
+    index = _header_index(header, fmt, source)
+    body = pa.py_buffer(data).slice(nl + 1)
+    if not body.size or data.startswith(_BOM, nl + 1):
+        raise _Fallback
+    names = [f"f{k}" for k in range(len(header))]
+    field_of = {canon: names[k] for canon, k in index.items()}
+    numeric = [c for c in _NUMERIC if c in index]
+    # Without a quote in the data no value can hold a line break: the faster settings read the same.
+    quoted = data.find(b'"', nl + 1) >= 0
+    parse_options = pa_csv.ParseOptions(
+        delimiter=delim,
+        quote_char='"' if quoted else False,
+        double_quote=True,
+        escape_char=False,
+        newlines_in_values=quoted,
+        ignore_empty_lines=False,
+    )
+
+    def read(types: dict[str, pa.DataType]) -> pa.Table:
+        return pa_csv.read_csv(
+            body,
+            read_options=pa_csv.ReadOptions(column_names=names, block_size=1 << 21),
+            parse_options=parse_options,
+            convert_options=pa_csv.ConvertOptions(
+                column_types=types,
+                include_columns=list(types),
+                null_values=[""],
+                strings_can_be_null=False,
+                quoted_strings_can_be_null=True,
+                check_utf8=True,
+            ),
+        )
+
+    table = read(
+        {field_of["trip_id"]: pa.string(), field_of["driver_id"]: pa.string()}
+        | {field_of[c]: pa.float64() for c in numeric}
+    )
+    n = table.num_rows
+    if n == 0:
+        raise _Fallback
+    first = 2
+    texts: dict[str, pa.Array] = {}
+
+    def text(canon: str) -> pa.Array:
+        """The fields of *canon* as the file spells them (read again, only on the way to a message)."""
+        if canon not in texts:
+            texts[canon] = read({field_of[canon]: pa.string()}).column(0).combine_chunks()
+        return texts[canon]
+
+    def text_at(canon: str) -> Callable[[int], str]:
+        return lambda i: str(text(canon)[i].as_py())
+
+    trip_codes, trip_names = _id_codes(table.column(field_of["trip_id"]))
+    driver_codes, driver_names = _id_codes(table.column(field_of["driver_id"]))
+
+    values: dict[str, np.ndarray] = {}
+    empty: dict[str, np.ndarray | None] = {}
+    for canon in numeric:
+        column = table.column(field_of[canon])
+        # One fresh, writable array per column (scaled and masked in place below).
+        values[canon] = np.concatenate([c.to_numpy(zero_copy_only=False) for c in column.chunks]).astype(
+            np.float64, copy=False
+        )
+        null = (
+            np.concatenate([c.is_null().to_numpy(zero_copy_only=False) for c in column.chunks])
+            if column.null_count
+            else None
+        )
+        empty[canon] = null
+        odd = ~np.isfinite(values[canon])
+        if null is not None:
+            odd &= ~null
+        if odd.any():  # pyarrow reads a few spellings (nan(1)) that Python's float refuses
+            spelled = pc.unique(pc.take(text(canon), pa.array(np.flatnonzero(odd)))).to_pylist()
+            for word in spelled:
+                try:
+                    float(word)
+                except ValueError:
+                    raise _Fallback from None
+
+    def is_empty(canon: str, i: int) -> bool:
+        mask = empty[canon]
+        return bool(mask is not None and mask[i])
+
+    def check_finite(canon: str, allow_nan: np.ndarray | None) -> None:
+        arr = values[canon]
+        bad = ~np.isfinite(arr)
+        if allow_nan is not None:
+            bad &= ~(allow_nan & np.isnan(arr))
+        if bad.any():
+            i = int(np.argmax(bad))
+            what = "is empty" if is_empty(canon, i) else f"is '{printable(text_at(canon)(i))}'"
+            extra = (
+                " (missing range and range rate are only allowed where target_valid is 0)"
+                if allow_nan is not None
+                else ""
+            )
+            raise DataError(
+                f"value {what}, expected a finite number{extra}",
+                source=source,
+                line=first + i,
+                column=fmt.source_name(canon),
+            )
+
+    if "target_valid" in index:
+        check_finite("target_valid", None)
+        tv = values["target_valid"]
+        bad = (tv != 0) & (tv != 1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise DataError(
+                f"is '{printable(text_at('target_valid')(i))}', expected 0 or 1",
+                source=source,
+                line=first + i,
+                column=printable(fmt.source_name("target_valid")),
+            )
+        valid = tv == 1
+    else:
+        rng = values["range_m"]
+        valid = ~np.isnan(rng)
+        spelled_nan = np.flatnonzero(np.isnan(rng) & ~(empty["range_m"] if empty["range_m"] is not None else False))
+        if len(spelled_nan):
+            words = pc.take(text("range_m"), pa.array(spelled_nan)).to_pylist()
+            valid[spelled_nan] = np.array([w.strip() not in ("nan", "NaN") for w in words], dtype=bool)
+    arrays: dict[str, np.ndarray] = {}
+    for canon in ("time_s", "speed_mps", "range_m", "range_rate_mps"):
+        check_finite(canon, ~valid if canon in _RADAR else None)
+        arrays[canon] = values[canon]
+        if fmt.scale(canon) != 1.0:
+            with np.errstate(over="ignore"):
+                np.multiply(arrays[canon], fmt.scale(canon), out=arrays[canon])
+    if fmt.range_rate_sign != 1:
+        np.negative(arrays["range_rate_mps"], out=arrays["range_rate_mps"])
+    for canon in ("speed_mps", "range_m"):
+        neg = arrays[canon] < 0
+        if neg.any():
+            i = int(np.argmax(neg))
+            raise DataError(
+                f"negative value {printable(text_at(canon)(i).strip())}, expected >= 0",
+                source=source,
+                line=first + i,
+                column=printable(fmt.source_name(canon)),
+            )
+    for canon, arr in arrays.items():
+        _check_plausible(arr, text_at(canon), canon, fmt, valid if canon in _RADAR else None, source, first)
+    invalid = ~valid
+    for canon in _RADAR:
+        np.copyto(arrays[canon], np.nan, where=invalid)
+
+    # Group rows per trip: the codes already number the trips in order of first appearance.
+    n_trips = len(trip_names)
+    contiguous = n_trips == 1 or bool(np.all(trip_codes[1:] >= trip_codes[:-1]))
+    perm: np.ndarray | None = None  # file order is trip order
+    if contiguous:
+        code = trip_codes
+        drivers = driver_codes
+    else:
+        key = trip_codes.astype(np.int16) if n_trips < 2**15 else trip_codes
+        perm = np.argsort(key, kind="stable")
+        code = trip_codes[perm]
+        drivers = driver_codes[perm]
+    counts = np.bincount(code, minlength=n_trips)
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    same_trip = code[1:] == code[:-1]
+    mixed = same_trip & (drivers[1:] != drivers[:-1])
+    if mixed.any():
+        j = int(np.argmax(mixed)) + 1
+        raise DataError(
+            f"trip '{printable(trip_names[code[j]])}' has mixed drivers ('{printable(driver_names[drivers[j - 1]])}' "
+            f"and '{printable(driver_names[drivers[j]])}'); a trip belongs to one driver",
+            source=source,
+            line=first + (j if perm is None else int(perm[j])),
+            column=printable(fmt.source_name("driver_id")),
+        )
+    t = arrays["time_s"] if perm is None else arrays["time_s"][perm]
+    dt = np.diff(t)
+    not_inc = same_trip & (dt <= 0)
+    if not_inc.any():
+        j = int(np.argmax(not_inc)) + 1
+        what = "duplicate time stamp" if dt[j - 1] == 0 else "time goes backwards"
+        raise DataError(
+            f"{what} in trip '{printable(trip_names[code[j]])}': {t[j]:g} s after {t[j - 1]:g} s (time must strictly "
+            f"increase within a trip)",
+            source=source,
+            line=first + (j if perm is None else int(perm[j])),
+            column=printable(fmt.source_name("time_s")),
+        )
+
+    def ordered(arr: np.ndarray) -> np.ndarray:
+        return arr if perm is None else arr[perm]
+
+    trips = Trips(
+        trip_names=trip_names,
+        driver_of_trip=tuple(driver_names[drivers[s]] for s in starts[:-1]),
+        trip_starts=starts,
+        time_s=t,
+        speed_mps=ordered(arrays["speed_mps"]),
+        range_m=ordered(arrays["range_m"]),
+        range_rate_mps=ordered(arrays["range_rate_mps"]),
+        target_valid=ordered(valid),
+        source=source,
+    )
+    lines = np.arange(first, first + n, dtype=np.int64) if perm is None else first + perm
+    return _onto_the_grid(trips, fmt, lines, printable(fmt.source_name("time_s")))
+
+
+def _is_utf8(data: bytes) -> bool:
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
+
+
+def _id_codes(column: pa.ChunkedArray) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Identifier of every row as a code, and the (stripped) identifiers in order of first
+    appearance; an empty identifier (or an empty line) or one with a carriage return falls back."""
+    encoded = pc.dictionary_encode(column)
+    if encoded.num_chunks == 0:
+        raise _Fallback
+    raw = encoded.chunks[-1].dictionary.to_pylist()
+    stripped = [v.strip() for v in raw]
+    if any(v == "" for v in stripped) or any("\r" in v for v in raw):
+        raise _Fallback
+    unique: dict[str, int] = {}
+    remap = np.array([unique.setdefault(v, len(unique)) for v in stripped], dtype=np.int64)
+    indices = [np.asarray(c.indices.to_numpy(zero_copy_only=False)) for c in encoded.chunks]
+    codes = np.concatenate(indices) if len(indices) > 1 else indices[0]
+    if len(unique) != len(raw):  # identifiers equal once stripped are one
+        codes = remap[codes]
+    return codes, tuple(unique)
+
+
 def _check_plausible(
     arr: np.ndarray,
-    text: list[str],
+    text_at: Callable[[int], str],
     canon: str,
     fmt: InputFormat,
     where: np.ndarray | None,
@@ -476,7 +781,7 @@ def _check_plausible(
         return
     i = int(np.argmax(bad))
     unit, si = fmt.unit(canon)
-    value = f"'{printable(text[i].strip())}' {unit}" + (f" = {arr[i]:g} {si}" if unit != si else "")
+    value = f"'{printable(text_at(i).strip())}' {unit}" + (f" = {arr[i]:g} {si}" if unit != si else "")
     allowed = f"between {-bound:g} and {bound:g} {si}" if canon in _SIGNED else f"<= {bound:g} {si}"
     raise DataError(
         f"{value} is not plausible, expected {allowed} (another bound: --limit {_quantity_of(canon)}=MAX, in {si})",
