@@ -426,73 +426,28 @@ def _parse_python(text: str, fmt: InputFormat, *, source: str) -> Trips:
         with np.errstate(over="ignore"):
             arrays[canon] = arr * fmt.scale(canon)
     arrays["range_rate_mps"] = arrays["range_rate_mps"] * fmt.range_rate_sign
-    for canon in ("speed_mps", "range_m"):
-        neg = arrays[canon] < 0
-        if neg.any():
-            i = int(np.argmax(neg))
-            raise DataError(
-                f"negative value {printable(col(canon)[i].strip())}, expected >= 0",
-                source=source,
-                line=first + i,
-                column=printable(fmt.source_name(canon)),
-            )
-    for canon, arr in arrays.items():
-        _check_plausible(arr, col(canon).__getitem__, canon, fmt, valid if canon in _RADAR else None, source, first)
-    # Invalid radar samples carry no range information, whatever the file says.
-    for canon in _RADAR:
-        arrays[canon] = np.where(valid, arrays[canon], np.nan)
-
-    # Group rows per trip (stable, first-appearance order) and check each trip.
-    names, first_pos, codes = np.unique(np.array(trip_raw, dtype=object), return_index=True, return_inverse=True)
-    order_of_trip = np.argsort(first_pos, kind="stable")
-    rank = np.empty_like(order_of_trip)
-    rank[order_of_trip] = np.arange(len(order_of_trip))
-    trip_code = rank[codes]
-    perm = np.argsort(trip_code, kind="stable")
-    counts = np.bincount(trip_code, minlength=len(names))
-    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    trip_names = tuple(str(names[k]) for k in order_of_trip)
-
-    drivers = np.array(driver_raw, dtype=object)[perm]
-    same_trip = trip_code[perm][1:] == trip_code[perm][:-1]
-    mixed = same_trip & (drivers[1:] != drivers[:-1])
-    if mixed.any():
-        j = int(np.argmax(mixed)) + 1
-        trip = trip_names[trip_code[perm][j]]
-        raise DataError(
-            f"trip '{printable(trip)}' has mixed drivers ('{printable(drivers[j - 1])}' and "
-            f"'{printable(drivers[j])}'); a trip belongs to one driver",
-            source=source,
-            line=first + int(perm[j]),
-            column=printable(fmt.source_name("driver_id")),
-        )
-    t = arrays["time_s"][perm]
-    dt = np.diff(t)
-    not_inc = same_trip & (dt <= 0)
-    if not_inc.any():
-        j = int(np.argmax(not_inc)) + 1
-        trip = trip_names[trip_code[perm][j]]
-        what = "duplicate time stamp" if dt[j - 1] == 0 else "time goes backwards"
-        raise DataError(
-            f"{what} in trip '{printable(trip)}': {t[j]:g} s after {t[j - 1]:g} s (time must strictly increase "
-            f"within a trip)",
-            source=source,
-            line=first + int(perm[j]),
-            column=printable(fmt.source_name("time_s")),
-        )
-    driver_of_trip = tuple(str(drivers[starts[k]]) for k in range(len(trip_names)))
-    trips = Trips(
-        trip_names=trip_names,
-        driver_of_trip=driver_of_trip,
-        trip_starts=starts,
-        time_s=t,
-        speed_mps=arrays["speed_mps"][perm],
-        range_m=arrays["range_m"][perm],
-        range_rate_mps=arrays["range_rate_mps"][perm],
-        target_valid=valid[perm],
-        source=source,
+    trip_codes, trip_names = _codes_in_order(trip_raw)
+    driver_codes, driver_names = _codes_in_order(driver_raw)
+    return _assemble_trips(
+        arrays,
+        valid,
+        lambda canon: col(canon).__getitem__,
+        trip_codes,
+        trip_names,
+        driver_codes,
+        driver_names,
+        fmt,
+        source,
+        first,
     )
-    return _onto_the_grid(trips, fmt, first + perm, printable(fmt.source_name("time_s")))
+
+
+def _codes_in_order(values: list[str]) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Every value as a code numbering the distinct values in order of first appearance, and
+    those values in that order (the pure-Python reader's twin of :func:`_id_codes`)."""
+    unique: dict[str, int] = {}
+    codes = np.fromiter((unique.setdefault(v, len(unique)) for v in values), dtype=np.int64, count=len(values))
+    return codes, tuple(unique)
 
 
 _BOM = b"\xef\xbb\xbf"
@@ -663,6 +618,28 @@ def _parse_arrow(data: bytes, fmt: InputFormat, source: str) -> Trips:
                 np.multiply(arrays[canon], fmt.scale(canon), out=arrays[canon])
     if fmt.range_rate_sign != 1:
         np.negative(arrays["range_rate_mps"], out=arrays["range_rate_mps"])
+    return _assemble_trips(
+        arrays, valid, text_at, trip_codes, trip_names, driver_codes, driver_names, fmt, source, first
+    )
+
+
+def _assemble_trips(
+    arrays: dict[str, np.ndarray],
+    valid: np.ndarray,
+    text_at: Callable[[str], Callable[[int], str]],
+    trip_codes: np.ndarray,
+    trip_names: tuple[str, ...],
+    driver_codes: np.ndarray,
+    driver_names: tuple[str, ...],
+    fmt: InputFormat,
+    source: str,
+    first: int,
+) -> Trips:
+    """The checks and the assembly both readers share, once the columns are numbers in SI units:
+    no negative speed or range, plausible values, no radar value without a target, one driver
+    per trip, strictly increasing time; then the rows grouped per trip (trips numbered by
+    *trip_codes* in order of first appearance) and put on the sample grid. *text_at(canon)(i)*
+    is row i's field as written, for the messages; *first* is the file line of row 0."""
     for canon in ("speed_mps", "range_m"):
         neg = arrays[canon] < 0
         if neg.any():
@@ -732,7 +709,7 @@ def _parse_arrow(data: bytes, fmt: InputFormat, source: str) -> Trips:
         target_valid=ordered(valid),
         source=source,
     )
-    lines = np.arange(first, first + n, dtype=np.int64) if perm is None else first + perm
+    lines = np.arange(first, first + len(valid), dtype=np.int64) if perm is None else first + perm
     return _onto_the_grid(trips, fmt, lines, printable(fmt.source_name("time_s")))
 
 
@@ -754,13 +731,12 @@ def _id_codes(column: pa.ChunkedArray) -> tuple[np.ndarray, tuple[str, ...]]:
     stripped = [v.strip() for v in raw]
     if any(v == "" for v in stripped) or any("\r" in v for v in raw):
         raise _Fallback
-    unique: dict[str, int] = {}
-    remap = np.array([unique.setdefault(v, len(unique)) for v in stripped], dtype=np.int64)
+    remap, names = _codes_in_order(stripped)
     indices = [np.asarray(c.indices.to_numpy(zero_copy_only=False)) for c in encoded.chunks]
     codes = np.concatenate(indices) if len(indices) > 1 else indices[0]
-    if len(unique) != len(raw):  # identifiers equal once stripped are one
+    if len(names) != len(raw):  # identifiers equal once stripped are one
         codes = remap[codes]
-    return codes, tuple(unique)
+    return codes, names
 
 
 def _check_plausible(
