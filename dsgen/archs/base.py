@@ -97,6 +97,14 @@ class Architecture:
         optional_params: parameters added after specs were published, with their defaults:
             ``spec.arch_params`` holds one only when it is not at its default (so earlier
             specs keep their JSON and hash); ``params`` and ``check_params`` see them all.
+        param_ranges: the values each parameter takes, ``(lowest, highest)``, checked by
+            :meth:`resolve_params` before ``check_params`` (which checks what depends on
+            several parameters or on the spec) and listed by :meth:`describe_params`.
+        param_names: named values of a parameter (the name at index ``i`` means ``i``):
+            ``--arch-param pipeline=deep`` (``stream``).
+        param_presets: ``{param: {value: {other: default}}}``: a value of one parameter that
+            changes the defaults of others (the deep pipeline's fan-in and divider steps);
+            :meth:`parse_params` fills them in unless they are given.
     """
 
     name: str
@@ -115,6 +123,9 @@ class Architecture:
         Callable[[int, int, int, int, Mapping[str, int], Sequence[Sequence[int]] | None], "StageLatency"] | None
     ) = None
     optional_params: Mapping[str, int] = field(default_factory=dict)
+    param_ranges: Mapping[str, tuple[int, int]] = field(default_factory=dict)
+    param_names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    param_presets: Mapping[str, Mapping[int, Mapping[str, int]]] = field(default_factory=dict)
 
     def stage_latency(
         self,
@@ -146,8 +157,69 @@ class Architecture:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise SpecError(f"architecture {self.name}: parameter {key} must be an integer, got {value!r}")
             out[key] = value
+        for key, value in out.items():
+            if key in self.param_ranges and not self.param_ranges[key][0] <= value <= self.param_ranges[key][1]:
+                raise SpecError(f"{self.name} parameter {key}={value}: expected {self._values_text(key)}")
         self.check_params(out)
         return {k: v for k, v in sorted(out.items()) if self.optional_params.get(k, v + 1) != v}
+
+    def _values_text(self, key: str) -> str:
+        names = self.param_names.get(key)
+        if names:
+            return " or ".join(f"{i} ({n})" for i, n in enumerate(names))
+        if key in self.param_ranges:
+            lo, hi = self.param_ranges[key]
+            return f"{lo}..{hi}"
+        return "an integer"
+
+    def describe_params(self) -> str:
+        """Every parameter with its values and default, one line: ``sop_fan_in=2..16 (default
+        4), ...`` (``none`` for an architecture without parameters)."""
+        parts = []
+        for key, default in {**self.params, **self.optional_params}.items():
+            names = self.param_names.get(key)
+            values = "|".join(names) if names else self._values_text(key)
+            shown = names[default] if names and 0 <= default < len(names) else default
+            parts.append(f"{key}={values} (default {shown})")
+        return ", ".join(parts) or "none"
+
+    def parse_params(self, items: Sequence[str], *, option: str = "--arch-param") -> dict[str, int]:
+        """The overrides of ``KEY=VALUE`` strings (``--arch-param``): each key one of the
+        architecture's parameters, each value an integer or one of the parameter's names
+        (:attr:`param_names`); the defaults a value implies (:attr:`param_presets`) are added
+        for the keys not given. The values are checked by :meth:`resolve_params`.
+
+        Raises:
+            SpecError: a malformed item, an unknown key (naming the valid ones and their
+                values), a key given twice with different values, or a bad value.
+        """
+        known = {**self.params, **self.optional_params}
+        out: dict[str, int] = {}
+        for item in items:
+            key, sep, text = (part.strip() for part in item.partition("="))
+            if not sep or not key or not text:
+                raise SpecError(f"{option} {item!r}: expected KEY=VALUE (arch {self.name}: {self.describe_params()})")
+            if key not in known:
+                raise SpecError(
+                    f"{option} {item}: architecture {self.name} has no parameter {key!r} "
+                    f"(its parameters: {self.describe_params()})"
+                )
+            names = self.param_names.get(key, ())
+            if text in names:
+                value = names.index(text)
+            else:
+                try:
+                    value = int(text, 10)
+                except ValueError:
+                    raise SpecError(f"{option} {item}: {key} takes {self._values_text(key)}, not {text!r}") from None
+            if key in out and out[key] != value:
+                raise SpecError(f"{option}: {key} given twice ({out[key]} and {value}); give it once")
+            out[key] = value
+        for key, value in list(out.items()):
+            for other, default in self.param_presets.get(key, {}).get(value, {}).items():
+                out.setdefault(other, default)
+        self.resolve_params(out)  # the values: one message naming the parameter
+        return out
 
     def param(self, params: Mapping[str, int], name: str) -> int:
         """Parameter *name* of a spec's *params* (an optional one at its default when left out)."""

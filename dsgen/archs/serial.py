@@ -164,11 +164,9 @@ def lane_program(n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: 
     return tuple(s for j in range(cores) for s in core_program(n_inputs, n_mfs, input_bits, j, cores, rules))
 
 
-def check_params(params: Mapping[str, int]) -> None:
-    """``cores_per_mac`` in 1..MAX_CORES_PER_MAC (that it divides K is checked with the spec)."""
-    c = params["cores_per_mac"]
-    if not 1 <= c <= MAX_CORES_PER_MAC:
-        raise SpecError(f"serial parameter cores_per_mac={c}: expected 1..{MAX_CORES_PER_MAC}")
+#: ``cores_per_mac`` in 1..MAX_CORES_PER_MAC (checked by ``Architecture.resolve_params``; that
+#: it divides K is checked with the spec).
+PARAM_RANGES: dict[str, tuple[int, int]] = {"cores_per_mac": (1, MAX_CORES_PER_MAC)}
 
 
 def _check_cores(n_cores: int, c: int) -> None:
@@ -339,6 +337,6 @@ ARCH = Architecture(
     ),
     reference=paper.reference_stages,
     constants=constants,
-    check_params=check_params,
+    param_ranges=PARAM_RANGES,
     cores_latency=cores_latency,
 )

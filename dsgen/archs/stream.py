@@ -56,10 +56,11 @@ def is_deep(params: Mapping[str, int]) -> bool:
 
 
 def pipeline_params(pipeline: str) -> dict[str, int]:
-    """The ``arch_params`` overrides of ``--pipeline NAME`` (none for ``standard``)."""
+    """The ``arch_params`` overrides of ``--pipeline NAME`` (none for ``standard``): what
+    ``--arch-param pipeline=NAME`` gives (``Architecture.parse_params``)."""
     if pipeline not in PIPELINES:
         raise SpecError(f"pipeline {pipeline!r}: expected one of {', '.join(PIPELINES)}")
-    return dict(DEEP_PARAMS) if pipeline == "deep" else {}
+    return {k: v for k, v in ARCH.parse_params([f"pipeline={pipeline}"]).items() if ARCH.optional_params.get(k) != v}
 
 
 def sop_lengths(n_rules: int, fan_in: int) -> tuple[int, ...]:
@@ -75,14 +76,13 @@ def div_stages(div_quotient_bits: int, bits_per_stage: int) -> int:
     return -(-div_quotient_bits // bits_per_stage)
 
 
-def check_params(params: Mapping[str, int]) -> None:
-    """The adder tree needs a fan-in of 2..16, the divider 1..8 quotient bits per register."""
-    if not 2 <= params["sop_fan_in"] <= 16:
-        raise SpecError(f"stream parameter sop_fan_in={params['sop_fan_in']}: expected 2..16")
-    if not 1 <= params["div_bits_per_stage"] <= 8:
-        raise SpecError(f"stream parameter div_bits_per_stage={params['div_bits_per_stage']}: expected 1..8")
-    if params["pipeline"] not in range(len(PIPELINES)):
-        raise SpecError(f"stream parameter pipeline={params['pipeline']}: expected 0 (standard) or 1 (deep)")
+#: The values each parameter takes: the adder tree's fan-in 2..16, 1..8 quotient bits per
+#: divider register, a pipeline of :data:`PIPELINES` (checked by ``Architecture.resolve_params``).
+PARAM_RANGES: dict[str, tuple[int, int]] = {
+    "sop_fan_in": (2, 16),
+    "div_bits_per_stage": (1, 8),
+    "pipeline": (0, len(PIPELINES) - 1),
+}
 
 
 def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping[str, int]) -> "StageLatency":
@@ -191,8 +191,10 @@ ARCH = Architecture(
     reference=paper.reference_stages,
     constants=constants,
     streaming_testbench="tb_stream",
-    check_params=check_params,
     optional_params=OPTIONAL_PARAMS,
+    param_ranges=PARAM_RANGES,
+    param_names={"pipeline": PIPELINES},
+    param_presets={"pipeline": {1: {k: v for k, v in DEEP_PARAMS.items() if k != "pipeline"}}},
 )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Sequence
 
 import click
 
@@ -153,3 +153,69 @@ def arch_option(when: str, *, multiple: bool = False, default: str | None = None
         help=f"{when} ({listed}).",
         **kwargs,
     )
+
+
+def arch_param_option(when: str) -> Callable[..., Any]:
+    """``--arch-param KEY=VALUE`` (repeatable): an architecture parameter (recorded in the spec,
+    so in its hash); the help lists every architecture's parameters and values."""
+    from dsgen import archs
+
+    listed = "; ".join(f"{n}: {archs.get(n).describe_params()}" for n in archs.names())
+    return click.option(
+        "--arch-param",
+        "arch_param_items",
+        multiple=True,
+        metavar="KEY=VALUE",
+        help=f"{when}: an architecture parameter (repeatable; --pipeline NAME is --arch-param pipeline=NAME) "
+        f"({listed}).",
+    )
+
+
+def archs_with_param(key: str) -> tuple[str, ...]:
+    """The registered architectures that have parameter *key*."""
+    from dsgen import archs
+
+    return tuple(n for n in archs.names() if key in {**archs.get(n).params, **archs.get(n).optional_params})
+
+
+def arch_overrides(arch: str, items: Sequence[str], pipeline: str | None = None) -> dict[str, int]:
+    """The ``arch_params`` overrides of ``--arch-param`` *items* for *arch*, with ``--pipeline``
+    as the shorthand of ``--arch-param pipeline=NAME`` (one code path:
+    ``Architecture.parse_params``); ``--pipeline standard`` of an architecture without pipelines
+    is its only one.
+
+    Raises:
+        SpecError: an item :meth:`~dsgen.archs.base.Architecture.parse_params` refuses, or a
+            ``--pipeline`` other than standard for an architecture without the parameter.
+    """
+    from dsgen import archs
+    from dsgen.errors import SpecError
+
+    given = list(items)
+    if pipeline is not None:
+        if arch in archs_with_param("pipeline"):
+            given.insert(0, f"pipeline={pipeline}")
+        elif pipeline != "standard":
+            ok = " or ".join(f"--arch {a}" for a in archs_with_param("pipeline"))
+            raise SpecError(f"--pipeline {pipeline} is an option of {ok}, not of --arch {arch}")
+    return archs.get(arch).parse_params(given)
+
+
+def check_spec_params(spec_params: Mapping[str, int], arch: str, overrides: Mapping[str, int], source: str) -> None:
+    """Refuse *overrides* (:func:`arch_overrides`) that a saved spec of *arch* with
+    *spec_params* does not have, naming the first one (``SpecError`` with the spec's file)."""
+    from dsgen import archs
+    from dsgen.errors import SpecError
+
+    a = archs.get(arch)
+    for key, value in overrides.items():
+        has = a.param(spec_params, key)
+        if has != value:
+            names = a.param_names.get(key, ())
+
+            def show(v: int, names: tuple[str, ...] = names) -> str:
+                return names[v] if 0 <= v < len(names) else str(v)
+
+            raise SpecError(
+                f"--arch-param {key}={show(value)} given, but the spec has {key}={show(has)}", source=source
+            )

@@ -6,12 +6,20 @@ Thin layers over :func:`dsgen.emit.vhdl.emit_vhdl` and :func:`dsgen.verify.run.v
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import click
 
 from dsgen.cluster import SEED_RANGE
-from dsgen.commands.common import arch_option, echo_progress, force_option, spec_option
+from dsgen.commands.common import (
+    arch_option,
+    arch_overrides,
+    arch_param_option,
+    check_spec_params,
+    echo_progress,
+    force_option,
+    spec_option,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from dsgen.model_file import TrainedModel
@@ -71,38 +79,34 @@ def _spec(
     arch: str | None,
     interface: str | None,
     pipeline: str | None = None,
+    arch_params: Sequence[str] = (),
 ) -> "DesignSpec":
-    """The spec of the command: read from --spec (its interface and pipeline must be
-    --interface's and --pipeline's when given) or built with the default options for --arch,
-    --interface and --pipeline."""
-    from dsgen.archs.stream import PIPELINES, is_deep, pipeline_params
+    """The spec of the command: read from --spec (its interface and architecture parameters
+    must be --interface's, --pipeline's and --arch-param's when given) or built with the default
+    options for --arch, --interface, --pipeline and --arch-param (:func:`arch_overrides`)."""
     from dsgen.errors import SpecError
     from dsgen.quantized.resolve import spec_for_model
 
-    if pipeline == "deep" and spec_json is None and (arch or "paper") != "stream":
-        raise SpecError(f"--pipeline deep is an option of --arch stream, not of --arch {arch or 'paper'}")
     if spec_json is None:
+        overrides = arch_overrides(arch or "paper", arch_params, pipeline)
         check_interface_arch(interface, arch or "paper")
-    if spec_json is None and (interface not in (None, "axilite") or pipeline == "deep"):
-        from dsgen.quantized.build import spec_from_model
-        from dsgen.quantized.options import SpecOptions
+        if interface not in (None, "axilite") or overrides:
+            from dsgen.quantized.build import spec_from_model
+            from dsgen.quantized.options import SpecOptions
 
-        return spec_from_model(
-            model,
-            SpecOptions(
-                arch=arch or "paper",
-                interface=interface or "axilite",
-                arch_params=pipeline_params(pipeline) if pipeline else None,
-            ),
-        )
+            return spec_from_model(
+                model,
+                SpecOptions(arch=arch or "paper", interface=interface or "axilite", arch_params=overrides or None),
+            )
     spec = spec_for_model(model, spec_json, model_source=str(model_json), arch=arch)
     if interface is not None and spec.interface != interface:
         raise SpecError(
             f"--interface {interface} given, but the spec is for interface {spec.interface}", source=str(spec_json)
         )
-    has = PIPELINES[int(spec.arch == "stream" and is_deep(spec.arch_params))]
-    if pipeline is not None and has != pipeline:
-        raise SpecError(f"--pipeline {pipeline} given, but the spec is for pipeline {has}", source=str(spec_json))
+    if spec_json is not None:
+        check_spec_params(
+            spec.arch_params, spec.arch, arch_overrides(spec.arch, arch_params, pipeline), source=str(spec_json)
+        )
     return spec
 
 
@@ -119,6 +123,7 @@ def _spec(
 @arch_option("Architecture when no --spec is given (default paper)")
 @interface_option("Bus interface of the top when no --spec is given (default axilite)")
 @pipeline_option("Pipeline when no --spec is given (default standard)")
+@arch_param_option("When no --spec is given (with --spec: must be the spec's)")
 @force_option
 def emit_vhdl_cmd(
     model_json: Path,
@@ -128,6 +133,7 @@ def emit_vhdl_cmd(
     arch: str | None,
     interface: str | None,
     pipeline: str | None,
+    arch_param_items: tuple[str, ...],
     force: bool,
 ) -> None:
     """Write the VHDL of MODEL_JSON: package, cores, AXI4-Lite top (anfis_axi), ROM init files,
@@ -139,7 +145,7 @@ def emit_vhdl_cmd(
     from dsgen.model_file import load_model
 
     check_not_input(out, (model_json, spec_json), folder=True)
-    spec = _spec(load_model(model_json), spec_json, model_json, arch, interface, pipeline)
+    spec = _spec(load_model(model_json), spec_json, model_json, arch, interface, pipeline, arch_param_items)
     paths = emit_vhdl(spec, out, design=design, force=force)
     click.echo(
         f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}, arch {spec.arch}, "
@@ -225,6 +231,7 @@ def emit_vhdl_cmd(
     "Bus interface when no --spec is given (default: the one recorded in the --vhdl folder, else axilite)"
 )
 @pipeline_option("Pipeline when no --spec is given (default: the one recorded in the --vhdl folder, else standard)")
+@arch_param_option("When no --spec is given (with --spec: must be the spec's)")
 def verify_cmd(
     model_json: Path,
     vhdl_dir: Path | None,
@@ -243,6 +250,7 @@ def verify_cmd(
     arch: str | None,
     interface: str | None,
     pipeline: str | None,
+    arch_param_items: tuple[str, ...],
 ) -> None:
     """Verify the generated hardware (--vhdl) and software (--c) against the bit-accurate reference.
 
@@ -287,14 +295,15 @@ def verify_cmd(
             interface = str(read_folder_info(vhdl_dir, "vhdl").get("interface", "axilite"))
         except DsgenError:
             interface = None  # not an emitted folder: verify_vhdl names the problem
-    if pipeline is None and spec_json is None and vhdl_dir is not None:
+    given_pipeline = any(item.partition("=")[0].strip() == "pipeline" for item in arch_param_items)
+    if pipeline is None and not given_pipeline and spec_json is None and vhdl_dir is not None:
         from dsgen.emit.folder_info import read_folder_info
 
         try:
             pipeline = str(read_folder_info(vhdl_dir, "vhdl").get("pipeline", "standard"))
         except DsgenError:
             pipeline = None
-    spec = _spec(model, spec_json, model_json, arch, interface, pipeline)
+    spec = _spec(model, spec_json, model_json, arch, interface, pipeline, arch_param_items)
     origin = f"the spec {spec_json}" if spec_json is not None else f"the model {model_json}"
     failed: list[str] = []
     if vhdl_dir is not None:

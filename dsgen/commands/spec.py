@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from dsgen.commands.common import arch_option, echo_progress, spec_option
+from dsgen.commands.common import arch_option, arch_overrides, arch_param_option, echo_progress, spec_option
 from dsgen.commands.hw import check_interface_arch, interface_option, pipeline_option
 from dsgen.quantized.options import INT_RANGES, MU_NORMALIZE, SpecOptions
 
@@ -37,6 +37,7 @@ def _int_option(name: str, help_text: str):
 @_int_option("c_bits", f"Width of the signed consequents (default {_DEFAULTS.c_bits}).")
 @_int_option("y_bits", f"Width of the signed output y (default {_DEFAULTS.y_bits}).")
 @pipeline_option("Pipeline (default standard)")
+@arch_param_option("Architecture parameter")
 @interface_option(f"Bus interface of the top (default {_DEFAULTS.interface})")
 def spec_cmd(
     model_json: Path,
@@ -50,6 +51,7 @@ def spec_cmd(
     y_bits,
     pipeline,
     interface,
+    arch_param_items,
 ) -> None:
     """Quantize MODEL_JSON into an immutable, hashed design spec (formats, tables, register map).
 
@@ -58,7 +60,6 @@ def spec_cmd(
     """
     from dataclasses import replace
 
-    from dsgen.errors import SpecError
     from dsgen.io_util import check_outputs
     from dsgen.model_file import load_model
     from dsgen.quantized.build import spec_from_model
@@ -76,12 +77,7 @@ def spec_cmd(
         interface=interface,
     )
     check_interface_arch(interface, arch)
-    if pipeline == "deep":
-        from dsgen.archs.stream import pipeline_params
-
-        if arch != "stream":
-            raise SpecError(f"--pipeline deep is an option of --arch stream, not of --arch {arch}")
-        given["arch_params"] = pipeline_params(pipeline)
+    given["arch_params"] = arch_overrides(arch, arch_param_items, pipeline) or None
     options = replace(SpecOptions(), **{k: v for k, v in given.items() if v is not None})
     check_outputs([model_json], files={"--out": out})
     spec = spec_from_model(load_model(model_json), options)

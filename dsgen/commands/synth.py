@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Sequence
 import click
 
 from dsgen.archs import names as registered_archs
-from dsgen.commands.common import arch_option, echo_progress
+from dsgen.commands.common import arch_option, arch_overrides, arch_param_option, archs_with_param, echo_progress
 from dsgen.errors import DsgenError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -38,24 +38,32 @@ def _emit_for_model(
     root: Path,
     pipelines: tuple[str, ...] = (),
     interfaces: tuple[str, ...] = (),
+    arch_params: tuple[str, ...] = (),
 ) -> list[Path]:
-    """Emit the VHDL of *model_json* for each architecture into ``root/<arch>/vhdl`` (the
-    stream architecture once per pipeline of *pipelines* and bus interface of *interfaces*,
-    a deep one into ``root/stream-deep``, an AXI4-Stream one into ``root/stream-axis``)."""
-    from dsgen.archs.stream import pipeline_params
+    """Emit the VHDL of *model_json* for each architecture into ``root/<arch>/vhdl`` (an
+    architecture with pipelines once per pipeline of *pipelines*, a deep one into
+    ``root/<arch>-deep``; the stream architecture once per bus interface of *interfaces*, an
+    AXI4-Stream one into ``root/stream-axis``); each ``--arch-param`` of *arch_params* applies
+    to the architectures that have its key (further ``-KEYVALUE`` parts of the folder name)."""
+    from dsgen import archs as registry
     from dsgen.emit.vhdl import emit_vhdl
     from dsgen.model_file import load_model
     from dsgen.quantized.build import spec_from_model
     from dsgen.quantized.options import SpecOptions
 
     model = load_model(model_json)
+    with_pipelines = archs_with_param("pipeline")
     out = []
     for arch in archs:
-        for pipeline in (pipelines or ("standard",)) if arch == "stream" else ("standard",):
+        a = registry.get(arch)
+        own = tuple(i for i in arch_params if i.partition("=")[0].strip() in {**a.params, **a.optional_params})
+        extra = [i.replace("=", "").replace(" ", "") for i in own if i.partition("=")[0].strip() != "pipeline"]
+        for pipeline in (pipelines or ("standard",)) if arch in with_pipelines else ("standard",):
             for interface in (interfaces or ("axilite",)) if arch == "stream" else ("axilite",):
-                name = "-".join([arch] + [x for x in (pipeline, interface) if x not in ("standard", "axilite")])
+                name = "-".join([arch] + [x for x in (pipeline, interface) if x not in ("standard", "axilite")] + extra)
                 d = root / name / "vhdl"
-                options = SpecOptions(arch=arch, arch_params=pipeline_params(pipeline) or None, interface=interface)
+                overrides = arch_overrides(arch, own, pipeline if pipelines else None)
+                options = SpecOptions(arch=arch, arch_params=overrides or None, interface=interface)
                 spec = spec_from_model(model, options)
                 emit_vhdl(spec, d)
                 echo_progress(
@@ -146,6 +154,7 @@ def tradeoff_points(reports: Sequence["ResourceReport"], clock_mhz: float = 100.
     "axilite; axis: the AXI4-Stream top anfis_axis, the column 'arch stream (axis)', see 'dsgen emit-vhdl "
     "--interface').",
 )
+@arch_param_option("With --model: applied to each --arch that has KEY")
 @click.option("--top", default=None, help="Top entity of the whole-design run (default: the architecture's top).")
 @click.option(
     "--cores",
@@ -177,6 +186,7 @@ def synth_cmd(
     plot_path: Path | None,
     pipelines: tuple[str, ...],
     interfaces: tuple[str, ...],
+    arch_param_items: tuple[str, ...],
     top: str | None,
     cores_opt: str,
     no_top: bool,
@@ -211,13 +221,28 @@ def synth_cmd(
     twice = sorted({a for a in archs if archs.count(a) > 1})
     if twice:
         raise DsgenError(f"--arch {twice[0]} given twice: name each architecture once")
-    for what, values in (("pipeline", pipelines), ("interface", interfaces)):  # the stream variants
+    with_pipelines = archs_with_param("pipeline")
+    for what, values, takers in (("pipeline", pipelines, with_pipelines), ("interface", interfaces, ("stream",))):
         if values and model_json is None:
             raise DsgenError(f"--{what} needs --model (an emitted folder already has its {what})")
-        if values and archs and "stream" not in archs:
-            raise DsgenError(f"--{what} is an option of the stream architecture: add --arch stream")
+        if values and archs and not set(takers) & set(archs):
+            raise DsgenError(
+                f"--{what} is an option of the {' and '.join(takers)} architecture: add "
+                + " or ".join(f"--arch {t}" for t in takers)
+            )
         if len(set(values)) < len(values):
             raise DsgenError(f"--{what} given twice with the same value: name each {what} once")
+    if arch_param_items:
+        if model_json is None:
+            raise DsgenError("--arch-param needs --model (an emitted folder already has its parameters)")
+        chosen = archs or registered_archs()
+        for item in arch_param_items:
+            key = item.partition("=")[0].strip()
+            if not set(archs_with_param(key)) & set(chosen):
+                from dsgen import archs as registry
+
+                listed = "; ".join(f"{a}: {registry.get(a).describe_params()}" for a in chosen)
+                raise DsgenError(f"--arch-param {item}: no --arch has parameter {key!r} ({listed})")
     check_outputs(
         [model_json, *vhdl_dirs], files={"--json": json_path, "--plot": plot_path}, folders={"--work-dir": work_dir}
     )
@@ -226,7 +251,7 @@ def synth_cmd(
         dirs = (
             list(vhdl_dirs)
             if model_json is None
-            else _emit_for_model(model_json, archs or registered_archs(), root, pipelines, interfaces)
+            else _emit_for_model(model_json, archs or registered_archs(), root, pipelines, interfaces, arch_param_items)
         )
         reports = []
         for i, d in enumerate(dirs):
