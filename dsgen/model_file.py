@@ -59,8 +59,6 @@ from dsgen import __version__
 from dsgen.anfis.params import (
     AND_METHODS,
     DEFUZZ_METHODS,
-    INPUTS_RANGE,
-    MFS_RANGE,
     AnfisParams,
     UnitMf,
     linear_to_unit,
@@ -70,6 +68,7 @@ from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.fis.errors import MfParamError
 from dsgen.fis.mf import MF_TYPES
 from dsgen.io_util import atomic_write_text, dumps_json, sha256_bytes
+from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 
 SCHEMA = "dsgen-model"
 SCHEMA_VERSION = 1

@@ -5,7 +5,7 @@
 (:mod:`dsgen.anfis.subclust`, MATLAB ``genfis2``), trains it by hybrid learning or backprop
 (:mod:`dsgen.anfis.hybrid`) and returns a :class:`FitResult`, which gives the MATLAB ``.fis``
 (:meth:`FitResult.fis`, any MF types and counts, constant or linear outputs) and, for what the
-model file and the hardware build today (constant outputs, up to 8 MFs per input, a grid or a
+model file and the hardware build today (constant outputs, up to 15 MFs per input, a grid or a
 rule list as ``docs/rules.md``), the ``model.json`` document of a one-network regressor
 (:meth:`FitResult.model_document`).
 

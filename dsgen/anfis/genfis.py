@@ -29,6 +29,7 @@ import numpy as np
 
 from dsgen.anfis.grid import GridAnfis, GridStructure
 from dsgen.errors import DsgenError
+from dsgen.limits import GRID_MF_TYPE_NAMES
 
 __all__ = ["GRID_MF_TYPES", "grid_params", "genfis_grid"]
 
@@ -67,17 +68,9 @@ def _psig(c: np.ndarray, a: float, m: int, lo: float, hi: float) -> np.ndarray:
     return np.stack([k, c - a, -k, c + a], axis=1)
 
 
-#: The MF types MATLAB's grid partition initializes, with its formula (module doc).
-GRID_MF_TYPES = {
-    "gbellmf": _gbell,
-    "gaussmf": _gauss,
-    "gauss2mf": _gauss2,
-    "trimf": _tri,
-    "trapmf": _trap,
-    "pimf": _trap,
-    "dsigmf": _dsig,
-    "psigmf": _psig,
-}
+#: The MF types MATLAB's grid partition initializes, with its formula (module doc); the names
+#: are :data:`dsgen.limits.GRID_MF_TYPE_NAMES` (what the command line offers).
+GRID_MF_TYPES = dict(zip(GRID_MF_TYPE_NAMES, (_gbell, _gauss, _gauss2, _tri, _trap, _trap, _dsig, _psig), strict=True))
 
 
 def grid_params(mf_type: str, n_mfs: int, lo: float, hi: float) -> np.ndarray:

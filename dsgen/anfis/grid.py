@@ -25,10 +25,11 @@ from typing import Sequence
 
 import numpy as np
 
-from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams, UnitMf, linear_to_unit
+from dsgen.anfis.params import AnfisParams, UnitMf, linear_to_unit
 from dsgen.errors import DsgenError
 from dsgen.fis.errors import MfParamError
 from dsgen.fis.mf import MF_TYPES, check_params, to_unit
+from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 
 __all__ = ["OUTPUT_ORDERS", "GridStructure", "GridAnfis", "grid_rule_indices", "physical_consequents"]
 
@@ -148,8 +149,8 @@ class GridStructure:
     def model_file_problem(self) -> str | None:
         """Why a ``model.json`` cannot hold a network of this shape (the missing feature), or ``None``.
 
-        The model file holds grids (one MF count per input, 2..8) and rule lists
-        (``docs/rules.md``: 1..8 MFs per input, up to :data:`dsgen.model_file.MAX_RULES` rules),
+        The model file holds grids (one MF count per input, 2..15) and rule lists
+        (``docs/rules.md``: 1..15 MFs per input, up to :data:`dsgen.model_file.MAX_RULES` rules),
         constant or first-order consequents."""
         from dsgen.model_file import MAX_RULES
 

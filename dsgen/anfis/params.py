@@ -32,11 +32,6 @@ DEFUZZ_METHODS: tuple[str, ...] = ("wtaver", "wtsum")
 #: MATLAB's AND methods: the product and the minimum of a rule's antecedent degrees.
 AND_METHODS: tuple[str, ...] = ("prod", "min")
 
-#: Inputs and MFs per input an ANFIS may have: what the model loader accepts and the design
-#: spec builds (a grid of ``m**n`` rules; the register map holds more inputs than this).
-INPUTS_RANGE: tuple[int, int] = (1, 8)
-MFS_RANGE: tuple[int, int] = (2, 8)
-
 
 def rule_mf_indices(n_inputs: int, n_mfs: int) -> np.ndarray:
     """``(m**n, n)`` int array: the MF index of each input in each rule (last input fastest)."""

@@ -9,6 +9,7 @@ import numpy as np
 
 from dsgen.commands.common import echo_progress
 from dsgen.errors import DsgenError
+from dsgen.limits import GRID_MF_TYPE_NAMES, mfs_bound_text
 from dsgen.seeds import SEED_RANGE
 
 
@@ -85,8 +86,8 @@ def _types(text: str, n: int) -> list[str]:
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
-    help="model.json to write: a one-network regressor for dsgen spec, emit-vhdl and verify (constant outputs, up "
-    "to 8 MFs per input; a subclust network as a rule list, docs/rules.md).",
+    help="model.json to write: a one-network regressor for dsgen spec, emit-vhdl and verify (constant or linear "
+    f"outputs, {mfs_bound_text()} MFs per input; a subclust network as a rule list, docs/rules.md).",
 )
 @click.option(
     "--fis",
@@ -119,7 +120,7 @@ def _types(text: str, n: int) -> list[str]:
     "types_text",
     default="gbellmf",
     show_default=True,
-    help="Input MF type (gbellmf, gaussmf, gauss2mf, trimf, trapmf, pimf, dsigmf, psigmf), or one per input.",
+    help=f"Input MF type ({', '.join(GRID_MF_TYPE_NAMES)}), or one per input.",
 )
 @click.option(
     "--output", "order", type=click.Choice(["constant", "linear"]), default="constant", show_default=True,

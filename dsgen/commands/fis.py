@@ -43,7 +43,7 @@ _CHECK_SWEEP_BITS = 16
 def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None) -> None:
     """Build a dsgen model.json from FIS_FILES (each output of each FIS is one network).
 
-    Today's model format and hardware take Sugeno FIS with input MFs of any MATLAB type (1..8
+    Today's model format and hardware take Sugeno FIS with input MFs of any MATLAB type (1..15
     MFs per input), a grid rule base or a rule list of AND rules (weights, NOT, unused inputs:
     docs/rules.md), prod AND, wtaver and constant outputs, and 1 to 16 networks in all; where no
     rule fires the output is its range's midpoint, as in MATLAB. Anything else is refused, naming

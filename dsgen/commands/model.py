@@ -10,6 +10,7 @@ from dsgen.anfis.planes import MIN_SAFE_THW_S
 from dsgen.cluster import SEED_RANGE
 from dsgen.commands.common import echo_progress, input_format_from, input_format_options
 from dsgen.errors import DsgenError
+from dsgen.limits import GRID_MF_TYPE_NAMES
 from dsgen.model_file import MAX_THW_S
 
 
@@ -49,7 +50,7 @@ from dsgen.model_file import MAX_THW_S
 @click.option("--mfs", "n_mfs", type=click.IntRange(2, 5), default=3, show_default=True, help="MFs per input.")
 @click.option(
     "--mf-type",
-    type=click.Choice(["gbellmf", "gaussmf", "gauss2mf", "trimf", "trapmf", "pimf", "dsigmf", "psigmf"]),
+    type=click.Choice(GRID_MF_TYPE_NAMES),
     default="gbellmf",
     show_default=True,
     help="Input MF type (MATLAB genfis grid of that type; the paper: gbellmf).",

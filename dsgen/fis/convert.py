@@ -54,7 +54,7 @@ from typing import Sequence
 import numpy as np
 
 from dsgen import __version__
-from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams, UnitMf, linear_to_physical, linear_to_unit
+from dsgen.anfis.params import AnfisParams, UnitMf, linear_to_physical, linear_to_unit
 from dsgen.features import Premises
 from dsgen.fis.errors import FisError, MfParamError
 from dsgen.fis.mf import MF_TYPES, from_unit, to_unit
@@ -70,6 +70,7 @@ from dsgen.fis.model import (
 )
 from dsgen.fis.writer import fis_text
 from dsgen.io_util import sha256_bytes
+from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 from dsgen.model_file import (
     BOUNDS,
     MAX_RULES,
@@ -94,7 +95,8 @@ __all__ = [
 
 #: What the hardware generator builds today (named in every refusal).
 SUPPORTED = (
-    "inputs with MFs of any MATLAB type, 1..8 MFs on each of 1..8 inputs, a grid rule base or a rule list "
+    "inputs with MFs of any MATLAB type, "
+    f"1..{MFS_RANGE[1]} MFs on each of {INPUTS_RANGE[0]}..{INPUTS_RANGE[1]} inputs, a grid rule base or a rule list "
     "(AND rules with weights, MF index 0 for an unused input, negative for NOT), prod or min AND, wtaver or wtsum, "
     "constant or linear outputs"
 )

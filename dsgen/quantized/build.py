@@ -9,8 +9,9 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from dsgen import __version__, archs
-from dsgen.anfis.params import INPUTS_RANGE, MFS_RANGE, AnfisParams, rule_mf_indices
+from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
+from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 from dsgen.quantized import range_analysis as ra
 from dsgen.quantized.design import SPEC_SCHEMA_VERSION, DesignSpec, check_linear_arch
 from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat, FixRound

@@ -116,7 +116,7 @@ OPTION_ERRORS = {
     "unknown MF type": (["--fis", "x.fis", "--mf-type", "gaussmf,foo,trimf"], "--mf-type 'foo'"),
     "counts": (["--fis", "x.fis", "--mfs", "3,2"], "--mfs '3,2' gives 2 values for 3 inputs"),
     "count range": (["--fis", "x.fis", "--mfs", "1"], "every MF count must be an integer from 2 to 16"),
-    "too many MFs for model.json": (["--out", "m.json", "--mfs", "2,9,2"], "9 MFs on an input: the model file holds"),
+    "too many MFs for model.json": (["--out", "m.json", "--mfs", "2,16,2"], "16 MFs on an input: the model file holds"),
     "target among inputs": (["--fis", "x.fis", "--target", "a"], "--target 'a' is also one of --inputs"),
 }
 

@@ -131,7 +131,7 @@ REFUSALS = {
             "--mf-type",
             "gaussmf",
             "--radius",
-            "0.5",
+            "0.45",  # 18 clusters (and fewer parameters than samples)
             "--out",
             "{tmp}/m.json",
             "--fis",
@@ -139,7 +139,7 @@ REFUSALS = {
             "--epochs",
             "1",
         ],
-        "clusters (one MF per cluster on every input): the model file holds 1 to 8",
+        "clusters (one MF per cluster on every input): the model file holds 1 to 15",
     ),  # fmt: skip
     "subclust --mfs": (["--init", "subclust", "--mf-type", "gaussmf", "--mfs", "3", "--fis", "{tmp}/a.fis"], "--mfs"),
     "subclust gbell": (["--init", "subclust", "--fis", "{tmp}/a.fis"], "gaussmf"),

@@ -257,4 +257,4 @@ def test_linear_fis_equals_the_network_and_its_model_file_network():
     assert unit.p is not None and unit.p.shape == (9, 2)
     np.testing.assert_allclose(unit.evaluate((x - lo) / span), net.evaluate(x), rtol=1e-12, atol=1e-12)
     assert GridStructure(("gaussmf",) * 2, (2, 3)).model_file_problem() is None  # a ragged grid: docs/rules.md
-    assert "9 MFs on an input" in GridStructure(("gaussmf",) * 2, (2, 9)).model_file_problem()
+    assert "16 MFs on an input" in GridStructure(("gaussmf",) * 2, (2, 16)).model_file_problem()

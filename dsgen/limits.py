@@ -1,0 +1,25 @@
+"""Structural limits and names the command line shows before any numeric module loads.
+
+The CLI's options and help texts quote these (``dsgen train --mf-type``, ``dsgen anfis fit
+--out``), and the model loader, the design spec and the trainers check against them, so each
+is typed once. This module imports nothing: ``dsgen.cli`` stays fast to start.
+"""
+
+from __future__ import annotations
+
+#: Inputs and MFs per input an ANFIS may have: what the model loader accepts and the design
+#: spec builds (a grid of ``m**n`` rules; the register map holds more inputs than this). The
+#: upper MF bound is the CONFIG register's 4-bit ``n_mfs`` field (``dsgen.quantized.regmap``);
+#: a rule list needs 1 MF at least, a grid 2.
+INPUTS_RANGE: tuple[int, int] = (1, 8)
+MFS_RANGE: tuple[int, int] = (2, 15)
+
+#: The MF types MATLAB's grid partition (``genfis``) initializes, in the order the help lists
+#: them (``dsgen.anfis.genfis.GRID_MF_TYPES`` holds their formulas; sigmf, smf and zmf are open
+#: to one side and have no grid partition).
+GRID_MF_TYPE_NAMES: tuple[str, ...] = ("gbellmf", "gaussmf", "gauss2mf", "trimf", "trapmf", "pimf", "dsigmf", "psigmf")
+
+
+def mfs_bound_text(has_rules: bool = False) -> str:
+    """``'2 to 15'`` (a grid) or ``'1 to 15'`` (a rule list): the MF counts per input a model holds."""
+    return f"{1 if has_rules else MFS_RANGE[0]} to {MFS_RANGE[1]}"
