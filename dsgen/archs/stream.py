@@ -5,8 +5,9 @@ resolving ``div_bits_per_stage`` quotient bits per register (radix-2^b restoring
 same integers in every stage as ``paper`` (exact N and D; the radix-2 quotient), so the
 reference's stage functions are the paper's. Shares ``mf_rom``, ``rule_product``,
 ``argmax``, the package, the AXI top and the testbenches; its own sums, divider, core and
-accelerator (entity ``accelerator``, same ports) live in ``templates/vhdl/stream/``.
-``docs/datapath.md``, section ``stream``.
+accelerator (entity ``accelerator``, same ports) live in ``templates/vhdl/stream/``. The
+general model (min AND, wtsum, first-order consequents: :func:`lin_read_cycle`) in both
+pipelines, at no extra latency. ``docs/datapath.md``, section ``stream``.
 """
 
 from __future__ import annotations
@@ -76,6 +77,31 @@ def div_stages(div_quotient_bits: int, bits_per_stage: int) -> int:
     return -(-div_quotient_bits // bits_per_stage)
 
 
+def lin_levels(n_inputs: int, params: Mapping[str, int]) -> int:
+    """Adder-tree levels of the first-order consequents ``f_r = c_r + sum_i lin_ri * code_i``:
+    none in the standard pipeline (one register: the products and their sum in one cycle, as
+    ``paper``), ``ceil(log2(n + 1))`` fan-in-2 levels over the ``n`` products and ``c_r`` in
+    the deep one (after the products' M and P registers)."""
+    return (n_inputs).bit_length() if is_deep(params) else 0
+
+
+def lin_cycles(n_inputs: int, params: Mapping[str, int]) -> int:
+    """Registers from the codes to ``f``: 1 (standard), M, P and the tree levels (deep)."""
+    return DEEP_PRODUCT_REGS + lin_levels(n_inputs, params) if is_deep(params) else 1
+
+
+def lin_read_cycle(spec: "DesignSpec") -> int:
+    """The cycle after entry in which the first-order consequents read the (delayed) codes: ``f``
+    is computed so that it is valid exactly when ``w`` is (``t_prod``, the N products load), which
+    costs no latency (the products of the rules take at least as many cycles) and only code delay
+    registers (``n`` codes, not ``R`` words of ``f``)."""
+    at = schedule(spec).t_prod - lin_cycles(spec.n_inputs, spec.arch_params)
+    if at < 0:  # pragma: no cover - t_prod >= lin_cycles for every n (mf_rom + rule_product)
+        raise SpecError(f"first-order consequents: {lin_cycles(spec.n_inputs, spec.arch_params)} registers do not fit "
+                        f"before the products (cycle {schedule(spec).t_prod})")  # fmt: skip
+    return at
+
+
 #: The values each parameter takes: the adder tree's fan-in 2..16, 1..8 quotient bits per
 #: divider register, a pipeline of :data:`PIPELINES` (checked by ``Architecture.resolve_params``).
 PARAM_RANGES: dict[str, tuple[int, int]] = {
@@ -138,16 +164,36 @@ def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
             ConstantSpec(
                 "stream_code_delays_c",
                 "positive",
-                max(DEEP_PRODUCT_REGS * (spec.n_inputs - 2), 1),
-                "deep pipeline: code delay registers (ROMs of inputs >= 2 read late)",
+                max(DEEP_PRODUCT_REGS * (spec.n_inputs - 2), 1, lin_read_cycle(spec) if spec.is_linear else 0),
+                "deep pipeline: code delay registers (ROMs of inputs >= 2 read late)"
+                + (", the first-order consequents' codes" if spec.is_linear else ""),
             ),
         )
         if is_deep(p)
         else ()
     )
+    linear = (
+        (
+            ConstantSpec(
+                "stream_lin_at_c",
+                "natural",
+                lin_read_cycle(spec),
+                "first-order consequents: cycle their registers read the (delayed) codes",
+            ),
+            ConstantSpec(
+                "stream_lin_levels_c",
+                "natural",
+                lin_levels(spec.n_inputs, p),
+                "first-order consequents: adder-tree levels",
+            ),
+        )
+        if spec.is_linear
+        else ()
+    )
     return (
         "stream pipeline: sums through an adder tree, a multi-bit divider",
         deep
+        + linear
         + (
             ConstantSpec("stream_sop_fan_in_c", "positive", p["sop_fan_in"], "registers summed per tree register"),
             ConstantSpec("stream_sop_levels_c", "natural", len(lens) - 1, "adder-tree levels after the products"),

@@ -182,7 +182,7 @@ def _train_first_order(loaded, config, fis_paths: list[Path]) -> None:  # noqa: 
     click.echo(
         "no model.json written: dsgen train writes first-order networks as .fis files, the float model (MATLAB, "
         "Octave and dsgen fis eval read them); `dsgen fis import` of the three makes a first-order model.json "
-        "(constant planes) for the paper and serial hardware"
+        "(constant planes) for the paper, stream and serial hardware"
     )
 
 

@@ -46,16 +46,16 @@ DEFAULT_INTERFACE: str = "axilite"
 #: and ``wtsum`` (``y = N``), built by the architectures of :data:`WTSUM_ARCHS`.
 DEFUZZ_METHODS: tuple[str, ...] = ("wtaver", "wtsum")
 DEFAULT_DEFUZZ: str = "wtaver"
-WTSUM_ARCHS: tuple[str, ...] = ("paper", "serial")
+WTSUM_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
 #: MATLAB's AND methods (field ``and_method``): the product (the default) and the minimum,
 #: built by the architectures of :data:`MIN_ARCHS`.
 AND_METHODS: tuple[str, ...] = ("prod", "min")
 DEFAULT_AND: str = "prod"
-MIN_ARCHS: tuple[str, ...] = ("paper", "serial")
+MIN_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
 #: The architectures that build first-order (``linear``) consequents (fields ``lin_rom``, ``f_fmt``).
-LINEAR_ARCHS: tuple[str, ...] = ("paper", "serial")
+LINEAR_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
 #: String fields left out of the JSON (and the hash) when they hold their default.
 STRING_DEFAULTS: dict[str, str] = {"interface": DEFAULT_INTERFACE, "defuzz": DEFAULT_DEFUZZ, "and_method": DEFAULT_AND}
@@ -543,7 +543,7 @@ def check_defuzz(defuzz: str, arch_name: str, mu_normalize: str) -> None:
         raise SpecError(f"defuzz {defuzz!r}: expected one of {', '.join(DEFUZZ_METHODS)}")
     if defuzz == "wtsum" and arch_name not in WTSUM_ARCHS:
         raise SpecError(
-            f"DefuzzMethod wtsum is built by the {' and '.join(WTSUM_ARCHS)} architectures, not (yet) by {arch_name}"
+            f"DefuzzMethod wtsum is built by the {', '.join(WTSUM_ARCHS)} architectures, not (yet) by {arch_name}"
         )
     if defuzz == "wtsum" and mu_normalize != "none":
         raise SpecError(
@@ -560,9 +560,7 @@ def check_and_method(and_method: str, arch_name: str, mu_normalize: str, weighte
     if and_method != "min":
         return
     if arch_name not in MIN_ARCHS:
-        raise SpecError(
-            f"AndMethod min is built by the {' and '.join(MIN_ARCHS)} architectures, not (yet) by {arch_name}"
-        )
+        raise SpecError(f"AndMethod min is built by the {', '.join(MIN_ARCHS)} architectures, not (yet) by {arch_name}")
     if mu_normalize != "none":
         raise SpecError(
             f"AndMethod min needs mu_normalize 'none' (min of scaled words is not scaled min), got {mu_normalize!r}"
@@ -576,7 +574,7 @@ def check_and_method(and_method: str, arch_name: str, mu_normalize: str, weighte
 def check_linear_arch(arch_name: str) -> None:
     """Refuse first-order consequents on an architecture that does not build them (:class:`SpecError`)."""
     if arch_name not in LINEAR_ARCHS:
-        raise SpecError(f"linear consequents are built for --arch {' and '.join(LINEAR_ARCHS)} only, not {arch_name}")
+        raise SpecError(f"linear consequents are built for --arch {', '.join(LINEAR_ARCHS)} only, not {arch_name}")
 
 
 def check_interface(interface: str, arch_name: str) -> None:

@@ -137,12 +137,11 @@ def test_the_spec_fields_are_left_out_at_zero_order_and_checked(built):
         DesignSpec.from_dict(bad)
 
 
-def test_stream_refuses_linear_consequents_serial_builds_them(built):
+def test_stream_and_serial_build_linear_consequents(built):
     _, model, spec = built["grid"]
-    with pytest.raises(SpecError, match="linear consequents are built for --arch paper and serial only, not stream"):
-        spec_from_model(model, SpecOptions(arch="stream"))
-    serial = spec_from_model(model, SpecOptions(arch="serial"))
-    assert serial.lin_rom == spec.lin_rom and serial.f_fmt == spec.f_fmt
+    for arch in ("stream", "serial"):
+        other = spec_from_model(model, SpecOptions(arch=arch))
+        assert other.lin_rom == spec.lin_rom and other.f_fmt == spec.f_fmt
 
 
 def test_the_grid_evaluator_takes_linear_consequents(built):

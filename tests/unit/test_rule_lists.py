@@ -319,11 +319,12 @@ def test_wtsum_against_the_float_fis_on_every_code(name):
     assert fis_from_model(model)[0].defuzz_method == DefuzzMethod.WTSUM
 
 
-def test_wtsum_is_refused_where_it_is_not_built():
+def test_wtsum_is_built_by_every_architecture():
     model = model_from_dict(model_document(wtsum("genfis2")))
-    with pytest.raises(SpecError, match="DefuzzMethod wtsum is built by the paper and serial architectures, not"):
-        spec_from_model(model, SpecOptions(arch="stream"))
-    assert spec_from_model(model, SpecOptions(arch="serial")).defuzz == "wtsum"
+    paper = spec_from_model(model)
+    for arch in ("stream", "serial"):
+        spec = spec_from_model(model, SpecOptions(arch=arch))
+        assert spec.defuzz == "wtsum" and spec.d_one == paper.d_one and spec.y_fmt == paper.y_fmt
 
 
 def and_min(name: str) -> FisModel:
@@ -350,7 +351,7 @@ def test_min_and_against_the_float_fis_on_every_code(name):
     assert fis_from_model(model)[0].and_method == AndMethod.MIN
 
 
-def test_min_and_on_a_grid_and_where_it_is_refused():
+def test_min_and_on_a_grid_on_every_architecture():
     fis = GRID_3X3
     model = model_from_dict(model_document(dataclasses.replace(fis, and_method=AndMethod.MIN)))
     spec = spec_from_model(model)
@@ -358,8 +359,9 @@ def test_min_and_on_a_grid_and_where_it_is_refused():
     ev = GridEvaluator(spec)
     codes = np.concatenate([ev.codes(p) for p in ev.prefixes()])
     assert np.array_equal(ev.block(()).y[0], accelerator(spec, codes).y[:, 0])
-    with pytest.raises(SpecError, match="AndMethod min is built by the paper and serial architectures, not"):
-        spec_from_model(model, SpecOptions(arch="stream"))
+    for arch in ("stream", "serial"):
+        other = spec_from_model(model, SpecOptions(arch=arch))
+        assert other.and_method == "min" and other.prod_fmts == spec.prod_fmts and other.w_fmt == spec.w_fmt
 
 
 @pytest.mark.parametrize("name", ["ragged_not", "weighted", "gaps"])
