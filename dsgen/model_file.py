@@ -37,8 +37,9 @@ Each network gives its MFs in one of two ways (a backward-compatible extension o
   each within the bound of its role (:data:`MF_ROLE_BOUNDS`) and as MATLAB checks them.
 
 ``anfis.n_mfs`` may be one count per input and ``anfis.rules`` a rule list (MF ``j``, ``0`` unused,
-``-j`` NOT), with ``anfis.rule_weights``, ``anfis.defuzz`` (``wtaver``, ``wtsum``) and ``anfis.and_method``
-(``prod``, ``min``), shared by every
+``-j`` NOT), with ``anfis.rule_weights``, ``anfis.defuzz`` (``wtaver``, ``wtsum``), ``anfis.and_method``
+(``prod``, ``min``), ``anfis.rule_connectives`` (1 AND, 2 OR per rule) and ``anfis.or_method`` (``max``,
+``probor``), shared by every
 network: ``docs/rules.md``. A network may name its output: ``output: {"name": ..., "range": [lo, hi]}`` (an imported FIS output's
 ``Range``, in its own units), which the fidelity figure is relative to.
 """
@@ -57,8 +58,11 @@ import numpy as np
 
 from dsgen import __version__
 from dsgen.anfis.params import (
+    AND,
     AND_METHODS,
     DEFUZZ_METHODS,
+    OR,
+    OR_METHODS,
     AnfisParams,
     UnitMf,
     linear_to_unit,
@@ -314,8 +318,14 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
     lo_k, hi_k = NETWORKS_RANGE
     if not isinstance(clusters, list) or not lo_k <= len(clusters) <= hi_k:
         raise ck.fail("anfis.clusters", f"expected a list of {lo_k} to {hi_k} ANFIS")
+    connectives = _rule_connectives(ck, anfis, math.prod(counts) if rules is None else len(rules))
+    or_method = _choice(ck, anfis, "or_method", "probor", OR_METHODS)
     params = [
-        _network(ck, cl, f"anfis.clusters[{k}]", counts, rules, weights, defuzz, and_method)
+        dataclasses.replace(
+            _network(ck, cl, f"anfis.clusters[{k}]", counts, rules, weights, defuzz, and_method),
+            connectives=connectives,
+            or_method=or_method,
+        )
         for k, cl in enumerate(clusters)
     ]
     feats = ck.get(data, "features", "")
@@ -404,6 +414,17 @@ def _rule_weights(ck: _Checker, anfis: dict[str, Any], n_rules: int) -> np.ndarr
     if not isinstance(raw, list) or len(raw) != n_rules:
         raise ck.fail("anfis.rule_weights", f"expected a list of {n_rules} rule weights (one per rule)")
     return np.asarray([ck.number(v, f"anfis.rule_weights[{r}]", "rule_weight") for r, v in enumerate(raw)])
+
+
+def _rule_connectives(ck: _Checker, anfis: dict[str, Any], n_rules: int) -> np.ndarray | None:
+    """The optional ``anfis.rule_connectives``: one MATLAB connective per rule, 1 (AND) or 2 (OR)
+    (``docs/rules.md``); ``None`` (every rule AND) when absent."""
+    if "rule_connectives" not in anfis:
+        return None
+    raw = anfis["rule_connectives"]
+    if not isinstance(raw, list) or len(raw) != n_rules:
+        raise ck.fail("anfis.rule_connectives", f"expected a list of {n_rules} connectives (1 AND, 2 OR; one per rule)")
+    return np.asarray([ck.integer(v, f"anfis.rule_connectives[{r}]", AND, OR) for r, v in enumerate(raw)])
 
 
 def _network(

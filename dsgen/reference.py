@@ -35,7 +35,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from dsgen.errors import DataError, SpecError
-from dsgen.quantized.design import DesignSpec
+from dsgen.quantized.design import DesignSpec, stage_op
 from dsgen.quantized.fixed import FixFormat, FixRound, FixSaturate
 
 __all__ = [
@@ -124,6 +124,17 @@ def rule_product_stages(spec: DesignSpec, mu: np.ndarray) -> tuple[np.ndarray, .
     rounding = FixRound(spec.prod_rounding)
     p = mu[:, 0, idx[:, 0]]
     out = []
+    if spec.rule_connectives:  # OR rules: each rule its own op, every stage mu_fmt (stage_op)
+        ops = np.asarray(spec.rule_ops)
+        groups = [(op, ops == op) for op in sorted(set(spec.rule_ops))]
+        for k in range(1, spec.n_inputs):
+            t = mu[:, k, idx[:, k]]
+            nxt = np.empty_like(p)
+            for op, sel in groups:
+                nxt[:, sel] = stage_op(op, p[:, sel], t[:, sel], spec.prod_shifts[k - 1], spec.mu_fmt.max_int)
+            p = nxt
+            out.append(p)
+        return tuple(out)
     for k in range(1, spec.n_inputs):
         if spec.and_method == "min":
             p = np.minimum(p, mu[:, k, idx[:, k]])
@@ -567,7 +578,7 @@ class GridEvaluator:
         self._mf = spec.mf_rom_array()  # (K, n, m, Q)
         self._c = spec.c_rom_array()  # (K, R)
         # no shared grid structure (a rule list, min AND): the reference's stages on each block
-        self._rule_list = not spec.is_grid or spec.and_method != "prod" or spec.is_linear
+        self._rule_list = not spec.is_grid or spec.and_method != "prod" or spec.is_linear or bool(spec.rule_connectives)
         if self.use_float and not self._rule_list:
             self._mf_last = self._mf[:, -1].astype(np.float64)  # (K, m, Q)
             ones = np.ones(spec.n_rules)

@@ -31,6 +31,10 @@ from dsgen.fis.mf import MF_TYPES, check_params
 DEFUZZ_METHODS: tuple[str, ...] = ("wtaver", "wtsum")
 #: MATLAB's AND methods: the product and the minimum of a rule's antecedent degrees.
 AND_METHODS: tuple[str, ...] = ("prod", "min")
+#: MATLAB's OR methods: the maximum and the probabilistic OR ``a + b - a b`` of a rule's degrees.
+OR_METHODS: tuple[str, ...] = ("max", "probor")
+#: MATLAB's rule connectives (the ``: 1`` / ``: 2`` after a ``.fis`` rule line).
+AND, OR = 1, 2
 
 
 def rule_mf_indices(n_inputs: int, n_mfs: int) -> np.ndarray:
@@ -84,6 +88,12 @@ class AnfisParams:
     """MATLAB's ``DefuzzMethod``: ``wtaver`` (``y = N / D``) or ``wtsum`` (``y = N``)."""
     and_method: str = "prod"
     """MATLAB's ``AndMethod``: ``prod`` (``w_r = prod_i f_ri``) or ``min`` (``w_r = min_i f_ri``)."""
+    connectives: np.ndarray | None = None
+    """``None``: every rule is an AND rule; else ``(R,)`` MATLAB connectives, ``1`` (AND: the
+    ``and_method`` of the rule's degrees) or ``2`` (OR: the ``or_method`` of the degrees of the
+    inputs the rule uses; an unused input is skipped, ``docs/rules.md``)."""
+    or_method: str = "probor"
+    """MATLAB's ``OrMethod`` of the OR rules: ``max`` or ``probor`` (``a + b - a b``)."""
     p: np.ndarray | None = None
     """``None``: zero-order (rule ``r`` outputs ``c_r``); else ``(R, n)`` first-order coefficients on
     the UNIT axes: rule ``r`` outputs ``f_r = c_r + sum_i p_ri u_i`` (MATLAB's ``linear`` output MF;
@@ -125,6 +135,14 @@ class AnfisParams:
             raise ValueError(f"defuzz must be one of {', '.join(DEFUZZ_METHODS)}")
         if self.and_method not in AND_METHODS:
             raise ValueError(f"and_method must be one of {', '.join(AND_METHODS)}")
+        if self.or_method not in OR_METHODS:
+            raise ValueError(f"or_method must be one of {', '.join(OR_METHODS)}")
+        if self.connectives is not None:
+            conn = np.array(self.connectives, dtype=np.int64)
+            if conn.shape != (n_rules,) or not np.all((conn == AND) | (conn == OR)):
+                raise ValueError(f"connectives must be {n_rules} rule connectives, 1 (AND) or 2 (OR)")
+            conn.setflags(write=False)
+            object.__setattr__(self, "connectives", None if np.all(conn == AND) else conn)
         if self.weights is not None:
             weights = np.array(self.weights, dtype=np.float64)
             if weights.shape != (n_rules,) or not np.all((weights >= 0) & (weights <= 1)):
@@ -141,9 +159,11 @@ class AnfisParams:
         weights: np.ndarray | None = None,
         defuzz: str = "wtaver",
         and_method: str = "prod",
+        connectives: np.ndarray | None = None,
+        or_method: str = "probor",
     ) -> "AnfisParams":
         """A network of MFs of any type (any number per input with *rules*, else the grid),
-        consequents *c* and rule *weights* (``None``: all 1)."""
+        consequents *c*, rule *weights* (``None``: all 1) and *connectives* (``None``: all AND)."""
         rows = tuple(tuple(row) for row in mfs)
         if not rows or not rows[0]:
             raise ValueError("mfs must hold at least one input with at least one MF")
@@ -158,6 +178,8 @@ class AnfisParams:
             weights=weights,
             defuzz=defuzz,
             and_method=and_method,
+            connectives=connectives,
+            or_method=or_method,
         )
 
     @property
@@ -169,10 +191,10 @@ class AnfisParams:
 
     @property
     def is_grid(self) -> bool:
-        """True for the grid of equal MF counts (no rule list, no weights, ``wtaver``, ``prod``):
+        """True for the grid of equal MF counts (no rule list, no weights, ``wtaver``, ``prod``, no OR):
         ``rule_mf_indices`` order."""
         plain = self.weights is None and self.defuzz == "wtaver" and self.and_method == "prod"
-        return plain and self.rules is None and len(set(self.mf_counts)) == 1
+        return plain and self.connectives is None and self.rules is None and len(set(self.mf_counts)) == 1
 
     def antecedents(self) -> np.ndarray:
         """``(R, n)`` MATLAB antecedents of the rules (the grid's: every MF combination, 1-based)."""
@@ -225,8 +247,13 @@ class AnfisParams:
             z = np.abs((x[:, :, None] - self.e[None]) / self.a[None])
             return 1.0 / (1.0 + z ** (2.0 * self.b[None]))
 
+    def or_mask(self) -> np.ndarray:
+        """``(R,)`` bool: True for an OR rule."""
+        return np.zeros(self.n_rules, dtype=bool) if self.connectives is None else np.asarray(self.connectives) == OR
+
     def rule_weights(self, x: np.ndarray) -> np.ndarray:
-        """``(N, R)`` rule firing strengths (product or min AND; NOT ``1 - mu``, an unused input 1)."""
+        """``(N, R)`` rule firing strengths (product or min AND, max or probor OR; NOT ``1 - mu``;
+        an unused input is 1 in an AND rule and 0, the OR's neutral element, in an OR rule)."""
         mu = self.membership(x)
         w = np.ones((mu.shape[0], self.n_rules))
         if self.rules is None and self.mfs is None:
@@ -235,12 +262,17 @@ class AnfisParams:
                 w = w * mu[:, i, idx[:, i]]
             return w
         ante = self.antecedents()
+        is_or = self.or_mask()
+        v = np.zeros_like(w)  # the OR rules' fold (max(0, f) = probor(0, f) = f: 0 skips an input)
         for i in range(self.n_inputs):
             j = ante[:, i]
             f = mu[:, i, np.abs(j) - 1]
             f = np.where(j < 0, 1.0 - f, f)
-            f = np.where(j == 0, 1.0, f)
-            w = np.minimum(w, f) if self.and_method == "min" else w * f
+            w = np.minimum(w, np.where(j == 0, 1.0, f)) if self.and_method == "min" else w * np.where(j == 0, 1.0, f)
+            if is_or.any():
+                g = np.where(j == 0, 0.0, f)
+                v = np.maximum(v, g) if self.or_method == "max" else v + g - v * g
+        w = np.where(is_or[None, :], v, w)
         return w if self.weights is None else w * self.weights
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:

@@ -127,19 +127,27 @@ def prefix_representatives(n_inputs: int, n_mfs: int) -> tuple[int, ...]:
     return tuple(out)
 
 
-def rule_prefix_representatives(rule_mf: Sequence[Sequence[int]]) -> tuple[int, ...]:
+def rule_prefix_representatives(
+    rule_mf: Sequence[Sequence[int]], ops: Sequence[str] | None = None
+) -> tuple[int, ...]:
     """:func:`prefix_representatives` of any rule list (``docs/rules.md``): ``rep[s * R + r]`` is
-    the first rule whose tables of inputs 0..s are rule r's (the grid's order gives the same)."""
+    the first rule whose tables of inputs 0..s are rule r's (the grid's order gives the same) and,
+    with *ops* (each rule's stage op, OR rules), whose op is rule r's from stage 1 on."""
     n = len(rule_mf[0])
     out: list[int] = []
     for s in range(max(n - 1, 1) + 1):
-        first: dict[tuple[int, ...], int] = {}
-        out.extend(first.setdefault(tuple(row[: s + 1]), r) for r, row in enumerate(rule_mf))
+        first: dict[tuple, int] = {}
+        out.extend(
+            first.setdefault((tuple(row[: s + 1]), ops[r] if ops is not None and s > 0 else ""), r)
+            for r, row in enumerate(rule_mf)
+        )
     return tuple(out)
 
 
 def spec_prefix_representatives(spec: DesignSpec) -> tuple[int, ...]:
     """The shared prefixes of *spec*'s rules (the grid's :func:`prefix_representatives`)."""
+    if spec.rule_connectives:
+        return rule_prefix_representatives(spec.rule_mf, spec.rule_ops)
     if spec.is_grid:
         return prefix_representatives(spec.n_inputs, spec.n_mfs)
     return rule_prefix_representatives(spec.rule_mf)
@@ -264,6 +272,19 @@ def package_constants(spec: DesignSpec, sched: Schedule) -> tuple[ConstGroup, ..
                     "at s * R + r: the rule whose register holds rule r's p_(s+1) (shared prefixes)",
                     per_line=max(m, 9),
                 ),
+            )
+            + (
+                (
+                    Const(
+                        "rule_or_c",
+                        "vector",
+                        tuple(int(c == 2) for c in spec.rule_connectives),
+                        f"1: an OR rule ({spec.or_method} stages), 0: an AND rule ({spec.and_method})",
+                        per_line=16,
+                    ),
+                )
+                if spec.rule_connectives
+                else ()
             ),
         ),
         ConstGroup(

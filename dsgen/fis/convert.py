@@ -97,7 +97,8 @@ __all__ = [
 SUPPORTED = (
     "inputs with MFs of any MATLAB type, "
     f"1..{MFS_RANGE[1]} MFs on each of {INPUTS_RANGE[0]}..{INPUTS_RANGE[1]} inputs, a grid rule base or a rule list "
-    "(AND rules with weights, MF index 0 for an unused input, negative for NOT), prod or min AND, wtaver or wtsum, "
+    "(AND rules with weights, OR rules of weight 1, MF index 0 for an unused input, negative for NOT), prod or min "
+    "AND, max or probor OR, wtaver or wtsum, "
     "constant or linear outputs"
 )
 
@@ -154,8 +155,10 @@ def fis_from_network(
     out_range = (-top, top) if output_range is None else output_range
     ante = params.antecedents()
     weights = np.ones(len(c)) if params.weights is None else params.weights
+    conn = np.full(len(c), int(Connective.AND)) if params.connectives is None else params.connectives
     rules = tuple(
-        Rule(tuple(int(j) for j in ante[r]), (r + 1,), float(weights[r]), Connective.AND) for r in range(len(c))
+        Rule(tuple(int(j) for j in ante[r]), (r + 1,), float(weights[r]), Connective(int(conn[r])))
+        for r in range(len(c))
     )
     return FisModel(
         name=_safe_name(name),
@@ -163,7 +166,7 @@ def fis_from_network(
         outputs=(Variable(_safe_name(output_name), out_range, out_mfs),),
         rules=rules,
         and_method=AndMethod(params.and_method),
-        or_method=OrMethod.PROBOR,
+        or_method=OrMethod(params.or_method),
         defuzz_method=DefuzzMethod(params.defuzz),
     )
 
@@ -273,8 +276,8 @@ def _check_subset(fis: FisModel) -> np.ndarray | None:
         raise _refuse(fis, f"a rule base of {len(fis.rules)} rules (1..{MAX_RULES})")
     seen: dict[tuple[int, ...], int] = {}
     for r, rule in enumerate(fis.rules, 1):
-        if rule.connective != Connective.AND:
-            raise _refuse(fis, f"rule {r}: an OR rule")
+        if rule.connective != Connective.AND and rule.weight != 1.0:
+            raise _refuse(fis, f"rule {r}: an OR rule of weight {rule.weight:g} (not 1)")
         if any(k == 0 for k in rule.consequent):
             raise _refuse(fis, f"rule {r}: no consequent for an output (index 0)")
         if not any(rule.antecedent):
@@ -285,7 +288,7 @@ def _check_subset(fis: FisModel) -> np.ndarray | None:
     grid = (
         fis.defuzz_method == DefuzzMethod.WTAVER
         and fis.and_method == AndMethod.PROD
-        and all(rule.weight == 1.0 for rule in fis.rules)
+        and all(rule.weight == 1.0 and rule.connective == Connective.AND for rule in fis.rules)
         and len(set(counts)) == 1
         and MFS_RANGE[0] <= counts[0]
         and len(fis.rules) == counts[0] ** n
@@ -402,6 +405,8 @@ def _network_from_fis(fis: FisModel, rules: np.ndarray | None, c: np.ndarray) ->
             None if np.all(weights == 1.0) else weights,
             fis.defuzz_method.value,
             fis.and_method.value,
+            np.asarray([int(rule.connective) for rule in fis.rules], dtype=np.int64),
+            fis.or_method.value,
         )
     m = len(fis.inputs[0].mfs)
     if not _all_gbell(fis):
@@ -428,6 +433,8 @@ def _structure_key(p: AnfisParams) -> tuple:
         None if p.weights is None else tuple(np.asarray(p.weights).tolist()),
         p.defuzz,
         p.and_method,
+        None if p.connectives is None else tuple(np.asarray(p.connectives).tolist()),
+        None if p.connectives is None else p.or_method,
     )
 
 
@@ -443,6 +450,9 @@ def _structure_fields(p: AnfisParams) -> dict:
         out["defuzz"] = p.defuzz
     if p.and_method != "prod":
         out["and_method"] = p.and_method
+    if p.connectives is not None:  # absent: every rule AND (and the OR method is not used)
+        out["rule_connectives"] = np.asarray(p.connectives).tolist()
+        out["or_method"] = p.or_method
     return out
 
 

@@ -13,7 +13,13 @@ from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
 from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 from dsgen.quantized import range_analysis as ra
-from dsgen.quantized.design import SPEC_SCHEMA_VERSION, DesignSpec, check_linear_arch
+from dsgen.quantized.design import (
+    SPEC_SCHEMA_VERSION,
+    ZERO_TABLE,
+    DesignSpec,
+    check_linear_arch,
+    check_or_rules,
+)
 from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat, FixRound
 from dsgen.quantized.options import SpecOptions
 from dsgen.quantized.regmap import MAX_MFS, default_regmap
@@ -36,6 +42,8 @@ def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
             p.mf_counts != cores[0].mf_counts
             or not np.array_equal(p.antecedents(), ante)
             or (p.defuzz, p.and_method) != (cores[0].defuzz, cores[0].and_method)
+            or not np.array_equal(p.or_mask(), cores[0].or_mask())
+            or (p.connectives is not None and p.or_method != cores[0].or_method)
             or not np.array_equal(
                 np.ones(len(ante)) if p.weights is None else p.weights,
                 np.ones(len(ante)) if cores[0].weights is None else cores[0].weights,
@@ -73,16 +81,24 @@ class RuleStructure:
 
 def rule_structure(params: AnfisParams) -> RuleStructure:
     """The :class:`RuleStructure` of a network: per input the tables some rule reads (MFs
-    ascending, then NOT tables by MF, then ONE), and per rule the table of each input. A rule
-    weight other than 1 is folded into the table its rule reads on input 0 (a copy of that table
-    scaled by the weight, one per distinct weight, after the unweighted one)."""
+    ascending, then NOT tables by MF, then ONE, then ZERO: an unused input of an OR rule), and
+    per rule the table of each input. A rule weight other than 1 is folded into the table its
+    rule reads on input 0 (a copy of that table scaled by the weight, one per distinct weight,
+    after the unweighted one); an OR rule's weight cannot be (:class:`SpecError`)."""
     if params.is_grid:
         return RuleStructure()
-    ante = params.antecedents()
+    ante = params.antecedents().copy()
     weights = np.ones(len(ante)) if params.weights is None else np.asarray(params.weights)
+    is_or = params.or_mask()
+    for r in np.flatnonzero(is_or & (weights != 1.0)):
+        raise SpecError(
+            f"rule {r + 1}: an OR rule of weight {weights[r]:g}: a weight cannot be folded into a table "
+            "(an OR of scaled words is not the scaled OR); OR rules need weight 1"
+        )
+    ante[is_or[:, None] & (ante == 0)] = ZERO_TABLE  # 0, the OR's neutral element
 
     def order(j: int) -> tuple[int, int]:
-        return (0 if j > 0 else 1 if j < 0 else 2, abs(j))
+        return (0 if 0 < j < ZERO_TABLE else 1 if j < 0 else 2 if j == 0 else 3, abs(j))
 
     named: list[list[tuple[int, float]]] = []
     for i in range(params.n_inputs):
@@ -136,9 +152,14 @@ def build_spec(
     input_tables, rule_tables = structure.input_tables, structure.rule_tables
     K = len(cores)
     defuzz, and_method = cores[0].defuzz, cores[0].and_method
-    # wtsum (y = N) and min AND: the MF words must be the degrees themselves (a per-code scale of
-    # each input cancels only in the quotient of products)
-    o = dataclasses.replace(options, mu_normalize="none") if defuzz == "wtsum" or and_method == "min" else options
+    connectives = () if cores[0].connectives is None else tuple(int(v) for v in cores[0].connectives)
+    or_method = cores[0].or_method if connectives else "probor"
+    if connectives:
+        check_or_rules(options.arch, "none")
+    # wtsum (y = N), min AND and OR rules: the MF words must be the degrees themselves (a per-code
+    # scale of each input cancels only in the quotient of products)
+    plain = defuzz == "wtaver" and and_method == "prod" and not connectives
+    o = options if plain else dataclasses.replace(options, mu_normalize="none")
 
     mu_fmt = ra.choose_mu_format(o)
     if input_tables:
@@ -168,7 +189,10 @@ def build_spec(
         )  # (K, n, m, Q)
         rules = None
     counts = [len(t) for t in input_tables] if input_tables else [m] * n
-    if and_method == "min":
+    ops = tuple(or_method if c == 2 else and_method for c in connectives)
+    if connectives:  # every stage mu_fmt, each rule its own op (docs/datapath.md, OR rules)
+        plan = ra.plan_ops(tables.max(axis=3), mu_fmt, ops, rules)
+    elif and_method == "min":
         plan = ra.plan_min(tables.max(axis=3), mu_fmt, rules)
     else:
         plan = ra.plan_products(tables.max(axis=3), mu_fmt, o, rules)
@@ -247,7 +271,9 @@ def build_spec(
         c_rom=tuple(tuple(int(v) for v in c_int[k]) for k in range(K)),
         norm_lo=tuple(float(v) for v in lo),
         norm_hi=tuple(float(v) for v in hi),
-        d_min_bound=ra.d_min_bound(tables, plan, mu_fmt, rules, and_method),
+        d_min_bound=ra.d_min_ops(tables, mu_fmt, ops, rules)
+        if connectives
+        else ra.d_min_bound(tables, plan, mu_fmt, rules, and_method),
         dsp_a_bits=o.dsp_a_bits,
         dsp_b_bits=o.dsp_b_bits,
         regmap=regmap,
@@ -259,6 +285,8 @@ def build_spec(
         y_dz=dz_outputs(output_ranges, y_fmt, K),
         defuzz=defuzz,
         and_method=and_method,
+        rule_connectives=connectives,
+        or_method=or_method,
         lin_rom=() if lin is None else tuple(tuple(tuple(int(v) for v in row) for row in core) for core in lin.p_int),
         f_fmt=None if lin is None else lin.f_fmt,
         **{name: rule.value for name, rule in DATAPATH_RULES.items()},

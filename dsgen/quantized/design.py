@@ -54,15 +54,51 @@ AND_METHODS: tuple[str, ...] = ("prod", "min")
 DEFAULT_AND: str = "prod"
 MIN_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
+#: MATLAB's OR methods (field ``or_method``) of the OR rules (field ``rule_connectives``): the
+#: maximum and ``probor`` (``a + b - a b``), built by the architectures of :data:`OR_ARCHS`.
+OR_METHODS: tuple[str, ...] = ("max", "probor")
+DEFAULT_OR: str = "probor"
+OR_ARCHS: tuple[str, ...] = ("paper", "serial")
+#: MATLAB's rule connectives in ``rule_connectives``.
+AND_RULE, OR_RULE = 1, 2
+#: The name (in ``input_tables``) of the ZERO table, ``mu = 0``: what an OR rule reads for an
+#: input it does not use (0 is the OR's neutral element, as 1 is the AND's: the ONE table ``0``).
+#: Outside every MF index (``-8..8``).
+ZERO_TABLE: int = 1000
+
+
+def stage_op(op: str, p: Any, mu: Any, shift: int, max_int: int) -> Any:
+    """One rule stage ``p_k = op(p_{k-1}, mu_k)`` on non-negative integers (numpy arrays or ints):
+    ``prod`` ``(p * mu) >> shift`` (floor, ``prod_rounding``), ``min``, ``max``, ``probor``
+    ``min(p + mu - ((p * mu) >> shift), max_int)`` (``a + b - a b`` in the words' format of
+    ``shift`` fraction bits; the floor can carry it one LSB past 1.0: saturated to ``max_int``).
+    Every op is non-decreasing in both operands (range analysis bounds a rule by its tables'
+    extreme words)."""
+    if op == "min":
+        return np.minimum(p, mu)
+    if op == "max":
+        return np.maximum(p, mu)
+    if op == "prod":
+        return (p * mu) >> shift
+    if op == "probor":
+        return np.minimum(p + mu - ((p * mu) >> shift), max_int)
+    raise SpecError(f"unknown rule stage op {op!r}")
+
+
 #: The architectures that build first-order (``linear``) consequents (fields ``lin_rom``, ``f_fmt``).
 LINEAR_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
 #: String fields left out of the JSON (and the hash) when they hold their default.
-STRING_DEFAULTS: dict[str, str] = {"interface": DEFAULT_INTERFACE, "defuzz": DEFAULT_DEFUZZ, "and_method": DEFAULT_AND}
+STRING_DEFAULTS: dict[str, str] = {
+    "interface": DEFAULT_INTERFACE,
+    "defuzz": DEFAULT_DEFUZZ,
+    "and_method": DEFAULT_AND,
+    "or_method": DEFAULT_OR,
+}
 
 #: Fields of the general model (``docs/rules.md``) left out of the JSON (and the hash) when
 #: empty, their value for the grid of dsgen's trainer.
-OPTIONAL_FIELDS: tuple[str, ...] = ("input_tables", "rule_tables", "table_weights", "y_dz", "lin_rom")
+OPTIONAL_FIELDS: tuple[str, ...] = ("input_tables", "rule_tables", "table_weights", "y_dz", "lin_rom", "rule_connectives")
 
 
 @dataclass(frozen=True)
@@ -169,6 +205,12 @@ class DesignSpec:
         and_method: ``prod`` (the product stages, the default, left out of the JSON and the hash)
             or ``min`` (``p_k = min(p_{k-1}, mu_k)``: a comparator per stage, no shifts, every
             stage ``mu_fmt``; needs ``mu_normalize = "none"`` and no ``table_weights``).
+        rule_connectives: ``rule_connectives[r]``: 1 (AND) or 2 (OR, ``docs/rules.md``) for rule r;
+            empty when every rule is AND and then left out of the JSON (and the hash). With an OR
+            rule every stage is ``mu_fmt`` with shift ``F_mu`` (``mu_normalize = "none"``), each
+            rule's stages apply its own op (:func:`stage_op`: ``and_method`` or ``or_method``).
+        or_method: ``probor`` (the default, left out of the JSON and the hash) or ``max``: the op
+            of the OR rules (``probor`` where no rule is OR).
         lin_rom: first order (MATLAB ``linear`` output MFs): ``lin_rom[k][r][i]``, the coefficient
             of code i in rule r's consequent ``f_r = c_rom[k][r] + sum_i lin_rom[k][r][i] * code_i``
             (words of ``c_fmt``; ``docs/datapath.md``, first-order consequents); empty for zero order
@@ -229,6 +271,8 @@ class DesignSpec:
     y_dz: tuple[int, ...] = ()
     defuzz: str = DEFAULT_DEFUZZ
     and_method: str = DEFAULT_AND
+    rule_connectives: tuple[int, ...] = ()
+    or_method: str = DEFAULT_OR
     lin_rom: tuple[tuple[tuple[int, ...], ...], ...] = ()
     f_fmt: FixFormat | None = None
     spec_hash: str = ""
@@ -280,8 +324,11 @@ class DesignSpec:
             raise SpecError(f"the stage latencies {self.latency.to_dict()} are not those of architecture {self.arch}")
         check_defuzz(self.defuzz, self.arch, self.mu_normalize)
         check_and_method(self.and_method, self.arch, self.mu_normalize, bool(self.table_weights))
-        if self.and_method == "min" and (
-            any(f != self.mu_fmt for f in self.prod_fmts) or any(self.prod_shifts) or self.w_fmt != self.mu_fmt
+        self._check_or()
+        if (
+            self.and_method == "min"
+            and not self.rule_connectives
+            and (any(f != self.mu_fmt for f in self.prod_fmts) or any(self.prod_shifts) or self.w_fmt != self.mu_fmt)
         ):
             raise SpecError("min AND: every product stage is mu_fmt with shift 0")
         if self.defuzz == "wtsum" and not self.d_fmt.fits(np.asarray([self.d_one])):
@@ -323,6 +370,37 @@ class DesignSpec:
                 raise SpecError(f"rule_tables[{r}] = {list(row)}: one table index per input, within its tables")
         if self.is_grid:
             raise SpecError("input_tables and rule_tables are the grid's: leave them empty")
+
+    def _check_or(self) -> None:
+        """OR rules: ``rule_connectives`` of 1/2 per rule with some 2, built by :data:`OR_ARCHS`,
+        ``mu_normalize`` none, every stage ``mu_fmt`` with shift ``F_mu``, no weight on an OR rule."""
+        if self.or_method not in OR_METHODS:
+            raise SpecError(f"or_method {self.or_method!r}: expected one of {', '.join(OR_METHODS)}")
+        if not self.rule_connectives:
+            if self.or_method != DEFAULT_OR:
+                raise SpecError(f"or_method {self.or_method!r} without OR rules: leave it out")
+            return
+        conn = self.rule_connectives
+        if len(conn) != self.n_rules or any(c not in (AND_RULE, OR_RULE) for c in conn) or OR_RULE not in conn:
+            raise SpecError(f"rule_connectives needs n_rules = {self.n_rules} values 1 (AND) or 2 (OR), some 2")
+        check_or_rules(self.arch, self.mu_normalize)
+        F = self.mu_fmt.frac_bits
+        if any(f != self.mu_fmt for f in self.prod_fmts) or any(s != F for s in self.prod_shifts):
+            raise SpecError(f"OR rules: every rule stage is mu_fmt {self.mu_fmt} with shift {F}")
+        if self.w_fmt != self.mu_fmt:
+            raise SpecError("OR rules: w_fmt is mu_fmt")
+        if self.table_weights:
+            for r, row in enumerate(self.rule_mf):
+                if conn[r] == OR_RULE and self.table_weights[0][row[0]] != 1.0:
+                    raise SpecError(f"rule {r + 1}: an OR rule with a weight (a weight cannot be folded into a table)")
+
+    @property
+    def rule_ops(self) -> tuple[str, ...]:
+        """Per rule the op of its stages (:func:`stage_op`): ``and_method`` for an AND rule,
+        ``or_method`` for an OR rule."""
+        if not self.rule_connectives:
+            return (self.and_method,) * self.n_rules
+        return tuple(self.or_method if c == OR_RULE else self.and_method for c in self.rule_connectives)
 
     def _check_linear(self) -> None:
         """First order: ``lin_rom`` ``[K][R][n]`` in ``c_fmt`` with ``f_fmt`` (frac ``F_c``), built by
@@ -482,7 +560,7 @@ class DesignSpec:
                     continue
                 if f.name in OPTIONAL_FIELDS:
                     v = d.get(f.name, [])
-                    nested = f.name != "y_dz"
+                    nested = f.name not in ("y_dz", "rule_connectives")
                     if not isinstance(v, list) or not all(isinstance(row, list) == nested for row in v):
                         raise SpecError(f"{f.name}: expected a list{' of lists' if nested else ''} of numbers")
                     kw[f.name] = _tuples(v)
@@ -575,6 +653,16 @@ def check_linear_arch(arch_name: str) -> None:
     """Refuse first-order consequents on an architecture that does not build them (:class:`SpecError`)."""
     if arch_name not in LINEAR_ARCHS:
         raise SpecError(f"linear consequents are built for --arch {', '.join(LINEAR_ARCHS)} only, not {arch_name}")
+
+
+def check_or_rules(arch_name: str, mu_normalize: str) -> None:
+    """Refuse OR rules where they are not built or cannot be exact (:class:`SpecError`)."""
+    if arch_name not in OR_ARCHS:
+        raise SpecError(f"OR rules are built by the {' and '.join(OR_ARCHS)} architectures, not (yet) by {arch_name}")
+    if mu_normalize != "none":
+        raise SpecError(
+            f"OR rules need mu_normalize 'none' (an OR of scaled words is not a scaled OR), got {mu_normalize!r}"
+        )
 
 
 def check_interface(interface: str, arch_name: str) -> None:

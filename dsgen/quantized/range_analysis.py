@@ -31,6 +31,7 @@ import numpy as np
 
 from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
+from dsgen.quantized.design import ZERO_TABLE, stage_op
 from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat, FixRound
 from dsgen.quantized.options import SpecOptions
 
@@ -122,7 +123,7 @@ def factor_tables(
     out = []
     for i, names in enumerate(input_tables):
         sources = list(dict.fromkeys(names))  # a weighted copy of a table is normalized as the table
-        cols = [mu[:, i, j - 1] if j > 0 else (1.0 - mu[:, i, -j - 1] if j < 0 else np.ones(len(x))) for j in sources]
+        cols = [_factor(mu[:, i], j, len(x)) for j in sources]
         rel, scale = _scaled(np.stack(cols, axis=1), mu_fmt, normalize, fit_candidates)
         if len(sources) != len(names):
             rel = rel[:, [sources.index(j) for j in names]]
@@ -131,6 +132,16 @@ def factor_tables(
         words = np.clip(_MU_ROUND.to_int(rel * scale), 0, mu_fmt.max_int)
         out.append(np.ascontiguousarray(words.T))
     return out
+
+
+def _factor(mu: np.ndarray, name: int, q: int) -> np.ndarray:
+    """The degrees ``(Q,)`` of table *name* of one input (``mu`` ``(Q, M)``): MF ``j``, NOT ``-j``,
+    ONE ``0``, ZERO :data:`~dsgen.quantized.design.ZERO_TABLE`."""
+    if name == ZERO_TABLE:
+        return np.zeros(q)
+    if name > 0:
+        return mu[:, name - 1]
+    return 1.0 - mu[:, -name - 1] if name < 0 else np.ones(q)
 
 
 def _scaled(mu: np.ndarray, mu_fmt: FixFormat, normalize: str, fit_candidates: int) -> tuple[np.ndarray, np.ndarray]:
@@ -359,6 +370,44 @@ def plan_min(table_max: np.ndarray, mu_fmt: FixFormat, rules: np.ndarray | None 
         max(min(int(table_max[c, i, idx[r, i]]) for i in range(n)) for c in range(K)) for r in range(len(idx))
     )
     return ProductPlan((mu_fmt,) * (n - 1), (0,) * (n - 1), mu_fmt, w_max, Fraction(0))
+
+
+def rule_chains(words: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None) -> np.ndarray:
+    """``(K, R)`` python ints: each rule's stages (:func:`~dsgen.quantized.design.stage_op`, shift
+    ``F_mu``) applied to one word per table, *words* ``(K, n, m)``. Every op is non-decreasing in
+    both operands, so the tables' largest words give each rule's largest ``w``, their least
+    words its least."""
+    K, n, m = words.shape
+    idx = rule_mf_indices(n, m) if rules is None else np.asarray(rules)
+    w = words[:, 0, idx[:, 0]].astype(object)
+    for i in range(1, n):
+        t = words[:, i, idx[:, i]].astype(object)
+        w = np.stack(
+            [
+                np.asarray([stage_op(op, w[c, r], t[c, r], mu_fmt.frac_bits, mu_fmt.max_int) for r, op in enumerate(ops)])
+                for c in range(K)
+            ]
+        ).astype(object)
+    return w
+
+
+def plan_ops(
+    table_max: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None = None
+) -> ProductPlan:
+    """The stages of a rule base with OR rules (``docs/datapath.md``, OR rules): every stage
+    ``mu_fmt`` with shift ``F_mu`` (``prod``: ``(p * mu) >> F_mu``, ``probor`` its product term;
+    ``min``/``max`` no shift), each rule its own op *ops* ``[r]``; ``w_max`` exact (:func:`rule_chains`
+    on the largest words). The loss bound is not used (:func:`d_min_ops` is exact)."""
+    n = table_max.shape[1]
+    w_max = tuple(int(v) for v in rule_chains(table_max, mu_fmt, ops, rules).max(axis=0))
+    return ProductPlan((mu_fmt,) * (n - 1), (mu_fmt.frac_bits,) * (n - 1), mu_fmt, w_max, Fraction(0))
+
+
+def d_min_ops(tables: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None = None) -> int:
+    """A lower bound of ``D`` over all codes and cores of ``tables`` ``(K, n, m, Q)`` for the
+    stages of :func:`plan_ops`: each rule at least its stages on its tables' least words."""
+    low = rule_chains(tables.min(axis=3), mu_fmt, ops, rules)
+    return int(min(sum(int(v) for v in row) for row in low))
 
 
 # ---- sums, output, divider --------------------------------------------------------------------
