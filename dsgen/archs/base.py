@@ -119,9 +119,7 @@ class Architecture:
     constants: Callable[["DesignSpec"], tuple[str, tuple[ConstantSpec, ...]]] | None = None
     streaming_testbench: str = ""
     check_params: Callable[[Mapping[str, int]], None] = field(default=lambda params: None)
-    cores_latency: (
-        Callable[[int, int, int, int, Mapping[str, int], Sequence[Sequence[int]] | None], "StageLatency"] | None
-    ) = None
+    cores_latency: Callable[..., "StageLatency"] | None = None
     optional_params: Mapping[str, int] = field(default_factory=dict)
     param_ranges: Mapping[str, tuple[int, int]] = field(default_factory=dict)
     param_names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
@@ -137,12 +135,16 @@ class Architecture:
         params: Mapping[str, int],
         n_rules: int | None = None,
         rules: Sequence[Sequence[int]] | None = None,
+        ops: Sequence[str] | None = None,
     ) -> "StageLatency":
         """The stage latencies of a design: ``cores_latency`` when the architecture has one,
         else ``latency`` (which does not depend on the number of cores); *n_rules* and *rules*
         (the table of each input in each rule) of a rule list (``docs/rules.md``; default the
-        grid of ``n_mfs**n_inputs`` rules)."""
+        grid of ``n_mfs**n_inputs`` rules); *ops* each rule's stage op where the rules' ops differ
+        (OR rules; ``None``: one op for every rule)."""
         if self.cores_latency is not None:
+            if ops is not None:
+                return self.cores_latency(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops)
             return self.cores_latency(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules)
         return self.latency(n_inputs, n_mfs**n_inputs if n_rules is None else n_rules, div_quotient_bits, params)
 

@@ -58,6 +58,8 @@ from dsgen.quantized.regmap import MAX_CORES
 if TYPE_CHECKING:  # pragma: no cover
     from dsgen.quantized.design import DesignSpec, StageLatency
 
+#: The stage ops of an OR rule (:func:`dsgen.quantized.design.stage_op`).
+OR_OPS: tuple[str, ...] = ("max", "probor")
 #: Default parameters: cores served by one multiply-accumulate lane (1: one MAC per core).
 PARAMS: dict[str, int] = {"cores_per_mac": 1}
 #: Cycles from start to the first operation (code latch, ROM read, ROM word register).
@@ -87,6 +89,8 @@ class Step:
 
 #: A rule list (``docs/rules.md``): per rule, the table of each input (``None``: the grid).
 Rules = Sequence[Sequence[int]] | None
+#: Per rule the op of its stages where the rules' ops differ (OR rules; ``None``: one op for all).
+Ops = Sequence[str] | None
 
 
 def rule_digits(n_inputs: int, n_mfs: int, rules: Rules = None) -> tuple[tuple[int, ...], ...]:
@@ -97,21 +101,25 @@ def rule_digits(n_inputs: int, n_mfs: int, rules: Rules = None) -> tuple[tuple[i
     return tuple(tuple((r // m ** (n - 1 - i)) % m for i in range(n)) for r in range(m**n))
 
 
-def ops_per_core(n_inputs: int, n_mfs: int, rules: Rules = None) -> int:
+def ops_per_core(n_inputs: int, n_mfs: int, rules: Rules = None, ops: Ops = None) -> int:
     """Operations of one core: the loads and products of every changed prefix, one MAC per rule
     (the grid: ``m + m**2 + .. + m**n`` and ``m**n``)."""
-    if rules is None:
+    if rules is None and ops is None:
         return sum(n_mfs**k for k in range(1, n_inputs + 1)) + n_mfs**n_inputs
     prev: tuple[int, ...] | None = None
-    ops = 0
-    for digits in rule_digits(n_inputs, n_mfs, rules):
-        ops += n_inputs + 1 - (0 if prev is None else _first_changed(digits, prev))
+    count = 0
+    for r, digits in enumerate(rule_digits(n_inputs, n_mfs, rules)):
+        count += n_inputs + 1 - (0 if prev is None else _first_changed(digits, prev, ops, r))
         prev = digits
-    return ops
+    return count
 
 
-def _first_changed(digits: tuple[int, ...], prev: tuple[int, ...]) -> int:
-    return next(i for i in range(len(digits)) if digits[i] != prev[i])
+def _first_changed(digits: tuple[int, ...], prev: tuple[int, ...], ops: Ops = None, r: int = 0) -> int:
+    """The first level rule *r* (tables *digits*) cannot take from rule r - 1 (tables *prev*):
+    the first table that differs, at most level 1 when the two rules' ops differ (``P_1`` is a
+    table word, ``P_2`` on the op's result)."""
+    first = next(i for i in range(len(digits)) if digits[i] != prev[i])
+    return min(first, 1) if ops is not None and ops[r] != ops[r - 1] else first
 
 
 def rom_layout(n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None) -> tuple[int, int]:
@@ -126,13 +134,14 @@ def mf_addr(n_inputs: int, n_mfs: int, input_bits: int, core: int, inp: int, mf:
 
 
 def core_program(
-    n_inputs: int, n_mfs: int, input_bits: int, core: int, cores: int, rules: Rules = None
+    n_inputs: int, n_mfs: int, input_bits: int, core: int, cores: int, rules: Rules = None, ops: Ops = None
 ) -> tuple[Step, ...]:
     """The operations of local core *core* of a lane of *cores* cores, in execution order.
 
     Rules in the reference's order (the grid: last input fastest; a rule list: its order);
     before the MAC of rule r, the products of every level from the first whose table differs
-    from rule r - 1's (all of them for r = 0).
+    from rule r - 1's (all of them for r = 0). With *ops*, an OR rule's level ``k`` is op
+    ``n + k`` (the lane applies the OR op; its MF read is of input k).
     """
     n, m = n_inputs, n_mfs
     c_base, _ = rom_layout(n, m, input_bits, cores, rules)
@@ -142,9 +151,10 @@ def core_program(
     prev: tuple[int, ...] | None = None
     for r in range(R):
         digits = table[r]
-        first_changed = 0 if prev is None else _first_changed(digits, prev)
+        first_changed = 0 if prev is None else _first_changed(digits, prev, ops, r)
         for level in range(first_changed, n):
-            steps.append(Step(level, mf_addr(n, m, input_bits, core, level, digits[level]), core, digits[level]))
+            op = n + level if ops is not None and level > 0 and ops[r] in OR_OPS else level
+            steps.append(Step(op, mf_addr(n, m, input_bits, core, level, digits[level]), core, digits[level]))
         steps.append(Step(n, c_base + core * R + r, core, r, first=r == 0, last=r == R - 1))
         prev = digits
     return tuple(steps)
@@ -154,14 +164,16 @@ def obs_index(step: Step, n_inputs: int, n_mfs: int, n_rules: int | None = None)
     """The lane's observation register *step* writes: MF word ``(core n + i) m + f`` (reads,
     ``i = op``, ``f = sel``) or rule weight ``core R + r`` (MACs; ``R`` default the grid's
     ``m**n``); the lane's ``mu_o``/``w_o`` order."""
-    if step.op < n_inputs:
-        return (step.core * n_inputs + step.op) * n_mfs + step.sel
+    if step.op != n_inputs:  # an MF read: input op (an OR level n + k: input k)
+        return (step.core * n_inputs + step.op % n_inputs) * n_mfs + step.sel
     return step.core * (n_mfs**n_inputs if n_rules is None else n_rules) + step.sel
 
 
-def lane_program(n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None) -> tuple[Step, ...]:
+def lane_program(
+    n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None, ops: Ops = None
+) -> tuple[Step, ...]:
     """The program of a lane of *cores* cores: each core's :func:`core_program` in turn."""
-    return tuple(s for j in range(cores) for s in core_program(n_inputs, n_mfs, input_bits, j, cores, rules))
+    return tuple(s for j in range(cores) for s in core_program(n_inputs, n_mfs, input_bits, j, cores, rules, ops))
 
 
 #: ``cores_per_mac`` in 1..MAX_CORES_PER_MAC (checked by ``Architecture.resolve_params``; that
@@ -193,12 +205,18 @@ class Timing:
 
 
 def timing(
-    n_inputs: int, n_mfs: int, div_quotient_bits: int, n_cores: int, params: Mapping[str, int], rules: Rules = None
+    n_inputs: int,
+    n_mfs: int,
+    div_quotient_bits: int,
+    n_cores: int,
+    params: Mapping[str, int],
+    rules: Rules = None,
+    ops: Ops = None,
 ) -> Timing:
     """The :class:`Timing` of a design (:class:`SpecError` if ``cores_per_mac`` does not divide K)."""
     c = params["cores_per_mac"]
     _check_cores(n_cores, c)
-    P = ops_per_core(n_inputs, n_mfs, rules)
+    P = ops_per_core(n_inputs, n_mfs, rules, ops)
     Q = div_quotient_bits
     ready = tuple(PIPELINE_CYCLES + ((k % c) + 1) * P for k in range(n_cores))
     loads: list[int] = []
@@ -213,12 +231,18 @@ def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping
 
 
 def cores_latency(
-    n_inputs: int, n_mfs: int, div_quotient_bits: int, n_cores: int, params: Mapping[str, int], rules: Rules = None
+    n_inputs: int,
+    n_mfs: int,
+    div_quotient_bits: int,
+    n_cores: int,
+    params: Mapping[str, int],
+    rules: Rules = None,
+    ops: Ops = None,
 ) -> "StageLatency":
     """Cycles per stage (see the module doc), from :func:`timing`."""
     from dsgen.quantized.design import StageLatency
 
-    t = timing(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules)
+    t = timing(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops)
     sums_end = PIPELINE_CYCLES + t.steps  # the last core's N and D are final
     return StageLatency(
         mf_rom=PIPELINE_CYCLES,
@@ -233,7 +257,15 @@ def schedule(spec: "DesignSpec") -> Schedule:
     """The schedule constants: first operation, first MAC, program cycles after the first w,
     first division load, last quotient (checked against the spec's latency)."""
     lat = spec.latency
-    t = timing(spec.n_inputs, spec.n_mfs, spec.div_quotient_bits, spec.n_cores, spec.arch_params, _spec_rules(spec))
+    t = timing(
+        spec.n_inputs,
+        spec.n_mfs,
+        spec.div_quotient_bits,
+        spec.n_cores,
+        spec.arch_params,
+        _spec_rules(spec),
+        _spec_ops(spec),
+    )
     if t.latency != spec.latency_cycles or lat.core != t.latency - lat.argmax:
         raise SpecError(f"serial timing gives {t.latency} cycles, the spec {spec.latency_cycles}")
     return Schedule(
@@ -256,14 +288,19 @@ def _spec_rules(spec: "DesignSpec") -> Rules:
     return None if spec.is_grid else spec.rule_mf
 
 
+def _spec_ops(spec: "DesignSpec") -> Ops:
+    """*spec*'s per-rule stage ops when some rule is OR, else ``None``."""
+    return spec.rule_ops if spec.rule_connectives else None
+
+
 def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
     """The package constants of the lanes, the lane program and the divider."""
     n, m, K = spec.n_inputs, spec.n_mfs, spec.n_cores
     c = spec.arch_params["cores_per_mac"]
-    rules = _spec_rules(spec)
-    prog = lane_program(n, m, spec.input_bits, c, rules)
+    rules, ops = _spec_rules(spec), _spec_ops(spec)
+    prog = lane_program(n, m, spec.input_bits, c, rules, ops)
     c_base, depth = rom_layout(n, m, spec.input_bits, c, rules)
-    t = timing(n, m, spec.div_quotient_bits, K, spec.arch_params, rules)
+    t = timing(n, m, spec.div_quotient_bits, K, spec.arch_params, rules, ops)
     rom_width = max(spec.mu_fmt.width + 1, spec.c_fmt.width)
     obs = tuple(obs_index(s, n, m, spec.n_rules) for s in prog)
     return (
@@ -283,7 +320,12 @@ def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
                 tuple(mf_addr(n, m, spec.input_bits, j, i, f) for j in range(c) for i in range(n) for f in range(m)),
                 "first word of MF table (local core j, input i, MF f) at (j * n + i) * m + f",
             ),
-            ConstantSpec("serial_op_bits_c", "positive", _bits(n), "op field: 0 load, 1..n-1 product, n MAC"),
+            ConstantSpec(
+                "serial_op_bits_c",
+                "positive",
+                _bits(2 * n - 1 if ops is not None else n),
+                "op field: 0 load, 1..n-1 product, n MAC" + (", n+1..2n-1 OR level" if ops is not None else ""),
+            ),
             ConstantSpec("serial_obs_bits_c", "positive", _bits(max(obs)), "obs field: observation register"),
             ConstantSpec("serial_core_bits_c", "positive", _bits(c - 1), "local core field"),
             ConstantSpec("serial_prog_op_c", "vector", tuple(s.op for s in prog), "per step: op"),

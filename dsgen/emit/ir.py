@@ -127,9 +127,7 @@ def prefix_representatives(n_inputs: int, n_mfs: int) -> tuple[int, ...]:
     return tuple(out)
 
 
-def rule_prefix_representatives(
-    rule_mf: Sequence[Sequence[int]], ops: Sequence[str] | None = None
-) -> tuple[int, ...]:
+def rule_prefix_representatives(rule_mf: Sequence[Sequence[int]], ops: Sequence[str] | None = None) -> tuple[int, ...]:
     """:func:`prefix_representatives` of any rule list (``docs/rules.md``): ``rep[s * R + r]`` is
     the first rule whose tables of inputs 0..s are rule r's (the grid's order gives the same) and,
     with *ops* (each rule's stage op, OR rules), whose op is rule r's from stage 1 on."""

@@ -223,6 +223,7 @@ def build_spec(
         params=arch_params,
         n_rules=R,
         rules=rule_tables or None,
+        ops=ops or None,
     )
     class_bits = max(1, K.bit_length())
     regmap = default_regmap(

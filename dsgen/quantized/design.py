@@ -98,7 +98,14 @@ STRING_DEFAULTS: dict[str, str] = {
 
 #: Fields of the general model (``docs/rules.md``) left out of the JSON (and the hash) when
 #: empty, their value for the grid of dsgen's trainer.
-OPTIONAL_FIELDS: tuple[str, ...] = ("input_tables", "rule_tables", "table_weights", "y_dz", "lin_rom", "rule_connectives")
+OPTIONAL_FIELDS: tuple[str, ...] = (
+    "input_tables",
+    "rule_tables",
+    "table_weights",
+    "y_dz",
+    "lin_rom",
+    "rule_connectives",
+)
 
 
 @dataclass(frozen=True)
@@ -320,6 +327,7 @@ class DesignSpec:
             params=self.arch_params,
             n_rules=self.n_rules,
             rules=self.rule_tables or None,
+            ops=self.rule_ops if self.rule_connectives else None,
         ):
             raise SpecError(f"the stage latencies {self.latency.to_dict()} are not those of architecture {self.arch}")
         check_defuzz(self.defuzz, self.arch, self.mu_normalize)

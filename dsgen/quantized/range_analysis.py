@@ -384,7 +384,9 @@ def rule_chains(words: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules:
         t = words[:, i, idx[:, i]].astype(object)
         w = np.stack(
             [
-                np.asarray([stage_op(op, w[c, r], t[c, r], mu_fmt.frac_bits, mu_fmt.max_int) for r, op in enumerate(ops)])
+                np.asarray(
+                    [stage_op(op, w[c, r], t[c, r], mu_fmt.frac_bits, mu_fmt.max_int) for r, op in enumerate(ops)]
+                )
                 for c in range(K)
             ]
         ).astype(object)

@@ -136,7 +136,11 @@ REFUSALS = [
         lambda f: _variant(f, and_method="min", rules=(replace(f.rules[0], weight=0.5),) + f.rules[1:]),
         "AndMethod 'min' with rule weights other than 1",
     ),
-    ("OR rule", lambda f: _variant(f, rules=(replace(f.rules[0], connective=2),) + f.rules[1:]), "rule 1: an OR rule"),
+    (
+        "weighted OR rule",
+        lambda f: _variant(f, rules=(replace(f.rules[0], connective=2, weight=0.5),) + f.rules[1:]),
+        "rule 1: an OR rule of weight 0.5 (not 1)",
+    ),
     (
         "duplicate",
         lambda f: _variant(f, rules=f.rules[:3] + (replace(f.rules[3], antecedent=(1, 1)),)),
@@ -238,9 +242,10 @@ def test_cli_eval_refuses_bad_csv(style_model, tmp_path, content, message):
 def test_cli_import_refusal_exit_code(tmp_path):
     path = tmp_path / "or.fis"
     fis = _grid_fis(k_out=1)
-    path.write_text(fis_text(replace(fis, rules=(replace(fis.rules[0], connective=2),) + fis.rules[1:])))
+    path.write_text(fis_text(replace(fis, rules=(replace(fis.rules[0], connective=2, weight=0.25),) + fis.rules[1:])))
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
-    assert res.exit_code == 2 and "rule 1: an OR rule is not yet supported by the hardware generator" in res.output
+    assert res.exit_code == 2
+    assert "rule 1: an OR rule of weight 0.25 (not 1) is not yet supported by the hardware generator" in res.output
     assert not (tmp_path / "m.json").exists()
 
 

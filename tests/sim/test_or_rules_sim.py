@@ -1,0 +1,69 @@
+"""OR rules (docs/rules.md) in GHDL and gcc, through the CLI as a user runs it: ``fis import`` of
+a ``.fis`` with OR rules (max or probor, mixed with prod or min AND rules, NOT and unused inputs
+in OR rules), ``emit-vhdl`` for ``paper`` and ``serial`` and ``verify`` (every stage bit-exact);
+the accelerator C model of the two-input models by gcc against the reference on vectors, on
+every code and with forced D = 0. The three-input model has rules that share their first tables
+but not their op (the prefix sharing of both architectures)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dsgen.fis.writer import fis_text
+from dsgen.model_file import load_model
+from dsgen.quantized.build import spec_from_model
+from dsgen.quantized.options import SpecOptions
+from tests.unit.test_or_rules import or_model
+
+from .test_c_build import require_gcc
+from .test_fis_hw_sim import _run, check_accelerator_c
+
+pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
+
+VECTORS = 200
+CASES = {"or2_probor_prod": ("or2", "probor", "prod"), "or2_max_min": ("or2", "max", "min"),
+         "or3_max_prod": ("or3", "max", "prod"), "or3_probor_min": ("or3", "probor", "min")}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("or_rules")
+    out = {}
+    for key, args in CASES.items():
+        fis = or_model(*args)
+        (root / f"{key}.fis").write_text(fis_text(fis))
+        out[key] = root / f"{key}.json"
+        text = _run("fis", "import", str(root / f"{key}.fis"), "--out", str(out[key]))
+        assert "of the output range" in text
+    return out
+
+
+@pytest.mark.parametrize("arch", ["paper", "serial"])
+@pytest.mark.parametrize("key", list(CASES))
+def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch):
+    model_json = imported[key]
+    spec = spec_from_model(load_model(model_json), SpecOptions(arch=arch))
+    assert spec.rule_connectives and spec.or_method == CASES[key][1] and spec.and_method == CASES[key][2]
+    vhdl = tmp_path / "vhdl"
+    _run("emit-vhdl", str(model_json), "--arch", arch, "--out", str(vhdl))
+    report = tmp_path / "report.json"
+    text = _run(
+        "verify", str(model_json), "--vhdl", str(vhdl), "--vectors", str(VECTORS), "--no-fidelity",
+        "--json", str(report),
+    )  # fmt: skip
+    assert "verification passed: VHDL (GHDL) bit-exact" in text
+    v = json.loads(report.read_text())["vhdl"]
+    assert v["passed"] and v["vectors"] == VECTORS and v["mismatches"] == 0
+    assert v["latency_cycles"] == v["latency_expected"] == spec.latency_cycles
+    assert json.loads((vhdl / "dsgen.json").read_text())["spec_hash"] == spec.spec_hash
+
+
+@pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min"])
+def test_or_rules_through_gcc(imported, tmp_path, key):
+    require_gcc()
+    spec = spec_from_model(load_model(imported[key]))
+    check_accelerator_c(spec, tmp_path / "c", VECTORS, seed=4)
+    assert "RuleOr[6]" in (tmp_path / "c" / "host" / "accel_model.c").read_text()
