@@ -63,7 +63,7 @@ OR_ARCHS: tuple[str, ...] = ("paper", "serial")
 AND_RULE, OR_RULE = 1, 2
 #: The name (in ``input_tables``) of the ZERO table, ``mu = 0``: what an OR rule reads for an
 #: input it does not use (0 is the OR's neutral element, as 1 is the AND's: the ONE table ``0``).
-#: Outside every MF index (``-8..8``).
+#: Outside every MF index (``-MFS_RANGE[1]..MFS_RANGE[1]``).
 ZERO_TABLE: int = 1000
 
 
