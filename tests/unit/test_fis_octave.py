@@ -27,6 +27,10 @@ from dsgen.fis.evaluate import evalfis, firing_strengths, rule_levels
 from dsgen.fis.model import FisModel, MembershipFunction, Rule, Variable
 from dsgen.fis.reader import parse_fis, read_fis
 from dsgen.fis.writer import fis_text
+from tests.unit.test_or_rules import or_model
+
+#: The OR models of tests/unit/test_or_rules.py Octave evaluates: (model, or_method, and_method).
+OR_CASES = (("or2", "max", "prod"), ("or2", "probor", "min"), ("or3", "probor", "prod"), ("or3", "max", "min"))
 
 TOOLKIT_GLOB = "/usr/share/octave/packages/fuzzy-logic-toolkit*"
 #: The toolkit's Sugeno examples dsgen reads (its sugeno_tip_calculator uses einstein_product).
@@ -184,6 +188,9 @@ def _cases(folder: Path | None) -> dict[str, Case]:
                   ("min", "max", "wtsum")):  # fmt: skip
         model = _coverage_model(*combo)
         cases[model.name] = Case(model.name, _octave_text(model), model, _points(model, rng, 100))
+    for combo in OR_CASES:  # OR rules with unused inputs and NOT, mixed with AND rules
+        model = or_model(*combo)
+        cases[model.name] = Case(model.name, _octave_text(model), model, _points(model, rng, 200))
     gap = _no_fire_model()
     cases["gap_lit"] = Case("gap_lit", _octave_text(gap), gap, np.array([[1.0], [3.0], [3.9], [6.5], [8.0], [9.5]]))
     cases["gap_dark"] = Case("gap_dark", _octave_text(gap), gap, np.array([[4.5]]))
@@ -294,6 +301,23 @@ def test_generated_systems_agree(octave, name, tmp_path):
     res = CliRunner().invoke(cli, ["fis", "eval", str(fis), str(inputs), "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert out.read_text().splitlines()[0] == "y1,y2"
+    _assert_agree(np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2), case.y)
+
+
+@pytest.mark.parametrize("combo", OR_CASES)
+def test_or_rules_through_model_json_agree(octave, combo, tmp_path):
+    """OR rules (max, probor) with unused inputs (skipped) and NOT, mixed with AND rules (prod,
+    min), through ``fis import`` and ``fis eval model.json``: the model file's float network."""
+    case = octave[or_model(*combo).name]
+    assert case.error is None, case.error
+    _assert_agree(evalfis(case.model, case.x), case.y)
+    fis, model, inputs, out = tmp_path / "m.fis", tmp_path / "m.json", tmp_path / "x.csv", tmp_path / "y.csv"
+    fis.write_text(fis_text(case.model))
+    res = CliRunner().invoke(cli, ["fis", "import", str(fis), "--out", str(model)])
+    assert res.exit_code == 0, res.output
+    np.savetxt(inputs, case.x, delimiter=",", fmt="%.17g")
+    res = CliRunner().invoke(cli, ["fis", "eval", str(model), str(inputs), "--out", str(out)])
+    assert res.exit_code == 0, res.output
     _assert_agree(np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2), case.y)
 
 
