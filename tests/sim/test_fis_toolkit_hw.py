@@ -4,7 +4,7 @@
 ``heart_disease_risk`` (2 inputs, 5 + 3 ``trapmf``, min AND, 15 scattered rules, constant
 outputs) and ``linear_tip_calculator`` (2 inputs, 2 + 2 ``trapmf``, min AND, linear outputs)
 go through ``dsgen fis import``, ``emit-vhdl`` and ``verify --vhdl`` (GHDL, every stage
-bit-exact, the AXI4-Lite bus) on each architecture that builds their features, and through
+bit-exact, the AXI4-Lite bus) on every architecture, and through
 the accelerator's C (gcc: the driver over the mock AXI, every input code through the C model,
 the driver's checks). Their float outputs agree with Octave's ``evalfis``
 (``tests/unit/test_fis_octave.py``). ``grid12`` (2 inputs x 12 ``gbellmf``, 144 rules) is a
@@ -38,13 +38,9 @@ from .test_c_build import require_gcc
 pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
 
 TOOLKIT_GLOB = "usr/share/octave/packages/fuzzy-logic-toolkit*"
-#: toolkit file -> the architectures that build it (stream: min AND and linear outputs are
-#: paper's and serial's today, docs/datapath.md)
-SHIPPED = {
-    "cubic_approximator": ("paper", "serial"),
-    "heart_disease_risk": ("paper", "serial"),
-    "linear_tip_calculator": ("paper", "serial"),
-}
+#: the toolkit's Sugeno files dsgen builds (its sugeno_tip_calculator uses einstein_product)
+SHIPPED = ("cubic_approximator", "heart_disease_risk", "linear_tip_calculator")
+ARCHS = ("paper", "stream", "serial")
 VECTORS = 300
 MF = MembershipFunction
 
@@ -123,12 +119,13 @@ def shipped(tmp_path_factory) -> dict[str, Path]:
     return out
 
 
-@pytest.mark.parametrize(("name", "arch"), [(n, a) for n, archs in SHIPPED.items() for a in archs])
+@pytest.mark.parametrize("arch", ARCHS)
+@pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_sugeno_files_through_ghdl(ghdl, shipped, tmp_path, name, arch):
     _verify_vhdl(shipped[name], arch, tmp_path)
 
 
-@pytest.mark.parametrize("name", list(SHIPPED))
+@pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_sugeno_files_through_gcc(shipped, tmp_path, name):
     _check_c(shipped[name], tmp_path)
 
@@ -138,7 +135,7 @@ def test_cubic_approximator_has_more_mfs_than_eight(shipped):
     assert model.anfis[0].n_mfs == 11 and model.anfis[0].rules is not None
 
 
-@pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
+@pytest.mark.parametrize("arch", ARCHS)
 def test_a_twelve_mf_grid_through_ghdl(ghdl, tmp_path, arch):
     fis = tmp_path / "grid12.fis"
     fis.write_text(fis_text(_grid12()))

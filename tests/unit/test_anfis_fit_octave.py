@@ -8,30 +8,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dsgen.anfis.fit import FitData, fit_options, fit_table
 from dsgen.fis.evaluate import evalfis
-from dsgen.fis.writer import fis_text
-
-TOOLKIT_GLOB = "usr/share/octave/packages/fuzzy-logic-toolkit*"
-
-DRIVER = r"""
-pkg load fuzzy-logic-toolkit
-args = argv();
-for k = 1:2:numel(args)
-  fis = readfis(args{k});
-  x = dlmread([args{k} ".csv"], ",");
-  y = evalfis(x, fis);
-  out = fopen(args{k + 1}, "w");
-  fprintf(out, "%.17g\n", y);
-  fclose(out);
-endfor
-"""
+from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text
 
 #: name -> (MF types, MF counts, init): first-order (linear) fits of 2 inputs; subclust gives a
 #: scattered rule list (one gaussmf per cluster per input, as MATLAB genfis2).
@@ -47,10 +30,9 @@ TOLERANCE = {"subclust_linear": 1e-12}
 @pytest.fixture(scope="module")
 def octave_runs(tmp_path_factory) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Per fit: (inputs, dsgen's float output, Octave's evalfis output)."""
-    exe = shutil.which("octave-cli") or shutil.which("octave")
-    toolkit = sorted(Path("/").glob(TOOLKIT_GLOB))
-    if exe is None or not toolkit:
-        what = "octave-cli" if exe is None else "octave-fuzzy-logic-toolkit"
+    peer = find_octave()
+    if peer is None:
+        what = "octave-cli" if shutil.which("octave-cli") is None else "octave-fuzzy-logic-toolkit"
         if os.environ.get("CI"):
             pytest.fail(f"{what} is required in CI (make setup installs it)")
         pytest.skip(f"*** {what.upper()} NOT INSTALLED: the Octave check of fitted .fis files NOT RUN ***")
@@ -58,28 +40,20 @@ def octave_runs(tmp_path_factory) -> dict[str, tuple[np.ndarray, np.ndarray, np.
     rng = np.random.default_rng(11)
     x = rng.uniform([0.0, 100.0], [2.0, 400.0], (160, 2))  # physical units of different scales
     t = np.sin(2 * x[:, 0]) * (x[:, 1] / 100.0) + 0.01 * x[:, 1]
-    args, ours = [], {}
+    systems, ours = {}, {}
     for name, (types, counts, init) in FITS.items():
         data = FitData(x, t, ("speed", "range"), "risk")
         result = fit_table(data, types, counts, "linear", fit_options(epochs=5), init=init)
         fis = result.fis(name=name)
         assert {mf.type for mf in fis.outputs[0].mfs} == {"linear"}
-        text = fis_text(fis).replace("OrMethod='probor'", "OrMethod='algebraic_sum'")  # the toolkit's name for it
-        (work / f"{name}.fis").write_text(text)
-        np.savetxt(work / f"{name}.fis.csv", x, delimiter=",", fmt="%.17g")
-        args += [str(work / f"{name}.fis"), str(work / f"{name}.out")]
+        systems[name] = (octave_fis_text(fis), x)
         y = result.network.evaluate(x)
         np.testing.assert_allclose(evalfis(fis, x)[:, 0], y, rtol=1e-12, atol=1e-12)  # dsgen's own evalfis
         ours[name] = y
-    (work / "driver.m").write_text(DRIVER)
-    run = subprocess.run(
-        [exe, "--no-gui", "--quiet", "--no-window-system", str(work / "driver.m"), *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert run.returncode == 0, run.stderr[-2000:]
-    return {name: (x, ours[name], np.loadtxt(work / f"{name}.out")) for name in FITS}
+    answers = octave_evalfis(peer, systems, work, timeout_s=300)
+    for name, answer in answers.items():
+        assert answer.error is None, f"{name}: {answer.error}"
+    return {name: (x, ours[name], answers[name].y[:, 0]) for name in FITS}  # type: ignore[index]
 
 
 @pytest.mark.parametrize("name", list(FITS))

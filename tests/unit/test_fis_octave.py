@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from dsgen.cli import cli
 from dsgen.fis.errors import FisError
 from dsgen.fis.evaluate import evalfis, firing_strengths, rule_levels
 from dsgen.fis.model import FisModel, MembershipFunction, Rule, Variable
+from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text
 from dsgen.fis.reader import parse_fis, read_fis
 from dsgen.fis.writer import fis_text
 from tests.unit.test_or_rules import or_model
@@ -32,7 +32,6 @@ from tests.unit.test_or_rules import or_model
 #: The OR models of tests/unit/test_or_rules.py Octave evaluates: (model, or_method, and_method).
 OR_CASES = (("or2", "max", "prod"), ("or2", "probor", "min"), ("or3", "probor", "prod"), ("or3", "max", "min"))
 
-TOOLKIT_GLOB = "/usr/share/octave/packages/fuzzy-logic-toolkit*"
 #: The toolkit's Sugeno examples dsgen reads (its sugeno_tip_calculator uses einstein_product).
 SHIPPED = ("cubic_approximator", "heart_disease_risk", "linear_tip_calculator")
 #: dsgen's own examples (examples/matlab_fis): those Octave reads, and those it refuses (a
@@ -40,34 +39,6 @@ SHIPPED = ("cubic_approximator", "heart_disease_risk", "linear_tip_calculator")
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "matlab_fis"
 EXAMPLES_READ = ("headway_risk", "gauss_linear")
 EXAMPLES_REFUSED = ("gbell_grid", "trap_scattered")
-
-DRIVER = r"""
-pkg load fuzzy-logic-toolkit
-fid = fopen(argv(){1});
-while true
-  line = fgetl(fid);
-  if (! ischar(line)) break; endif
-  parts = strsplit(line, "\t");
-  try
-    fis = readfis(parts{1});
-    x = dlmread(parts{2}, ",");
-    y = evalfis(x, fis);
-    out = fopen(parts{3}, "w");
-    fprintf(out, [repmat("%.17g,", 1, columns(y) - 1) "%.17g\n"], y');
-    fclose(out);
-  catch err
-    out = fopen([parts{3} ".err"], "w");
-    fprintf(out, "%s\n", err.message);
-    fclose(out);
-  end_try_catch
-endwhile
-fclose(fid);
-"""
-
-
-def _toolkit() -> Path | None:
-    found = sorted(Path("/").glob(TOOLKIT_GLOB.lstrip("/")))
-    return found[-1] if found else None
 
 
 @dataclass
@@ -80,11 +51,6 @@ class Case:
     x: np.ndarray
     y: np.ndarray | None = None  # Octave's outputs
     error: str | None = None  # Octave's error message
-
-
-def _octave_text(model: FisModel) -> str:
-    """*model* as Octave reads it: MATLAB's probor is the toolkit's algebraic_sum."""
-    return fis_text(model).replace("OrMethod='probor'", "OrMethod='algebraic_sum'")
 
 
 def _points(model: FisModel, rng: np.random.Generator, n: int = 40) -> np.ndarray:
@@ -183,26 +149,26 @@ def _cases(folder: Path | None) -> dict[str, Case]:
         cases[name] = Case(name, text, model, x)
         if model is not None:  # the same system with MATLAB's (always) sum aggregation
             summed = replace(model, agg_method="sum")  # type: ignore[arg-type]
-            cases[f"{name}_sum"] = Case(f"{name}_sum", _octave_text(summed), summed, x)
+            cases[f"{name}_sum"] = Case(f"{name}_sum", octave_fis_text(summed), summed, x)
     for combo in (("prod", "max", "wtaver"), ("min", "probor", "wtsum"), ("prod", "probor", "wtaver"),
                   ("min", "max", "wtsum")):  # fmt: skip
         model = _coverage_model(*combo)
-        cases[model.name] = Case(model.name, _octave_text(model), model, _points(model, rng, 100))
+        cases[model.name] = Case(model.name, octave_fis_text(model), model, _points(model, rng, 100))
     for combo in OR_CASES:  # OR rules with unused inputs and NOT, mixed with AND rules
         model = or_model(*combo)
-        cases[model.name] = Case(model.name, _octave_text(model), model, _points(model, rng, 200))
+        cases[model.name] = Case(model.name, octave_fis_text(model), model, _points(model, rng, 200))
     gap = _no_fire_model()
-    cases["gap_lit"] = Case("gap_lit", _octave_text(gap), gap, np.array([[1.0], [3.0], [3.9], [6.5], [8.0], [9.5]]))
-    cases["gap_dark"] = Case("gap_dark", _octave_text(gap), gap, np.array([[4.5]]))
+    cases["gap_lit"] = Case("gap_lit", octave_fis_text(gap), gap, np.array([[1.0], [3.0], [3.9], [6.5], [8.0], [9.5]]))
+    cases["gap_dark"] = Case("gap_dark", octave_fis_text(gap), gap, np.array([[4.5]]))
     dsig = replace(
         _one_mf_model(MF("dsig", "dsigmf", (2, 6, 2, 3))),  # the second sigmoid is the higher
         inputs=(Variable("x", (0, 10), (MF("dsig", "dsigmf", (2, 6, 2, 3)), MF("g", "gaussmf", (3, 5)))),),
         outputs=(Variable("y", (-2, 2), (MF("k", "constant", (2,)), MF("m", "constant", (-1,)))),),
         rules=(Rule((1,), (1,)), Rule((2,), (2,))),
     )
-    cases["dsig_reversed"] = Case("dsig_reversed", _octave_text(dsig), dsig, np.linspace(0, 10, 21)[:, None])
+    cases["dsig_reversed"] = Case("dsig_reversed", octave_fis_text(dsig), dsig, np.linspace(0, 10, 21)[:, None])
     wide = _one_mf_model(MF("g", "gaussmf", (2, 5)))
-    cases["out_of_range"] = Case("out_of_range", _octave_text(wide), wide, np.array([[5.0], [12.0]]))
+    cases["out_of_range"] = Case("out_of_range", octave_fis_text(wide), wide, np.array([[5.0], [12.0]]))
     for name, mf in (
         ("trap_shoulder", MF("t", "trapmf", (0, 0, 3, 5))),
         ("tri_shoulder", MF("t", "trimf", (2, 5, 5))),
@@ -210,11 +176,11 @@ def _cases(folder: Path | None) -> dict[str, Case]:
         ("gbell_fractional_b", MF("g", "gbellmf", (2, 1.5, 5))),
     ):
         model = _one_mf_model(mf)
-        cases[name] = Case(name, _octave_text(model), model, np.array([[0.0], [4.0], [5.0], [7.0]]))
+        cases[name] = Case(name, octave_fis_text(model), model, np.array([[0.0], [4.0], [5.0], [7.0]]))
     for name in EXAMPLES_READ + EXAMPLES_REFUSED:
         text = (EXAMPLES / f"{name}.fis").read_text()
         model = parse_fis(text, name)
-        cases[f"example_{name}"] = Case(f"example_{name}", _octave_text(model), model, _points(model, rng))
+        cases[f"example_{name}"] = Case(f"example_{name}", octave_fis_text(model), model, _points(model, rng))
     if folder is not None:
         tip = folder / "sugeno_tip_calculator.fis"
         cases["sugeno_tip"] = Case("sugeno_tip", tip.read_text(), None, np.array([[5.0, 5.0], [2.0, 9.0]]))
@@ -224,35 +190,18 @@ def _cases(folder: Path | None) -> dict[str, Case]:
 @pytest.fixture(scope="module")
 def octave(tmp_path_factory) -> dict[str, Case]:
     """Every case, evaluated by one octave-cli run."""
-    exe = shutil.which("octave-cli") or shutil.which("octave")
-    folder = _toolkit()
-    if exe is None or folder is None:
-        what = "octave-cli" if exe is None else "octave-fuzzy-logic-toolkit"
+    peer = find_octave()
+    if peer is None:
+        what = "octave-cli" if shutil.which("octave-cli") is None else "octave-fuzzy-logic-toolkit"
         if os.environ.get("CI"):
             pytest.fail(f"{what} is required in CI (make setup installs it)")
         pytest.skip(f"*** {what.upper()} NOT INSTALLED: the Octave peer tests NOT RUN ***")
-    work = tmp_path_factory.mktemp("octave")
-    cases = _cases(folder)
-    lines = []
-    for case in cases.values():
-        (work / f"{case.name}.fis").write_text(case.octave_text)
-        np.savetxt(work / f"{case.name}.csv", case.x, delimiter=",", fmt="%.17g")
-        lines.append(f"{work / case.name}.fis\t{work / case.name}.csv\t{work / case.name}.out")
-    (work / "manifest.txt").write_text("\n".join(lines) + "\n")
-    (work / "driver.m").write_text(DRIVER)
-    run = subprocess.run(
-        [exe, "--no-gui", "--quiet", "--no-window-system", str(work / "driver.m"), str(work / "manifest.txt")],
-        capture_output=True,
-        text=True,
-        timeout=600,
+    cases = _cases(peer.toolkit)
+    answers = octave_evalfis(
+        peer, {c.name: (c.octave_text, c.x) for c in cases.values()}, tmp_path_factory.mktemp("octave")
     )
-    assert run.returncode == 0, run.stderr[-2000:]
     for case in cases.values():
-        out, err = work / f"{case.name}.out", work / f"{case.name}.out.err"
-        if err.exists():
-            case.error = err.read_text().strip()
-        else:
-            case.y = np.loadtxt(out, delimiter=",", ndmin=2)
+        case.y, case.error = answers[case.name].y, answers[case.name].error
     return cases
 
 
@@ -395,4 +344,4 @@ def test_octave_reads_a_system_dsgen_refuses(octave):
     case = octave["sugeno_tip"]
     assert case.error is None and np.all(np.isfinite(case.y))
     with pytest.raises(FisError, match="key AndMethod: 'einstein_product' is not supported"):
-        read_fis(_toolkit() / "sugeno_tip_calculator.fis")
+        read_fis(find_octave().toolkit / "sugeno_tip_calculator.fis")  # type: ignore[union-attr]
