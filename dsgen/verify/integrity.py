@@ -241,7 +241,7 @@ def check_c_tables(
     spec: DesignSpec, c_dir: str | os.PathLike[str], rel: str = "host/accel_model.c"
 ) -> tuple[list[Finding], int]:
     """The C model's ``MfRom[core][input][code][mf]`` and ``CRom[core][rule]`` (first order also
-    ``LinRom[core][rule][input]``) against the spec.
+    ``LinRom[core][rule][input]``, OR rules ``RuleOr[rule]``) against the spec.
 
     Returns the findings (the first differing entry of each table) and the entries compared.
     """
@@ -257,6 +257,8 @@ def check_c_tables(
         ("MfRom", np.transpose(mf, (0, 1, 3, 2)), "[core][input][code][mf]"),
         ("CRom", spec.c_rom_array(), "[core][rule]"),
     ) + ((("LinRom", spec.lin_rom_array(), "[core][rule][input]"),) if spec.is_linear else ())
+    if spec.rule_connectives:  # OR rules: 1 per OR rule (docs/datapath.md, OR rules)
+        tables += (("RuleOr", np.asarray([int(c == 2) for c in spec.rule_connectives]), "[rule]"),)
     findings: list[Finding] = []
     compared = 0
     for name, want, layout in tables:

@@ -16,6 +16,7 @@ from dsgen.fis.writer import fis_text
 from dsgen.model_file import load_model
 from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.options import SpecOptions
+from dsgen.verify.integrity import check_c_tables
 from tests.unit.test_or_rules import or_model
 
 from .test_c_build import require_gcc
@@ -66,4 +67,13 @@ def test_or_rules_through_gcc(imported, tmp_path, key):
     require_gcc()
     spec = spec_from_model(load_model(imported[key]))
     check_accelerator_c(spec, tmp_path / "c", VECTORS, seed=4)
-    assert "RuleOr[6]" in (tmp_path / "c" / "host" / "accel_model.c").read_text()
+    model_c = tmp_path / "c" / "host" / "accel_model.c"
+    text = model_c.read_text()
+    assert "RuleOr[6]" in text
+    findings, _ = check_c_tables(spec, tmp_path / "c")
+    assert not findings
+    # the integrity check names a flipped connective of the C model
+    start = text.index("RuleOr[6] = {")
+    model_c.write_text(text[:start] + text[start:].replace("1U", "0U", 1))
+    findings, _ = check_c_tables(spec, tmp_path / "c")
+    assert len(findings) == 1 and "table RuleOr[0] ([rule]): expected 1, the file holds 0" in findings[0].message
