@@ -58,7 +58,7 @@ MIN_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 #: maximum and ``probor`` (``a + b - a b``), built by the architectures of :data:`OR_ARCHS`.
 OR_METHODS: tuple[str, ...] = ("max", "probor")
 DEFAULT_OR: str = "probor"
-OR_ARCHS: tuple[str, ...] = ("paper", "serial")
+OR_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 #: MATLAB's rule connectives in ``rule_connectives``.
 AND_RULE, OR_RULE = 1, 2
 #: The name (in ``input_tables``) of the ZERO table, ``mu = 0``: what an OR rule reads for an
@@ -666,7 +666,8 @@ def check_linear_arch(arch_name: str) -> None:
 def check_or_rules(arch_name: str, mu_normalize: str) -> None:
     """Refuse OR rules where they are not built or cannot be exact (:class:`SpecError`)."""
     if arch_name not in OR_ARCHS:
-        raise SpecError(f"OR rules are built by the {' and '.join(OR_ARCHS)} architectures, not (yet) by {arch_name}")
+        names = ", ".join(OR_ARCHS[:-1]) + " and " + OR_ARCHS[-1]
+        raise SpecError(f"OR rules are built by the {names} architectures, not (yet) by {arch_name}")
     if mu_normalize != "none":
         raise SpecError(
             f"OR rules need mu_normalize 'none' (an OR of scaled words is not a scaled OR), got {mu_normalize!r}"

@@ -1,6 +1,6 @@
 """OR rules (docs/rules.md) in GHDL and gcc, through the CLI as a user runs it: ``fis import`` of
 a ``.fis`` with OR rules (max or probor, mixed with prod or min AND rules, NOT and unused inputs
-in OR rules), ``emit-vhdl`` for ``paper`` and ``serial`` and ``verify`` (every stage bit-exact);
+in OR rules), ``emit-vhdl`` for ``paper``, ``serial`` and ``stream`` (standard and deep) and ``verify`` (every stage bit-exact);
 the accelerator C model of the two-input models by gcc against the reference on vectors, on
 every code and with forced D = 0. The three-input model has rules that share their first tables
 but not their op (the prefix sharing of both architectures)."""
@@ -15,6 +15,7 @@ import pytest
 from dsgen.fis.writer import fis_text
 from dsgen.model_file import load_model
 from dsgen.quantized.build import spec_from_model
+from dsgen.quantized.design import DesignSpec
 from dsgen.quantized.options import SpecOptions
 from dsgen.verify.integrity import check_c_tables
 from tests.unit.test_or_rules import or_model
@@ -42,14 +43,23 @@ def imported(tmp_path_factory) -> dict[str, Path]:
     return out
 
 
-@pytest.mark.parametrize("arch", ["paper", "serial"])
-@pytest.mark.parametrize("key", list(CASES))
-def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch):
+#: (model, arch, pipeline): every model on paper and serial, the stream pipelines on some
+RUNS = [(key, arch, "") for key in CASES for arch in ("paper", "serial")] + [
+    ("or2_probor_prod", "stream", ""), ("or3_max_prod", "stream", ""),
+    ("or3_probor_min", "stream", "deep"), ("or2_max_min", "stream", "deep"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("key, arch, pipeline", RUNS)
+def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch, pipeline):
     model_json = imported[key]
-    spec = spec_from_model(load_model(model_json), SpecOptions(arch=arch))
-    assert spec.rule_connectives and spec.or_method == CASES[key][1] and spec.and_method == CASES[key][2]
+    deep = ("--pipeline", pipeline) if pipeline else ()
     vhdl = tmp_path / "vhdl"
-    _run("emit-vhdl", str(model_json), "--arch", arch, "--out", str(vhdl))
+    _run("spec", str(model_json), "--arch", arch, "--out", str(tmp_path / "spec.json"), *deep)
+    spec = DesignSpec.from_dict(json.loads((tmp_path / "spec.json").read_text()))
+    _run("emit-vhdl", str(model_json), "--arch", arch, "--out", str(vhdl), *deep)
+    assert spec.arch == arch and spec.spec_hash in (vhdl / "dsgen.json").read_text()
+    assert spec.rule_connectives and spec.or_method == CASES[key][1] and spec.and_method == CASES[key][2]
     report = tmp_path / "report.json"
     text = _run(
         "verify", str(model_json), "--vhdl", str(vhdl), "--vectors", str(VECTORS), "--no-fidelity",
@@ -59,7 +69,8 @@ def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch):
     v = json.loads(report.read_text())["vhdl"]
     assert v["passed"] and v["vectors"] == VECTORS and v["mismatches"] == 0
     assert v["latency_cycles"] == v["latency_expected"] == spec.latency_cycles
-    assert json.loads((vhdl / "dsgen.json").read_text())["spec_hash"] == spec.spec_hash
+    if not pipeline:  # the CLI's spec is the model's spec for the architecture
+        assert spec.spec_hash == spec_from_model(load_model(model_json), SpecOptions(arch=arch)).spec_hash
 
 
 @pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min"])

@@ -22,7 +22,7 @@ from dsgen.fis.writer import fis_text
 from dsgen.model_file import model_from_dict
 from dsgen.quantized import range_analysis as ra
 from dsgen.quantized.build import spec_from_model
-from dsgen.quantized.design import ZERO_TABLE, DesignSpec, stage_op
+from dsgen.quantized.design import ZERO_TABLE, DesignSpec, check_or_rules, stage_op
 from dsgen.quantized.fixed import FixFormat
 from dsgen.quantized.options import SpecOptions
 from dsgen.reference import accelerator, y_to_float
@@ -187,10 +187,13 @@ def test_prefix_sharing_and_the_serial_program_tell_the_ops_apart():
 def test_refusals_name_what_is_not_built(tmp_path):
     fis = or_model("or2", "max")
     model = model_from_dict(model_document(fis))
+    assert spec_from_model(model, SpecOptions(arch="stream")).rule_connectives  # every built-in arch builds them
     with pytest.raises(
-        SpecError, match="OR rules are built by the paper and serial architectures, not .yet. by stream"
+        SpecError, match="OR rules are built by the paper, stream and serial architectures, not .yet. by"
     ):
-        spec_from_model(model, SpecOptions(arch="stream"))
+        check_or_rules("new_arch", "none")
+    with pytest.raises(SpecError, match="OR rules need mu_normalize 'none'"):
+        check_or_rules("paper", "fit")
     weighted = dataclasses.replace(fis, rules=(dataclasses.replace(fis.rules[0], weight=0.5),) + fis.rules[1:])
     path = tmp_path / "w.fis"
     path.write_text(fis_text(weighted))
