@@ -106,6 +106,28 @@ def _normalized(struct: GridStructure, prem: Sequence[Array], x: Array) -> Array
     return jnp.where(fired, w / jnp.where(fired, d, 1.0), 0.0)
 
 
+def _normalized_t(struct: GridStructure, prem: Sequence[Array], x: Array) -> Array:
+    """:func:`_normalized` transposed, ``(R, N)``, computed along the samples from the MFs'
+    ``(m_i, N)`` degrees (:func:`dsgen.anfis.jax_mf.membership_t`): the same products, the sum
+    over the rules in another order (a few 1e-16 apart); the least-squares pass measured 1.1x
+    (gaussmf) and 1.35x (gbellmf, with its select-free form) faster than with :func:`_normalized`
+    and a transpose (first-order 3 x 3, N = 1e5)."""
+    rows = x.shape[0]
+    mu = [jm.membership_t(t, x[:, i], p) for i, (t, p) in enumerate(zip(struct.types, prem))]
+    if struct.is_grid:  # the rules on an (m_1, .., m_n, N) grid, first input slowest
+        w = mu[0]
+        for m in mu[1:]:
+            w = (w[:, None, :] * m[None, :, :]).reshape(-1, rows)
+    else:
+        idx = struct.rule_indices()
+        w = mu[0][idx[:, 0], :]
+        for i, m in enumerate(mu[1:], 1):
+            w = w * m[idx[:, i], :]
+    d = jnp.sum(w, axis=0, keepdims=True)
+    fired = d > 0.0
+    return jnp.where(fired, w / jnp.where(fired, d, 1.0), 0.0)
+
+
 def _basis(x: Array, lo: Array, span: Array) -> Array:
     """``(N, n + 1)``: ``[(x - lo) / span, 1]``, the linear consequents' basis."""
     return jnp.concatenate([(x - lo[None]) / span[None], jnp.ones((x.shape[0], 1))], axis=1)
@@ -207,7 +229,7 @@ def _per_network(f: Callable[..., Any], nets: Any, xs: Array, ms: Array, ts: Arr
 
 def _normal(prem: tuple[Array, ...], x: Array, m: Array, t: Array, *, hp: _Hyper, struct: GridStructure) -> Any:
     """One network's normal equations ``a^T a``, ``a^T t`` on one block."""
-    a_t = regressors_t(struct, _normalized(struct, prem, x).T * m[None, :], x, hp.lo, hp.span)
+    a_t = regressors_t(struct, _normalized_t(struct, prem, x) * m[None, :], x, hp.lo, hp.span)
     return a_t @ a_t.T, a_t @ (t * m)
 
 

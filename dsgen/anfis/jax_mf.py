@@ -1,13 +1,16 @@
 """MATLAB's membership functions in ``jax.numpy``: what the general trainer differentiates.
 
 One entry per MATLAB input MF type, beside the NumPy registry :mod:`dsgen.fis.mf` (the float
-reference), with the same names and the same parameter order. Each function takes the inputs
-``x`` ``(N,)`` and the parameters of the ``m`` MFs of one input ``p`` ``(m, P)`` (MATLAB's
-order in the last axis) and returns the degrees ``(N, m)``. Values equal :mod:`dsgen.fis.mf`
+reference), with the same names and the same parameter order. Each type's elementwise core
+takes the inputs and one array per parameter, broadcast: :func:`membership` gives the degrees
+``(N, m)`` of the inputs ``x`` ``(N,)`` in the ``m`` MFs of one input ``p`` ``(m, P)`` (MATLAB's
+order in the last axis), :func:`membership_t` the same numbers as ``(m, N)``, the layout the
+trainer's block passes use. Values equal :mod:`dsgen.fis.mf`
 to rounding (the tests check 1e-12), edge cases included: a ``trimf``/``trapmf`` shoulder
 (``a == b``), ``smf``/``zmf``/``pimf`` with ``a >= b`` (a step), ``mu = 1`` at a bell's centre.
 
-Gradients come from JAX autodiff. Every division and logarithm is guarded so that no branch
+Gradients come from JAX autodiff (``gbellmf``: a hand-written JVP, MATLAB's analytic derivative
+from the forward's logarithm and exponential, fewer transcendental calls than autodiff). Every division and logarithm is guarded so that no branch
 MATLAB does not take produces a NaN (a ``where`` picks a value, but autodiff differentiates
 both branches): the gradient is finite everywhere and equals MATLAB's analytic derivative
 (``fisMfDerivative`` of the toolbox's anfis MEX source) wherever the MF is differentiable. At
@@ -37,14 +40,15 @@ Call these inside :func:`dsgen.anfis.jax_forward.x64` (float64).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
+from jax.custom_derivatives import SymbolicZero
 
 from dsgen.fis.mf import MF_TYPES
 
-__all__ = ["JaxMf", "JAX_MF_TYPES", "membership", "repair"]
+__all__ = ["JaxMf", "JAX_MF_TYPES", "membership", "membership_t", "repair"]
 
 Array = jax.Array
 
@@ -55,8 +59,13 @@ def _safe(d: Array) -> Array:
 
 
 def _cols(x: Array, p: Array) -> tuple[Array, ...]:
-    """``x`` as a column ``(N, 1)`` and each parameter as a row ``(1, m)``."""
+    """``x`` as a column ``(N, 1)`` and each parameter as a row ``(1, m)``: degrees ``(N, m)``."""
     return (x[:, None],) + tuple(p[None, :, k] for k in range(p.shape[1]))
+
+
+def _rows(x: Array, p: Array) -> tuple[Array, ...]:
+    """``x`` as a row ``(1, N)`` and each parameter as a column ``(m, 1)``: degrees ``(m, N)``."""
+    return (x[None, :],) + tuple(p[:, k : k + 1] for k in range(p.shape[1]))
 
 
 def _gauss(x: Array, sigma: Array, c: Array) -> Array:
@@ -68,54 +77,92 @@ def _sig(x: Array, a: Array, c: Array) -> Array:
     return jax.nn.sigmoid(a * (x - c))
 
 
-def gbellmf(x: Array, p: Array) -> Array:
-    """``1 / (1 + (((x - c) / a)^2)^b)`` as ``sigmoid(-b log z^2)`` (1 at ``z == 0``)."""
-    x, a, b, c = _cols(x, p)
-    z2 = ((x - c) / a) ** 2
-    nonzero = z2 > 0.0
-    log_z2 = jnp.log(jnp.where(nonzero, z2, 1.0))
-    return jnp.where(nonzero, jax.nn.sigmoid(-b * log_z2), 1.0)
+#: A finite bound for a bell's ``z^2`` and ``log z^2`` (``0 * inf`` would be NaN).
+_BIG = 1e300
 
 
-def gaussmf(x: Array, p: Array) -> Array:
-    x, sigma, c = _cols(x, p)
+def _gbell_parts(x: Array, a: Array, b: Array, c: Array) -> tuple[Array, Array, Array]:
+    """``x - c``, ``log z^2`` and ``mu`` of a bell, ``log z^2`` clamped to ``[-BIG, log BIG]``
+    (:data:`_BIG`): at the centre ``b log z^2`` is then ``-inf`` or a huge negative number for
+    ``b > 0`` (``t = 0``, ``mu = 1``), ``+inf`` for ``b < 0`` (``mu = 0``: ``0^b = inf``) and 0
+    for ``b == 0`` (``mu = 1/2``: ``0^0 = 1``), as MATLAB and :mod:`dsgen.fis.mf`, never the NaN
+    of ``0 * inf``; a capped ``z^2`` gives ``mu < 1e-150`` for ``b >= 1/2``. No ``where``: a
+    select over the exponential measured 1.3x slower per least-squares pass (XLA:CPU)."""
+    d = x - c
+    log_z2 = jnp.maximum(jnp.log(jnp.minimum((d / a) ** 2, _BIG)), -_BIG)
+    return d, log_z2, 1.0 / (1.0 + jnp.exp(b * log_z2))
+
+
+@jax.custom_jvp
+def gbellmf(x: Array, a: Array, b: Array, c: Array) -> Array:
+    """``1 / (1 + t)``, ``t = (((x - c) / a)^2)^b = exp(b log z^2)`` (:func:`_gbell_parts`); its
+    derivatives (:func:`_gbellmf_jvp`) share the forward's logarithm and exponential."""
+    return _gbell_parts(x, a, b, c)[2]
+
+
+def _is_zero(tangent: Any) -> bool:
+    return isinstance(tangent, SymbolicZero)
+
+
+@gbellmf.defjvp
+def _gbellmf_jvp(primals: tuple[Array, ...], tangents: tuple[Any, ...]) -> tuple[Array, Array]:
+    """MATLAB's analytic derivative (``fisMfDerivative``) from the forward's intermediates: with
+    ``s = mu (1 - mu)`` (``= t / (1 + t)^2``), ``dmu/da = 2 b s / a``, ``dmu/db = -s log z^2``,
+    ``dmu/dc = -dmu/dx = 2 b s / (x - c)``; 0 where ``mu`` is 0 or 1 (``s == 0``: at the centre,
+    or where ``t`` overflows; the centre's zero ``x - c`` is replaced by 1 there, select-free), and nothing computed for a tangent that is a symbolic zero (``x`` in training)."""
+    x, a, b, c = primals
+    x_dot, a_dot, b_dot, c_dot = tangents
+    d, log_z2, mu = _gbell_parts(x, a, b, c)
+    s = mu * (1.0 - mu)
+    terms = []
+    if not (_is_zero(x_dot) and _is_zero(c_dot)):
+        d_dot = (0.0 if _is_zero(x_dot) else x_dot) - (0.0 if _is_zero(c_dot) else c_dot)
+        terms.append((-2.0 * b) * s / (d + (d == 0.0).astype(d.dtype)) * d_dot)
+    if not _is_zero(a_dot):
+        terms.append(s * (2.0 * b / a) * a_dot)
+    if not _is_zero(b_dot):
+        terms.append(-(s * log_z2) * b_dot)
+    out = terms[0] if terms else jnp.zeros_like(mu)
+    for term in terms[1:]:
+        out = out + term
+    return mu, out
+
+
+gbellmf.defjvp(_gbellmf_jvp, symbolic_zeros=True)
+
+
+def gaussmf(x: Array, sigma: Array, c: Array) -> Array:
     return _gauss(x, sigma, c)
 
 
-def gauss2mf(x: Array, p: Array) -> Array:
-    x, s1, c1, s2, c2 = _cols(x, p)
+def gauss2mf(x: Array, s1: Array, c1: Array, s2: Array, c2: Array) -> Array:
     y1 = jnp.where(x <= c1, _gauss(x, s1, c1), 1.0)
     y2 = jnp.where(x >= c2, _gauss(x, s2, c2), 1.0)
     return y1 * y2
 
 
-def trimf(x: Array, p: Array) -> Array:
-    x, a, b, c = _cols(x, p)
+def trimf(x: Array, a: Array, b: Array, c: Array) -> Array:
     left = jnp.where((a < x) & (x < b), (x - a) / _safe(b - a), 0.0)  # empty interval when a == b
     y = jnp.where((b < x) & (x < c), (c - x) / _safe(c - b), left)
     return jnp.where(x == b, 1.0, y)
 
 
-def trapmf(x: Array, p: Array) -> Array:
-    x, a, b, c, d = _cols(x, p)
+def trapmf(x: Array, a: Array, b: Array, c: Array, d: Array) -> Array:
     y1 = jnp.where(x >= b, 1.0, jnp.where((a <= x) & (x < b), (x - a) / _safe(b - a), 0.0))
     y2 = jnp.where(x <= c, 1.0, jnp.where((c < x) & (x <= d), (d - x) / _safe(d - c), 0.0))
     return jnp.where(y1 <= y2, y1, y2)  # MATLAB's MEX differentiates y1 where y == y1
 
 
-def sigmf(x: Array, p: Array) -> Array:
-    x, a, c = _cols(x, p)
+def sigmf(x: Array, a: Array, c: Array) -> Array:
     return _sig(x, a, c)
 
 
-def dsigmf(x: Array, p: Array) -> Array:
-    x, a1, c1, a2, c2 = _cols(x, p)
+def dsigmf(x: Array, a1: Array, c1: Array, a2: Array, c2: Array) -> Array:
     d = _sig(x, a1, c1) - _sig(x, a2, c2)
     return jnp.where(d >= 0.0, d, -d)  # |d| with MATLAB's sign convention (+1 where s1 >= s2)
 
 
-def psigmf(x: Array, p: Array) -> Array:
-    x, a1, c1, a2, c2 = _cols(x, p)
+def psigmf(x: Array, a1: Array, c1: Array, a2: Array, c2: Array) -> Array:
     return _sig(x, a1, c1) * _sig(x, a2, c2)
 
 
@@ -138,18 +185,15 @@ def _zmf(x: Array, a: Array, b: Array) -> Array:
     return jnp.where(a >= b, jnp.where(x <= mid, 1.0, 0.0), y)
 
 
-def smf(x: Array, p: Array) -> Array:
-    x, a, b = _cols(x, p)
+def smf(x: Array, a: Array, b: Array) -> Array:
     return _smf(x, a, b)
 
 
-def zmf(x: Array, p: Array) -> Array:
-    x, a, b = _cols(x, p)
+def zmf(x: Array, a: Array, b: Array) -> Array:
     return _zmf(x, a, b)
 
 
-def pimf(x: Array, p: Array) -> Array:
-    x, a, b, c, d = _cols(x, p)
+def pimf(x: Array, a: Array, b: Array, c: Array, d: Array) -> Array:
     return _smf(x, a, b) * _zmf(x, c, d)
 
 
@@ -182,11 +226,12 @@ def _width(w: Array, min_width: Array) -> Array:
 
 @dataclass(frozen=True)
 class JaxMf:
-    """One MF type for training: the JAX *function* ``(x (N,), p (m, P)) -> (N, m)``, the indices
-    of its width parameters, of a bell exponent, and of points that must stay ordered."""
+    """One MF type for training: its elementwise JAX *core* ``(x, p_1, .., p_P) -> mu`` (MATLAB's
+    parameter order, broadcast), the indices of its width parameters, of a bell exponent, and of
+    points that must stay ordered."""
 
     name: str
-    function: Callable[[Array, Array], Array]
+    core: Callable[..., Array]
     widths: tuple[int, ...] = ()
     exponents: tuple[int, ...] = ()
     ordered: tuple[int, ...] = ()
@@ -194,6 +239,15 @@ class JaxMf:
     @property
     def n_params(self) -> int:
         return MF_TYPES[self.name].n_params
+
+    def function(self, x: Array, p: Array) -> Array:
+        """``(N, m)`` degrees of inputs ``x`` ``(N,)`` in the MFs ``p`` ``(m, P)``."""
+        return self.core(*_cols(x, p))
+
+    def function_t(self, x: Array, p: Array) -> Array:
+        """:meth:`function` transposed, ``(m, N)``: the same numbers, computed along the samples
+        (the layout XLA vectorizes: measured 1.3x faster per first-order gbell block pass)."""
+        return self.core(*_rows(x, p))
 
     def repair(self, p: Array, min_width: Array, min_slope: Array, max_slope: Array) -> Array:
         """*p* ``(m, P)`` moved back into the valid domain (module doc); valid rows unchanged."""
@@ -230,6 +284,11 @@ assert list(JAX_MF_TYPES) == list(MF_TYPES), "one JAX form per MF type of dsgen.
 def membership(name: str, x: Array, p: Array) -> Array:
     """``(N, m)`` degrees of the *m* MFs of type *name* with parameters ``p`` ``(m, P)``."""
     return JAX_MF_TYPES[name].function(x, p)
+
+
+def membership_t(name: str, x: Array, p: Array) -> Array:
+    """``(m, N)``: :func:`membership` transposed, computed in that layout."""
+    return JAX_MF_TYPES[name].function_t(x, p)
 
 
 def repair(name: str, p: Array, min_width: Array, min_slope: Array, max_slope: Array) -> Array:

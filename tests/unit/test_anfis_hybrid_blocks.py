@@ -71,6 +71,23 @@ def test_normal_equations_from_transposed_regressors(mf_types, n_mfs, order) -> 
     np.testing.assert_allclose(np.asarray(rhs), a.T @ (t * m), rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("mf_types,n_mfs,order", CASES)
+def test_transposed_firing_strengths_equal_the_row_layout(mf_types, n_mfs, order) -> None:
+    """``_normalized_t`` (what the least squares uses) is ``_normalized`` transposed, for the grid
+    and for a rule list (scattered rules), 0 in the rows where no rule fires."""
+    struct, prem, _, x, _, _, _ = _case(mf_types, n_mfs, order, seed=2)
+    listed = GridStructure(struct.types, struct.counts, order, ((0, 0, 0), (1, 2, 1), (1, 0, 1)))
+    for st in (struct, listed):
+        with jf.x64():
+            ref = np.asarray(jax.jit(lambda pr, st=st: hy._normalized(st, pr, x))(prem))
+            got = np.asarray(jax.jit(lambda pr, st=st: hy._normalized_t(st, pr, x))(prem))
+        assert got.shape == (st.n_rules, x.shape[0])
+        np.testing.assert_allclose(got, ref.T, rtol=0, atol=1e-15)
+        assert np.all(np.abs(got.sum(axis=0) - 1.0) < 1e-12) or mf_types[0] == "trimf"
+        if mf_types[0] == "trimf":
+            assert np.any(got.sum(axis=0) == 0.0)
+
+
 def test_per_network_unrolled_equals_vmapped(monkeypatch: pytest.MonkeyPatch) -> None:
     """K networks in one block body, written out per network or vmapped: the same sums."""
     struct, prem, theta, x, _, _, hp = _case(("gaussmf",) * 2, (3, 2), "linear", seed=2)
