@@ -91,22 +91,27 @@ def rule_structure(params: AnfisParams) -> RuleStructure:
     weights = np.ones(len(ante)) if params.weights is None else np.asarray(params.weights)
     is_or = params.or_mask()
     for r in np.flatnonzero(is_or & (weights != 1.0)):
-        raise SpecError(
-            f"rule {r + 1}: an OR rule of weight {weights[r]:g}: a weight cannot be folded into a table "
-            "(an OR of scaled words is not the scaled OR); OR rules need weight 1"
-        )
+        if params.or_method == "probor":
+            raise SpecError(
+                f"rule {r + 1}: an OR rule (probor) of weight {weights[r]:g}: a weight cannot be folded into "
+                "its tables (probor(v a, v b) != v probor(a, b)); probor OR rules need weight 1"
+            )
     ante[is_or[:, None] & (ante == 0)] = ZERO_TABLE  # 0, the OR's neutral element
+    # a weight on every table of a min or max rule (min(v a, v b) = v min(a, b)), on input 0's of a product
+    spread = is_or if params.and_method == "prod" else np.ones(len(ante), dtype=bool)
+
+    def weight(r: int, i: int, j: int) -> float:
+        return float(weights[r]) if (i == 0 or spread[r]) and j != ZERO_TABLE else 1.0
 
     def order(j: int) -> tuple[int, int]:
         return (0 if 0 < j < ZERO_TABLE else 1 if j < 0 else 2 if j == 0 else 3, abs(j))
 
     named: list[list[tuple[int, float]]] = []
     for i in range(params.n_inputs):
-        used = {(int(j), float(weights[r]) if i == 0 else 1.0) for r, j in enumerate(ante[:, i])}
+        used = {(int(j), weight(r, i, int(j))) for r, j in enumerate(ante[:, i])}
         named.append(sorted(used, key=lambda t: (order(t[0]), -t[1])))
     rules = tuple(
-        tuple(named[i].index((int(j), float(weights[r]) if i == 0 else 1.0)) for i, j in enumerate(row))
-        for r, row in enumerate(ante)
+        tuple(named[i].index((int(j), weight(r, i, int(j)))) for i, j in enumerate(row)) for r, row in enumerate(ante)
     )
     tables = tuple(tuple(j for j, _ in row) for row in named)
     table_weights = tuple(tuple(w for _, w in row) for row in named)

@@ -211,7 +211,7 @@ class DesignSpec:
             rule fires, by 0 where none does; needs ``mu_normalize = "none"``).
         and_method: ``prod`` (the product stages, the default, left out of the JSON and the hash)
             or ``min`` (``p_k = min(p_{k-1}, mu_k)``: a comparator per stage, no shifts, every
-            stage ``mu_fmt``; needs ``mu_normalize = "none"`` and no ``table_weights``).
+            stage ``mu_fmt``; needs ``mu_normalize = "none"``, a rule weight on every table of its rule).
         rule_connectives: ``rule_connectives[r]``: 1 (AND) or 2 (OR, ``docs/rules.md``) for rule r;
             empty when every rule is AND and then left out of the JSON (and the hash). With an OR
             rule every stage is ``mu_fmt`` with shift ``F_mu`` (``mu_normalize = "none"``), each
@@ -331,7 +331,8 @@ class DesignSpec:
         ):
             raise SpecError(f"the stage latencies {self.latency.to_dict()} are not those of architecture {self.arch}")
         check_defuzz(self.defuzz, self.arch, self.mu_normalize)
-        check_and_method(self.and_method, self.arch, self.mu_normalize, bool(self.table_weights))
+        unfolded = self._unfolded_weights()
+        check_and_method(self.and_method, self.arch, self.mu_normalize, "min" in unfolded)
         self._check_or()
         if (
             self.and_method == "min"
@@ -397,10 +398,27 @@ class DesignSpec:
             raise SpecError(f"OR rules: every rule stage is mu_fmt {self.mu_fmt} with shift {F}")
         if self.w_fmt != self.mu_fmt:
             raise SpecError("OR rules: w_fmt is mu_fmt")
-        if self.table_weights:
-            for r, row in enumerate(self.rule_mf):
-                if conn[r] == OR_RULE and self.table_weights[0][row[0]] != 1.0:
-                    raise SpecError(f"rule {r + 1}: an OR rule with a weight (a weight cannot be folded into a table)")
+        for op in ("max", "probor"):
+            if op in self._unfolded_weights():
+                r = self._unfolded_weights()[op]
+                raise SpecError(
+                    f"rule {r + 1}: an OR rule ({op}) with a weight that is not on every table of the rule"
+                    + (" (probor: a weight cannot be folded into its tables)" if op == "probor" else "")
+                )
+
+    def _unfolded_weights(self) -> dict[str, int]:
+        """Per stage op, the first rule whose weight is not folded as the op needs (``docs/rules.md``):
+        ``min``/``max`` the same weight on every table of the rule (the ZERO table excepted: 0 is
+        0 at any weight), ``probor`` none at all; ``prod`` takes it on any one table."""
+        out: dict[str, int] = {}
+        if not self.table_weights:
+            return out
+        for r, (row, op) in enumerate(zip(self.rule_mf, self.rule_ops)):
+            vs = [self.table_weights[i][t] for i, t in enumerate(row) if self.tables[i][t] != ZERO_TABLE]
+            bad = (op in ("min", "max") and len(set(vs)) > 1) or (op == "probor" and any(v != 1.0 for v in vs))
+            if bad and op not in out:
+                out[op] = r
+        return out
 
     @property
     def rule_ops(self) -> tuple[str, ...]:
@@ -653,7 +671,8 @@ def check_and_method(and_method: str, arch_name: str, mu_normalize: str, weighte
         )
     if weighted:
         raise SpecError(
-            "AndMethod min with rule weights: a weight cannot be folded into a table (min(v a, b) != v min(a, b))"
+            "AndMethod min with rule weights not on every table of their rule: a weight folds into a min "
+            "only on all its operands (min(v a, v b) = v min(a, b), min(v a, b) != v min(a, b))"
         )
 
 

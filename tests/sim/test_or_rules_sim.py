@@ -3,7 +3,9 @@ a ``.fis`` with OR rules (max or probor, mixed with prod or min AND rules, NOT a
 in OR rules), ``emit-vhdl`` for ``paper``, ``serial`` and ``stream`` (standard and deep) and ``verify`` (every stage bit-exact);
 the accelerator C model of the two-input models by gcc against the reference on vectors, on
 every code and with forced D = 0. The three-input model has rules that share their first tables
-but not their op (the prefix sharing of both architectures)."""
+but not their op (the prefix sharing of both architectures); rule weights on max OR and min AND
+rules (folded into every table of their rule); examples/matlab_fis/trap_scattered.fis on every
+architecture."""
 
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.design import DesignSpec
 from dsgen.quantized.options import SpecOptions
 from dsgen.verify.integrity import check_c_tables
-from tests.unit.test_or_rules import or_model
+from tests.unit.test_or_rules import or_model, weighted_model
 
 from .test_c_build import require_gcc
 from .test_fis_hw_sim import _run, check_accelerator_c
@@ -27,7 +29,11 @@ pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
 
 VECTORS = 200
 CASES = {"or2_probor_prod": ("or2", "probor", "prod"), "or2_max_min": ("or2", "max", "min"),
-         "or3_max_prod": ("or3", "max", "prod"), "or3_probor_min": ("or3", "probor", "min")}  # fmt: skip
+         "or3_max_prod": ("or3", "max", "prod"), "or3_probor_min": ("or3", "probor", "min"),
+         "or2_max_min_weighted": ("or2", "max", "min")}  # fmt: skip
+
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "matlab_fis" / "trap_scattered.fis"
 
 
 @pytest.fixture(scope="module")
@@ -35,18 +41,22 @@ def imported(tmp_path_factory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("or_rules")
     out = {}
     for key, args in CASES.items():
-        fis = or_model(*args)
+        fis = weighted_model(*args) if key.endswith("_weighted") else or_model(*args)
         (root / f"{key}.fis").write_text(fis_text(fis))
         out[key] = root / f"{key}.json"
         text = _run("fis", "import", str(root / f"{key}.fis"), "--out", str(out[key]))
         assert "of the output range" in text
+    out["trap_scattered"] = root / "trap_scattered.json"  # the example: min AND with weights, a max OR rule
+    assert "5 rules" in _run("fis", "import", str(EXAMPLE), "--out", str(out["trap_scattered"]))
     return out
 
 
 #: (model, arch, pipeline): every model on paper and serial, the stream pipelines on some
 RUNS = [(key, arch, "") for key in CASES for arch in ("paper", "serial")] + [
+    ("or2_max_min_weighted", "stream", ""),
     ("or2_probor_prod", "stream", ""), ("or3_max_prod", "stream", ""),
     ("or3_probor_min", "stream", "deep"), ("or2_max_min", "stream", "deep"),
+    ("trap_scattered", "paper", ""), ("trap_scattered", "serial", ""), ("trap_scattered", "stream", ""),
 ]  # fmt: skip
 
 
@@ -59,7 +69,9 @@ def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch, pipeline):
     spec = DesignSpec.from_dict(json.loads((tmp_path / "spec.json").read_text()))
     _run("emit-vhdl", str(model_json), "--arch", arch, "--out", str(vhdl), *deep)
     assert spec.arch == arch and spec.spec_hash in (vhdl / "dsgen.json").read_text()
-    assert spec.rule_connectives and spec.or_method == CASES[key][1] and spec.and_method == CASES[key][2]
+    methods = ("max", "min") if key == "trap_scattered" else CASES[key][1:]
+    assert spec.rule_connectives and (spec.or_method, spec.and_method) == methods
+    assert bool(spec.table_weights) == (key.endswith("_weighted") or key == "trap_scattered")
     report = tmp_path / "report.json"
     text = _run(
         "verify", str(model_json), "--vhdl", str(vhdl), "--vectors", str(VECTORS), "--no-fidelity",
@@ -73,7 +85,7 @@ def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch, pipeline):
         assert spec.spec_hash == spec_from_model(load_model(model_json), SpecOptions(arch=arch)).spec_hash
 
 
-@pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min"])
+@pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min", "or2_max_min_weighted"])
 def test_or_rules_through_gcc(imported, tmp_path, key):
     require_gcc()
     spec = spec_from_model(load_model(imported[key]))

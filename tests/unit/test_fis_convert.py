@@ -132,14 +132,9 @@ def _variant(fis, **changes):
 
 REFUSALS = [
     (
-        "min AND with weights",
-        lambda f: _variant(f, and_method="min", rules=(replace(f.rules[0], weight=0.5),) + f.rules[1:]),
-        "AndMethod 'min' with rule weights other than 1",
-    ),
-    (
         "weighted OR rule",
         lambda f: _variant(f, rules=(replace(f.rules[0], connective=2, weight=0.5),) + f.rules[1:]),
-        "rule 1: an OR rule of weight 0.5 (not 1)",
+        "rule 1: a probor OR rule of weight 0.5 (not 1)",
     ),
     (
         "duplicate",
@@ -245,7 +240,9 @@ def test_cli_import_refusal_exit_code(tmp_path):
     path.write_text(fis_text(replace(fis, rules=(replace(fis.rules[0], connective=2, weight=0.25),) + fis.rules[1:])))
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
     assert res.exit_code == 2
-    assert "rule 1: an OR rule of weight 0.25 (not 1) is not yet supported by the hardware generator" in res.output
+    assert (
+        "rule 1: a probor OR rule of weight 0.25 (not 1) is not yet supported by the hardware generator" in res.output
+    )
     assert not (tmp_path / "m.json").exists()
 
 

@@ -10,11 +10,11 @@ import pytest
 from click.testing import CliRunner
 
 from dsgen.cli import cli
-from dsgen.fis.convert import fis_from_model, model_document, model_from_fis
-from dsgen.fis.errors import FisError
+from dsgen.fis.convert import fis_from_model, model_from_fis
 from dsgen.fis.evaluate import evalfis
 from dsgen.fis.reader import read_fis
 from dsgen.fis.table import read_inputs_csv
+from dsgen.model_file import load_model
 from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.options import SpecOptions
 
@@ -68,10 +68,17 @@ def test_gbell_grid_imports_and_builds_both_architectures():
     assert {k: v for k, v in a.items() if k != "model_sha256"} == {k: v for k, v in b.items() if k != "model_sha256"}
 
 
-@pytest.mark.parametrize("name, feature", [("trap_scattered", "AndMethod 'min'")])
-def test_other_examples_are_refused_by_the_import_naming_the_feature(name, feature):
-    with pytest.raises(FisError, match=re.escape(feature) + ".* is not yet supported by the hardware generator"):
-        model_document(read_fis(EXAMPLES / f"{name}.fis"))
+def test_scattered_example_imports_min_and_with_weights_and_a_max_or_rule(tmp_path):
+    """trap_scattered.fis: min-AND rules with weights, a max OR rule, unused inputs and NOT (its
+    hardware: tests/sim/test_or_rules_sim.py)."""
+    out = tmp_path / "scattered.json"
+    res = CliRunner().invoke(cli, ["fis", "import", str(EXAMPLES / "trap_scattered.fis"), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    rel = float(re.search(r"max \|y_fixed - y_float\| = \S+, (\S+) of the output range", res.output).group(1))
+    assert rel <= 1e-3
+    spec = spec_from_model(load_model(out))
+    assert (spec.and_method, spec.or_method) == ("min", "max") and 2 in spec.rule_connectives
+    assert spec.table_weights and spec.mu_normalize == "none"
 
 
 def test_readme_names_only_files_that_exist():

@@ -137,6 +137,33 @@ def test_or_rules_against_the_float_fis(name, or_method, and_method):
     assert back.or_method == fis.or_method
 
 
+#: Rule weights of ``or2`` for :func:`weighted_model` (on an OR and an AND rule each).
+WEIGHTS = (0.6, 1.0, 0.35, 1.0, 0.8, 0.5)
+
+
+def weighted_model(name: str, or_method: str, and_method: str) -> FisModel:
+    """``or2`` with :data:`WEIGHTS` (max OR and any AND: the weight on every table of a min or
+    max rule, on input 0's table of a product rule)."""
+    fis = or_model(name, or_method, and_method)
+    rules = tuple(dataclasses.replace(r, weight=v) for r, v in zip(fis.rules, WEIGHTS))
+    return dataclasses.replace(fis, name=f"{fis.name}_weighted", rules=rules)
+
+
+@pytest.mark.parametrize("and_method", ["prod", "min"])
+def test_weights_on_max_or_and_min_and_rules_fold_into_every_table(and_method):
+    fis = weighted_model("or2", "max", and_method)
+    model = model_from_dict(model_document(fis))
+    spec = spec_from_model(model)
+    assert spec.table_weights
+    for r, (row, op) in enumerate(zip(spec.rule_tables, spec.rule_ops)):
+        vs = [spec.table_weights[i][t] for i, t in enumerate(row) if spec.input_tables[i][t] != ZERO_TABLE]
+        assert vs == ([WEIGHTS[r]] * len(vs) if op in ("min", "max") else [WEIGHTS[r]] + [1.0] * (len(vs) - 1))
+    codes = _all_codes(spec)
+    y_float = evalfis(fis, _physical(model, spec, codes))[:, 0]
+    err = np.abs(y_to_float(spec, accelerator(spec, codes).y[:, 0]) - y_float)
+    assert err.max() <= 1e-3 * (fis.outputs[0].hi - fis.outputs[0].lo), err.max()
+
+
 def test_probor_saturates_at_one_and_every_op_is_monotone():
     top, F = (1 << 17) - 1, 17
     assert stage_op("probor", top, top, F, top) == top  # top + top - (top * top >> F) = 2**17: saturated
@@ -194,16 +221,25 @@ def test_refusals_name_what_is_not_built(tmp_path):
         check_or_rules("new_arch", "none")
     with pytest.raises(SpecError, match="OR rules need mu_normalize 'none'"):
         check_or_rules("paper", "fit")
-    weighted = dataclasses.replace(fis, rules=(dataclasses.replace(fis.rules[0], weight=0.5),) + fis.rules[1:])
+    probor = or_model("or2", "probor")
+    weighted = dataclasses.replace(probor, rules=(dataclasses.replace(probor.rules[0], weight=0.5),) + probor.rules[1:])
     path = tmp_path / "w.fis"
     path.write_text(fis_text(weighted))
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
-    assert res.exit_code == 2 and "rule 1: an OR rule of weight 0.5 (not 1) is not yet supported" in res.output
+    assert res.exit_code == 2 and "rule 1: a probor OR rule of weight 0.5 (not 1) is not yet supported" in res.output
     assert not (tmp_path / "m.json").exists()
-    doc = model_document(fis)
+    doc = model_document(probor)
     doc["anfis"]["rule_weights"] = [0.5] + [1.0] * 5
-    with pytest.raises(SpecError, match="rule 1: an OR rule of weight 0.5: a weight cannot be folded into a table"):
+    with pytest.raises(SpecError, match=r"rule 1: an OR rule \(probor\) of weight 0.5: a weight cannot be folded"):
         spec_from_model(model_from_dict(doc))
+    # a spec whose weight is not on every table of a max (or min) rule is refused
+    spec = spec_from_model(model_from_dict(model_document(weighted_model("or2", "max", "min"))))
+    d = spec.to_dict()
+    r = next(r for r, v in enumerate(WEIGHTS) if v != 1.0 and OR2_CONNECTIVES[r] == 2)
+    t1 = spec.rule_tables[r][1]
+    d["table_weights"][1][t1] = 0.99  # the rule's input-1 table: max(v a, u b) != v max(a, b)
+    with pytest.raises(SpecError, match=r"rule \d: an OR rule \(max\) with a weight that is not on every table"):
+        DesignSpec.from_dict({**d, "spec_hash": ""})
     for key, value, message in (
         ("rule_connectives", [2, 3, 1, 1, 1, 1], r"anfis.rule_connectives\[1\].*expected an integer in 1..2"),
         ("rule_connectives", [2, 1], "anfis.rule_connectives.*expected a list of 6 connectives"),
