@@ -264,3 +264,22 @@ def test_all_and_connectives_are_the_model_without_them():
     assert a.spec_hash == b.spec_hash and "rule_connectives" not in a.to_dict() and "or_method" not in a.to_dict()
     spec = spec_from_model(model_from_dict(model_document(or_model("or2", "max"))))
     assert DesignSpec.from_dict(spec.to_dict()).spec_hash == spec.spec_hash and spec.to_dict()["or_method"] == "max"
+
+
+@pytest.mark.parametrize("name, or_method, and_method", [("or2", "max", "min"), ("or3", "probor", "prod")])
+def test_export_and_import_again_is_the_same_design(name, or_method, and_method, tmp_path):
+    """``fis export`` writes the connectives and the OR method back; importing the file gives the
+    same quantized design (whatever the recorded model SHA-256)."""
+    from dsgen.fis.convert import model_from_fis
+    from dsgen.fis.reader import read_fis
+
+    fis = weighted_model(name, or_method, and_method) if name == "or2" else or_model(name, or_method, and_method)
+    model = model_from_dict(model_document(fis))
+    path = tmp_path / "back.fis"
+    path.write_text(fis_text(fis_from_model(model)[0]))
+    back = read_fis(path)
+    assert [r.connective for r in back.rules] == [r.connective for r in fis.rules]
+    assert back.or_method.value == or_method and back.and_method.value == and_method
+    a = spec_from_model(model).hashed_dict()
+    b = spec_from_model(model_from_fis(back)).hashed_dict()
+    assert {k: v for k, v in a.items() if k != "model_sha256"} == {k: v for k, v in b.items() if k != "model_sha256"}
