@@ -283,3 +283,22 @@ def test_export_and_import_again_is_the_same_design(name, or_method, and_method,
     a = spec_from_model(model).hashed_dict()
     b = spec_from_model(model_from_fis(back)).hashed_dict()
     assert {k: v for k, v in a.items() if k != "model_sha256"} == {k: v for k, v in b.items() if k != "model_sha256"}
+
+
+def test_the_verification_names_an_or_rule_whose_w_differs():
+    """A simulation whose OR rule is one LSB off (a probor without its saturation, say) fails at
+    stage w of that rule, before N, D and y (the per-stage compare of ``dsgen verify``)."""
+    from dsgen.verify import compare as cmp
+    from dsgen.verify.vectors import make_vectors
+    from tests.unit.test_vectors import results_text
+
+    spec = spec_from_model(model_from_dict(model_document(or_model("or2", "probor"))))
+    vs = make_vectors(spec, 50, seed=2)
+    sim = cmp.parse_results(spec, results_text(spec, vs.expected))
+    assert cmp.compare(spec, vs.codes, vs.expected, sim).mismatches == 0
+    r = OR2_CONNECTIVES.index(2, 1)  # an OR rule
+    v = int(np.argmax(vs.expected.cores[0].w[:, r] > 0))
+    sim.w[v, 0, r] += 1
+    sim.y[v, 0] += 1
+    first = cmp.compare(spec, vs.codes, vs.expected, sim).first
+    assert (first.vector, first.stage, first.core) == (v, "w", 0) and str(r) in first.where
