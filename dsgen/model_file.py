@@ -9,8 +9,10 @@ model that loads goes through the spec, the emitters and the float evaluation wi
 overflow. What a command needs beyond a valid fuzzy inference system is one rule, in one
 place: a model is of kind :data:`DRIVING_STYLE` when its inputs are the application's three
 features in their order (:func:`driving_style_problem`); the commands that compute those
-features (``classify``, ``personalize``, ``emit-c``) call :func:`require_driving_style` before
-any work, the others (``spec``, ``fidelity``, ``emit-vhdl``, ``verify --vhdl``) take any model.
+features (``classify``, ``personalize``, ``verify --cosim``) call :func:`require_driving_style`
+before any work, the others (``spec``, ``fidelity``, ``emit-vhdl``, ``verify --vhdl``/``--c``)
+take any model, and ``emit-c`` writes the application for a driving-style model and the
+accelerator's C alone (driver, C model, mock AXI) for any other.
 
 Layout (schema version 1)::
 
@@ -100,7 +102,7 @@ MAX_THW_S: float = 10.0
 DRIVING_STYLE = "driving-style"
 GENERIC = "generic"
 #: The commands that accept a model of any kind (named in the refusal of the others).
-ANY_KIND_COMMANDS = "spec, fidelity, emit-vhdl and verify --vhdl"
+ANY_KIND_COMMANDS = "spec, fidelity, emit-vhdl, emit-c (the accelerator's C alone) and verify --vhdl/--c"
 
 
 def _num(v: float) -> str:

@@ -120,7 +120,9 @@ def export_cmd(model_json: Path, out: Path) -> None:
     with staged_files(out) as tmp:
         for fis, params in zip(fises, model.anfis):
             y_fis = evalfis(fis, x)[:, 0]
-            y_dsgen = params.evaluate((x - model.norm_lo) / (model.norm_hi - model.norm_lo))
+            unit = (x - model.norm_lo) / (model.norm_hi - model.norm_lo)
+            fired = params.rule_weights(unit).sum(axis=1) > 0  # elsewhere MATLAB's midpoint of the range
+            y_dsgen = np.where(fired, params.evaluate(unit), fis.outputs[0].midpoint)
             diff = float(np.max(np.abs(y_fis - y_dsgen)))
             scale = max(1.0, float(np.max(np.abs(params.c))))
             if not diff <= 1e-12 * scale:
@@ -128,7 +130,7 @@ def export_cmd(model_json: Path, out: Path) -> None:
             (tmp / f"{fis.name}.fis").write_text(fis_text(fis), encoding="utf-8")
             types = ", ".join(sorted({mf.type for v in fis.inputs for mf in v.mfs}))
             click.echo(
-                f"{out / (fis.name + '.fis')}: {fis.n_inputs} inputs x {len(fis.inputs[0].mfs)} {types}, "
+                f"{out / (fis.name + '.fis')}: {fis.n_inputs} inputs, MFs {[len(v.mfs) for v in fis.inputs]} ({types}), "
                 f"{len(fis.rules)} rules; evalfis vs dsgen float on {len(x)} inputs: max |diff| = {diff:.3g}"
             )
 

@@ -280,10 +280,10 @@ def verify_cmd(
 
     check_outputs([model_json, spec_json, vhdl_dir, c_dir], files={"--json": json_path, "--wave": wave})
     model = load_model(model_json)
-    if c_dir is not None:
+    if cosim:
         from dsgen.model_file import require_driving_style
 
-        require_driving_style(model, "verify --c")
+        require_driving_style(model, "verify --cosim")  # it replays the trips through the application
     if arch is None and spec_json is None and vhdl_dir is not None:
         from dsgen.verify.run import emitted_arch
 

@@ -81,18 +81,28 @@ def emit_c_cmd(
     """Write the bare-metal C application for MODEL_JSON: AXI driver, vehicle-bus HAL, streaming
     features, THW planes, main loop, host mocks and a Makefile (make host / make target).
 
+    A generic model (inputs other than the driving-style features, e.g. from fis import or
+    anfis fit) gets the accelerator's C only: the driver (make target: a bare-metal library),
+    the bit-exact C model, the mock AXI layer and the host vector and sweep programs.
+
     The folder is written whole or not at all; an earlier emission there is replaced whole."""
     from dataclasses import replace
 
     from dsgen.emit.c import emit_c
     from dsgen.emit.c_decls import BoardOptions, CAppOptions
+    from dsgen.errors import DsgenError
     from dsgen.io_util import check_outputs
-    from dsgen.model_file import load_model, require_driving_style
+    from dsgen.model_file import driving_style_problem, load_model
     from dsgen.quantized.resolve import spec_for_model
 
     check_outputs([model_json, spec_json], folders={"--out": out})
     model = load_model(model_json)
-    require_driving_style(model, "emit-c")
+    app = driving_style_problem(model) is None
+    if not app and learning_segments is not None:
+        raise DsgenError(
+            "--learning-segments is an option of the driving-style application; a generic model gets the "
+            "accelerator's C only"
+        )
     spec = spec_for_model(model, spec_json, model_source=str(model_json))
     opts = CAppOptions()
     if learning_segments is not None:
@@ -101,8 +111,9 @@ def emit_c_cmd(
         opts = replace(opts, poll_limit=poll_limit)
     if base_address is not None:
         opts = replace(opts, board=replace(BoardOptions(), base_address=base_address))
-    paths = emit_c(spec, model, out, options=opts, progress=echo_progress, force=force)
-    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}); build with: make -C {out} host")
+    paths = emit_c(spec, model if app else None, out, options=opts, progress=echo_progress, force=force)
+    what = "" if app else "; a generic model: the accelerator's C only (driver, C model, mock AXI), no application"
+    click.echo(f"wrote {len(paths)} files to {out} (spec {spec.spec_hash[:12]}{what}); build with: make -C {out} host")
 
 
 @click.command("personalize")

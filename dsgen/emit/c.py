@@ -149,6 +149,9 @@ APP_PROGRAMS: dict[str, tuple[str, ...]] = {
 HOST_PROGRAMS: dict[str, tuple[str, ...]] = {**ACCEL_PROGRAMS, **APP_PROGRAMS}
 #: The bare-metal image, relative to the folder, after ``make target``.
 TARGET_ELF: str = f"build/target/{LOWER}_app.elf"
+#: ``make target`` of an accelerator-only folder (no model, no application): the driver as a
+#: bare-metal static library.
+TARGET_LIB: str = f"build/target/lib{LOWER}.a"
 #: The folder's description (:mod:`dsgen.emit.folder_info`): spec hash, model, options, files.
 EMIT_INFO: str = FOLDER_INFO
 
@@ -208,6 +211,7 @@ def render_c(spec: DesignSpec, model: TrainedModel | None, options: CAppOptions 
     decls["files"] = {
         "app": APP_SOURCES + ((f"src/{LOWER}_dma.c",) if axis else ()),
         "target": TARGET_SOURCES,
+        "driver": DRIVER_SOURCES + ((f"src/{LOWER}_dma.c",) if axis else ()),
         "host_common": MOCK_SOURCES + (("host/mock_dma.c",) if axis else ()),
     }
     decls["programs"] = [{"name": k, "sources": v} for k, v in host_programs(spec, model is not None).items()]

@@ -33,7 +33,7 @@ import numpy as np
 from dsgen import reference
 from dsgen.data.csv_io import parse_trips_csv, trips_to_csv_bytes
 from dsgen.data.schema import Trips
-from dsgen.emit.c import TARGET_ELF, emitted_files, host_program, options_from_info, read_emit_info
+from dsgen.emit.c import TARGET_ELF, TARGET_LIB, emitted_files, host_program, options_from_info, read_emit_info
 from dsgen.emit.c_decls import DIGEST, LOWER, XSTATUS
 from dsgen.emit.manifest import check_manifest
 from dsgen.errors import DsgenError, ToolError, VerificationError
@@ -539,6 +539,7 @@ def verify_c(
 
     say = progress or silent
     info = check_emitted_from(c_dir, spec, model)
+    with_app = bool(info.get("with_app"))  # an accelerator-only folder: no application to replay or link
     findings, table_entries = integrity_findings(c_dir, spec, model, info)
     modified = check_manifest(c_dir)
     say(
@@ -553,11 +554,11 @@ def verify_c(
         "modified_files": modified,
     }
     if build_board:
-        tgt = gcc.build_target(c_dir, progress=say)
+        tgt = gcc.build_target(c_dir, with_app=with_app, progress=say)
         report["target_build"] = {
             "seconds": round(tgt.seconds, 3),
             "warnings": tgt.warnings,
-            "elf": str(Path(c_dir) / TARGET_ELF),
+            ("elf" if with_app else "library"): str(Path(c_dir) / (TARGET_ELF if with_app else TARGET_LIB)),
             "bare_metal": True,
         }
     else:
@@ -580,19 +581,22 @@ def verify_c(
             if not exhaustive_sweep
             else f"2**{spec.n_inputs * spec.input_bits} codes exceed 2**{MAX_SWEEP_BITS}"
         )
-    canonical = trips is None
-    if trips is None:
-        from dsgen.pipeline import default_trips
+    if with_app:
+        canonical = trips is None
+        if trips is None:
+            from dsgen.pipeline import default_trips
 
-        trips = default_trips().trips  # parsed from its canonical CSV
-    rep = trip_replay(c_dir, spec, model, trips, canonical=canonical, progress=say)
-    report.update(
-        trip_segments=rep["trip_segments"],
-        trip_mismatches=rep["trip_mismatches"],
-        trip_identical=rep["identical"],
-        trip_first_mismatch=rep["first_mismatch"],
-        trip_pipeline=rep["pipeline"],
-    )
+            trips = default_trips().trips  # parsed from its canonical CSV
+        rep = trip_replay(c_dir, spec, model, trips, canonical=canonical, progress=say)
+        report.update(
+            trip_segments=rep["trip_segments"],
+            trip_mismatches=rep["trip_mismatches"],
+            trip_identical=rep["identical"],
+            trip_first_mismatch=rep["first_mismatch"],
+            trip_pipeline=rep["pipeline"],
+        )
+    else:
+        report.update(trip_segments=0, trip_mismatches=0, trip_identical=None, trip_first_mismatch=None)
     report["faults"] = fault_checks(c_dir, spec, vs.codes)
     ex = report["exhaustive"]
     report["checks"] = {
@@ -603,9 +607,11 @@ def verify_c(
         "exhaustive": ("FAIL" if ex["mismatches"] else "pass")
         if ex is not None
         else f"not run ({report['exhaustive_skipped']})",
-        "trip_replay": "FAIL" if report["trip_mismatches"] else "pass",
+        "trip_replay": ("FAIL" if report["trip_mismatches"] else "pass")
+        if with_app
+        else "not run (accelerator-only folder: no application)",
         "driver_checks": "FAIL" if not all(report["faults"].values()) else "pass",
-        "board_build": "pass" if build_board else "not run (disabled)",
+        "board_build": ("pass" if with_app else "pass (the driver library)") if build_board else "not run (disabled)",
     }
     report["ok"] = all(not v.startswith("FAIL") for v in report["checks"].values())
     return CReport(report)
@@ -643,12 +649,17 @@ def summary(report: dict[str, Any]) -> str:
     return "\n".join(
         lines
         + [
-            f"C: host build clean ({report['host_build']['warnings']} warnings); board ELF "
-            + (f"built, bare metal ({tb['warnings']} warnings)" if tb else "not built"),
+            f"C: host build clean ({report['host_build']['warnings']} warnings); "
+            + ("board driver library" if tb and "library" in tb else "board ELF")
+            + (f" built, bare metal ({tb['warnings']} warnings)" if tb else " not built"),
             f"C driver path: {report['vectors']} vectors, {report['mismatches']} mismatches (max {report['max_polls']} polls)",
             f"C model: {ex_txt}",
-            f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
-            + (" (log byte-identical)" if report.get("trip_identical") else ""),
+            (
+                f"C application: trip replay {report['trip_segments']} segments, {report['trip_mismatches']} mismatches"
+                + (" (log byte-identical)" if report.get("trip_identical") else "")
+            )
+            if report.get("trip_identical") is not None
+            else "C application: none (accelerator-only folder: the model's inputs are not the driving-style features)",
             f"C driver checks: {faults}",
             "C checks: " + ", ".join(f"{k} {v}" for k, v in report.get("checks", {}).items()),
         ]

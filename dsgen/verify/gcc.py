@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dsgen.emit.c import TARGET_ELF
+from dsgen.emit.c import TARGET_ELF, TARGET_LIB
 from dsgen.errors import ToolError
 from dsgen.progress import ProgressFn, silent
 
@@ -124,20 +124,32 @@ def build_host(c_dir: str | os.PathLike[str], *, progress: ProgressFn = silent) 
     return _make(Path(c_dir), "host", {"CC": find_host_cc()}, progress)
 
 
-def build_target(c_dir: str | os.PathLike[str], *, progress: ProgressFn = silent) -> BuildResult:
-    """``make target``: the bare-metal ELF; then :func:`check_bare_metal` on it."""
+def build_target(c_dir: str | os.PathLike[str], *, with_app: bool = True, progress: ProgressFn = silent) -> BuildResult:
+    """``make target``: the bare-metal ELF, then :func:`check_bare_metal` on it; of an
+    accelerator-only folder (*with_app* false) the driver library, then
+    :func:`check_bare_metal_library`."""
     arm = find_arm_cc()
-    res = _make(Path(c_dir), "target", {"ARM_CC": arm}, progress)
-    check_bare_metal(Path(c_dir) / TARGET_ELF, arm)
+    folder = Path(c_dir)
+    if with_app:
+        res = _make(folder, "target", {"ARM_CC": arm}, progress)
+        check_bare_metal(folder / TARGET_ELF, arm)
+    else:
+        res = _make(folder, "target", {"ARM_CC": arm, "ARM_AR": _binutil(arm, "ar")}, progress)
+        check_bare_metal_library(folder / TARGET_LIB, arm)
     return res
 
 
-def _nm(arm_cc: str) -> str:
-    guess = arm_cc[: -len("gcc")] + "nm" if arm_cc.endswith("gcc") else "arm-none-eabi-nm"
-    path = shutil.which(guess) or shutil.which("arm-none-eabi-nm")
+def _binutil(arm_cc: str, tool: str) -> str:
+    """The binutils *tool* (``nm``, ``ar``) beside the cross compiler *arm_cc*."""
+    guess = arm_cc[: -len("gcc")] + tool if arm_cc.endswith("gcc") else f"arm-none-eabi-{tool}"
+    path = shutil.which(guess) or shutil.which(f"arm-none-eabi-{tool}")
     if path is None:
-        raise ToolError("arm-none-eabi-nm not found (Debian package binutils-arm-none-eabi)")
+        raise ToolError(f"arm-none-eabi-{tool} not found (Debian package binutils-arm-none-eabi)")
     return path
+
+
+def _nm(arm_cc: str) -> str:
+    return _binutil(arm_cc, "nm")
 
 
 def elf_symbols(elf: str | os.PathLike[str], arm_cc: str | None = None) -> dict[str, str]:
@@ -170,3 +182,28 @@ def check_bare_metal(elf: Path, arm_cc: str | None = None) -> dict[str, str]:
         if need not in syms:
             raise ToolError(f"{elf}: no {need} symbol")
     return syms
+
+
+def check_bare_metal_library(lib: Path, arm_cc: str | None = None) -> set[str]:
+    """Raise :class:`ToolError` unless *lib* is an ARM archive whose members reference no
+    symbol outside it (the driver needs nothing but its own objects: no C library, hosted or
+    not) and define the driver's entry points; returns the symbols it defines."""
+    if not lib.is_file():
+        raise ToolError(f"{lib}: the bare-metal driver library was not built")
+    nm = _nm(arm_cc or find_arm_cc())
+    proc = subprocess.run([nm, str(lib)], capture_output=True, text=True, timeout=60)
+    if proc.returncode != 0:
+        raise ToolError(f"{nm} {lib} failed: {proc.stderr.strip()}")
+    defined: set[str] = set()
+    undefined: set[str] = set()
+    for line in proc.stdout.splitlines():
+        parts = line.split()
+        if len(parts) >= 2 and not line.endswith(":"):
+            (undefined if parts[-2] == "U" else defined).add(parts[-1])
+    missing = sorted(undefined - defined)
+    if missing:
+        raise ToolError(f"{lib}: references symbols outside the driver {missing} (it must link bare metal alone)")
+    hosted = sorted(HOSTED_SYMBOLS & (defined | undefined))
+    if hosted:
+        raise ToolError(f"{lib}: pulls in hosted C library symbols {hosted}")
+    return defined

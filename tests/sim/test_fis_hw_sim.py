@@ -13,8 +13,8 @@ them covers them in one simulation):
 Each goes through ``dsgen fis import``, ``spec``, ``fidelity``, ``emit-vhdl`` (``paper`` and
 ``stream``) and ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and through the
 accelerator's C (driver over the mock AXI, all 2**16 codes through the C model, the driver's
-checks; ``dsgen emit-c`` and ``verify --c`` take driving-style models, so the Python API emits
-and checks the accelerator-only C of these generic ones). ``examples/matlab_fis/headway_risk.fis``
+checks: the accelerator-only C that ``dsgen emit-c`` writes for a generic model, emitted and
+checked here through the Python API; ``tests/sim/test_fis_toolkit_hw.py`` runs the CLI's). ``examples/matlab_fis/headway_risk.fis``
 (one network over the driving-style features, ``trimf`` and ``gaussmf``) goes through every
 command of the CLI, ``emit-c`` and ``verify --c`` (the application, trip replay) included.
 """

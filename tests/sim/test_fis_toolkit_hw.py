@@ -5,8 +5,9 @@
 outputs) and ``linear_tip_calculator`` (2 inputs, 2 + 2 ``trapmf``, min AND, linear outputs)
 go through ``dsgen fis import``, ``emit-vhdl`` and ``verify --vhdl`` (GHDL, every stage
 bit-exact, the AXI4-Lite bus) on every architecture, and through
-the accelerator's C (gcc: the driver over the mock AXI, every input code through the C model,
-the driver's checks). Their float outputs agree with Octave's ``evalfis``
+the accelerator's C (``dsgen emit-c`` of a generic model, ``dsgen verify --c``: gcc, the driver
+over the mock AXI, every input code through the C model, the driver's checks, the driver as a
+bare-metal library). Their float outputs agree with Octave's ``evalfis``
 (``tests/unit/test_fis_octave.py``). ``grid12`` (2 inputs x 12 ``gbellmf``, 144 rules) is a
 grid wider than 8 MFs per input, up to the CONFIG register's 15.
 
@@ -24,14 +25,10 @@ import pytest
 from click.testing import CliRunner
 
 from dsgen.cli import cli
-from dsgen.emit.c import emit_c
 from dsgen.fis.model import FisModel, MembershipFunction, Rule, Variable
 from dsgen.fis.writer import fis_text
 from dsgen.limits import MFS_RANGE
 from dsgen.model_file import load_model
-from dsgen.quantized.design import load_spec
-from dsgen.verify import c_run, gcc
-from dsgen.verify.vectors import make_vectors
 
 from .test_c_build import require_gcc
 
@@ -92,21 +89,23 @@ def _verify_vhdl(model: Path, arch: str, work: Path) -> None:
 
 
 def _check_c(model: Path, work: Path) -> None:
+    """``dsgen emit-c`` (a generic model: the accelerator's C alone) and ``dsgen verify --c``:
+    host build, driver path, every input code through the C model, the driver checks and the
+    bare-metal driver library."""
     require_gcc()
-    spec_json = work / "spec.json"
-    _run("spec", str(model), "--out", str(spec_json))
-    spec = load_spec(spec_json)
-    c_dir = work / "c"
-    emit_c(spec, None, c_dir)
-    gcc.build_host(c_dir)
-    vs = make_vectors(spec, VECTORS, seed=5)
-    res = c_run.check_vectors(spec, vs.codes, c_run.run_vectors(c_dir, spec, vs.codes), vs.expected)
-    assert res["vectors"] == min(VECTORS, 2 ** (spec.n_inputs * spec.input_bits)) and res["mismatches"] == 0, res
-    ex = c_run.exhaustive(c_dir, spec)
-    assert ex["codes"] == 2 ** (spec.n_inputs * spec.input_bits) and ex["mismatches"] == 0
-    assert ex["digest"] == ex["c_digest"]
-    faults = c_run.fault_checks(c_dir, spec, vs.codes)
-    assert faults and all(faults.values()), faults
+    c_dir, report = work / "c", work / "c.json"
+    text = _run("emit-c", str(model), "--out", str(c_dir))
+    assert "the accelerator's C only" in text
+    text = _run("verify", str(model), "--c", str(c_dir), "--vectors", str(VECTORS), "--json", str(report))
+    assert "verification passed: C (gcc) bit-exact" in text and "board driver library built, bare metal" in text
+    c = json.loads(report.read_text())["c"]
+    n_codes = 2 ** (load_model(model).anfis[0].n_inputs * 8)
+    assert c["ok"] and c["mismatches"] == 0 and c["vectors"] == min(VECTORS, n_codes)
+    assert c["exhaustive"]["codes"] == n_codes and c["exhaustive"]["mismatches"] == 0
+    assert (
+        c["checks"]["trip_replay"].startswith("not run") and c["checks"]["board_build"] == "pass (the driver library)"
+    )
+    assert c["target_build"]["library"].endswith("libdsgen.a")
 
 
 @pytest.fixture(scope="module")

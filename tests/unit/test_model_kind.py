@@ -1,10 +1,10 @@
 """One rule for what a model must be: the loader accepts any consistent FIS; the commands that
-compute the driving-style features (classify, personalize, emit-c) require a driving-style
-model, checked in one place before any work, and say so in one line.
+compute the driving-style features (classify, personalize) require a driving-style model,
+checked in one place before any work, and say so in one line.
 
 Every command runs on a 2-input model and on a model with its feature names reordered:
-spec, fidelity and emit-vhdl accept both; classify, personalize and emit-c refuse both with
-the same message; none shows a traceback.
+spec, fidelity, emit-vhdl and emit-c accept both (emit-c writes the accelerator's C alone);
+classify and personalize refuse both with the same message; none shows a traceback.
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ GENERIC = {
     "reordered": ["tith", "thw_rms", "teth"],
 }
 #: Commands that only need the FIS (any inputs), and those that compute the driving-style features.
-ANY_MODEL = ("spec", "fidelity", "emit-vhdl")
-DRIVING_STYLE_ONLY = ("classify", "personalize", "emit-c")
+ANY_MODEL = ("spec", "fidelity", "emit-vhdl", "emit-c")
+DRIVING_STYLE_ONLY = ("classify", "personalize")
 
 
 def _args(command: str, model: Path, tmp: Path) -> list[str]:
@@ -95,8 +95,8 @@ def test_feature_commands_refuse_a_generic_model_in_one_line(tmp_path, which, co
     assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
     expected = (
         f"error: {model}: field 'features.names': {command} needs a driving-style model, whose inputs are "
-        f"the features {list(FEATURE_NAMES)} in this order; got {names} (spec, fidelity, emit-vhdl and "
-        f"verify --vhdl accept any model)"
+        f"the features {list(FEATURE_NAMES)} in this order; got {names} (spec, fidelity, emit-vhdl, emit-c "
+        f"(the accelerator's C alone) and verify --vhdl/--c accept any model)"
     )
     assert res.output.strip().splitlines() == [expected]
     assert not (tmp_path / "c").exists()  # refused before any work
@@ -117,7 +117,20 @@ def test_the_rule_is_one_function_for_the_python_api():
         personalize(default_trips().trips, model, spec)
     assert str(got.value) == str(want.value)
     with pytest.raises(ModelFileError, match="emit-c needs a driving-style model"):
-        render_c(spec, model)
+        render_c(spec, model)  # the application's API; the CLI passes no model for a generic one
+
+
+def test_emit_c_of_a_generic_model_writes_the_accelerator_c_alone(tmp_path):
+    model = tmp_path / "model.json"
+    model.write_text(json.dumps(_doc(GENERIC["two_inputs"])))
+    res = CliRunner().invoke(cli, ["emit-c", str(model), "--out", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    assert "a generic model: the accelerator's C only" in res.output
+    files = {p.relative_to(tmp_path / "c").as_posix() for p in (tmp_path / "c").rglob("*") if p.is_file()}
+    assert "src/dsgen.c" in files and "host/accel_model.c" in files
+    assert not any(f.startswith("target/") or f.endswith(("_app.c", "_features.c", "_planes.c")) for f in files)
+    res = CliRunner().invoke(cli, ["emit-c", str(model), "--out", str(tmp_path / "c2"), "--learning-segments", "3"])
+    assert res.exit_code == 2 and "driving-style application" in res.output and not (tmp_path / "c2").exists()
 
 
 @pytest.mark.parametrize(
