@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A MATLAB .fis file to verified VHDL (every architecture) and C, the commands a user types.
 #   usage: examples/matlab_fis/fis_to_hardware.sh FILE.fis [OUT_DIR] [DSGEN] [VECTORS]
-# make test runs it on gbell_grid.fis, gauss_linear.fis and trap_rules.fis
+# make test runs it on gbell_grid.fis, gauss_linear.fis, trap_rules.fis and trap_scattered.fis
 # (tests/sim/test_matlab_fis_path.py).
 set -euo pipefail
 FIS=${1:?usage: fis_to_hardware.sh FILE.fis [OUT_DIR] [DSGEN] [VECTORS]}

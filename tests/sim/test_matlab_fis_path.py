@@ -1,10 +1,12 @@
 """examples/matlab_fis/fis_to_hardware.sh, the README's path from a ``.fis`` file to verified
-VHDL and C, run as a user runs it on three different files:
+VHDL and C, run as a user runs it on four different files:
 
 * ``gbell_grid.fis``: a gbellmf grid, constant outputs, two outputs (two networks, a classifier);
 * ``gauss_linear.fis``: gaussmf, first-order (linear) outputs;
 * ``trap_rules.fis``: trapmf with shoulders, a scattered rule list with unused inputs (0), a NOT
-  and rule weights, and input regions where no rule fires (the range's midpoint, as MATLAB).
+  and rule weights, and input regions where no rule fires (the range's midpoint, as MATLAB);
+* ``trap_scattered.fis``: trapmf, trimf, zmf and smf, min AND, a max OR rule, NOT, unused
+  inputs and weights on min rules.
 
 Each goes through ``fis import``, ``spec``, ``fidelity``, ``emit-vhdl`` and ``verify --vhdl`` on
 every architecture (GHDL), ``emit-c`` and ``verify --c`` (gcc), then ``fis export`` back to MATLAB.
@@ -33,6 +35,7 @@ FILES = {
     "gbell_grid": (2, "(2 networks, kind generic)"),
     "gauss_linear": (1, "one network: a regressor, no class register"),
     "trap_rules": (1, "one network: a regressor, no class register"),
+    "trap_scattered": (1, "one network: a regressor, no class register"),
 }
 
 
