@@ -47,7 +47,7 @@ from dsgen.emit.c import emit_c  # noqa: E402
 from dsgen.errors import DsgenError  # noqa: E402
 from dsgen.fis.evaluate import evalfis  # noqa: E402
 from dsgen.fis.model import FisModel  # noqa: E402
-from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text  # noqa: E402
+from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text, probe_points  # noqa: E402
 from dsgen.fis.reader import read_fis  # noqa: E402
 from dsgen.quantized.design import load_spec  # noqa: E402
 from dsgen.verify import c_run, gcc  # noqa: E402
@@ -90,19 +90,6 @@ def _first_error(text: str) -> str:
     return (lines[0] if lines else text.strip().splitlines()[-1])[len("error: ") :].strip()
 
 
-def _points(model: FisModel, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Random vectors inside every input range, every MF parameter inside its range, corners."""
-    lo = np.array([v.lo for v in model.inputs])
-    hi = np.array([v.hi for v in model.inputs])
-    x = [lo + rng.random((n, lo.size)) * (hi - lo), lo[None], hi[None]]
-    for i, var in enumerate(model.inputs):
-        for p in sorted({p for mf in var.mfs for p in mf.params if var.lo <= p <= var.hi}):
-            row = lo + rng.random(lo.size) * (hi - lo)
-            row[i] = p
-            x.append(row[None])
-    return np.vstack(x)
-
-
 def _structure(model: FisModel) -> tuple[str, str, str, str]:
     """(inputs, MFs, rules, methods) columns."""
     counts = "+".join(str(len(v.mfs)) for v in model.inputs)
@@ -143,7 +130,7 @@ def _octave(rows: list[Row], work: Path, n_points: int) -> None:
         model = row.model
         summed[k] = model.agg_method.value != "sum"
         as_matlab = replace(model, agg_method="sum") if summed[k] else model  # type: ignore[arg-type]
-        x = _points(model, rng, n_points)
+        x = probe_points(model, rng, n_points)
         inputs[k] = (as_matlab, x)
         systems[f"f{k}"] = (octave_fis_text(as_matlab), x)
     answers = octave_evalfis(peer, systems, work / "octave")

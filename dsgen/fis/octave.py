@@ -26,7 +26,7 @@ from dsgen.errors import ToolError
 from dsgen.fis.model import FisModel
 from dsgen.fis.writer import fis_text
 
-__all__ = ["OctavePeer", "OctaveResult", "find_octave", "octave_evalfis", "octave_fis_text"]
+__all__ = ["OctavePeer", "OctaveResult", "find_octave", "octave_evalfis", "octave_fis_text", "probe_points"]
 
 #: Where Debian installs the toolkit (its folder carries the version).
 TOOLKIT_GLOB = "usr/share/octave/packages/fuzzy-logic-toolkit*"
@@ -122,3 +122,18 @@ def octave_evalfis(
         else:
             out[name] = OctaveResult(np.loadtxt(res, delimiter=",", ndmin=2), None)
     return out
+
+
+def probe_points(model: FisModel, rng: np.random.Generator, n: int = 40) -> np.ndarray:
+    """Inputs to compare two evaluators on: *n* random vectors inside every input range, then
+    per input each MF parameter that lies inside the range (the other inputs random: where MFs
+    have their corners and shoulders), then the two range corners."""
+    lo = np.array([v.lo for v in model.inputs])
+    hi = np.array([v.hi for v in model.inputs])
+    x = [lo + rng.random((n, lo.size)) * (hi - lo), lo[None], hi[None]]
+    for i, var in enumerate(model.inputs):
+        for p in sorted({p for mf in var.mfs for p in mf.params if var.lo <= p <= var.hi}):
+            row = lo + rng.random(lo.size) * (hi - lo)
+            row[i] = p
+            x.append(row[None])
+    return np.vstack(x)

@@ -24,7 +24,7 @@ from dsgen.cli import cli
 from dsgen.fis.errors import FisError
 from dsgen.fis.evaluate import evalfis, firing_strengths, rule_levels
 from dsgen.fis.model import FisModel, MembershipFunction, Rule, Variable
-from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text
+from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text, probe_points
 from dsgen.fis.reader import parse_fis, read_fis
 from dsgen.fis.writer import fis_text
 from tests.unit.test_or_rules import or_model
@@ -51,19 +51,6 @@ class Case:
     x: np.ndarray
     y: np.ndarray | None = None  # Octave's outputs
     error: str | None = None  # Octave's error message
-
-
-def _points(model: FisModel, rng: np.random.Generator, n: int = 40) -> np.ndarray:
-    """Random vectors inside every input range, then every MF parameter inside its range, then corners."""
-    lo = np.array([v.lo for v in model.inputs])
-    hi = np.array([v.hi for v in model.inputs])
-    x = [lo + rng.random((n, lo.size)) * (hi - lo), lo[None], hi[None]]
-    for i, var in enumerate(model.inputs):
-        for p in sorted({p for mf in var.mfs for p in mf.params if var.lo <= p <= var.hi}):
-            row = lo + rng.random(lo.size) * (hi - lo)
-            row[i] = p
-            x.append(row[None])
-    return np.vstack(x)
 
 
 MF = MembershipFunction
@@ -145,7 +132,7 @@ def _cases(folder: Path | None) -> dict[str, Case]:
     for name in SHIPPED:
         text = (folder / f"{name}.fis").read_text() if folder else ""
         model = parse_fis(text, name) if folder else None
-        x = _points(model, rng) if model else np.zeros((1, 1))
+        x = probe_points(model, rng) if model else np.zeros((1, 1))
         cases[name] = Case(name, text, model, x)
         if model is not None:  # the same system with MATLAB's (always) sum aggregation
             summed = replace(model, agg_method="sum")  # type: ignore[arg-type]
@@ -153,10 +140,10 @@ def _cases(folder: Path | None) -> dict[str, Case]:
     for combo in (("prod", "max", "wtaver"), ("min", "probor", "wtsum"), ("prod", "probor", "wtaver"),
                   ("min", "max", "wtsum")):  # fmt: skip
         model = _coverage_model(*combo)
-        cases[model.name] = Case(model.name, octave_fis_text(model), model, _points(model, rng, 100))
+        cases[model.name] = Case(model.name, octave_fis_text(model), model, probe_points(model, rng, 100))
     for combo in OR_CASES:  # OR rules with unused inputs and NOT, mixed with AND rules
         model = or_model(*combo)
-        cases[model.name] = Case(model.name, octave_fis_text(model), model, _points(model, rng, 200))
+        cases[model.name] = Case(model.name, octave_fis_text(model), model, probe_points(model, rng, 200))
     gap = _no_fire_model()
     cases["gap_lit"] = Case("gap_lit", octave_fis_text(gap), gap, np.array([[1.0], [3.0], [3.9], [6.5], [8.0], [9.5]]))
     cases["gap_dark"] = Case("gap_dark", octave_fis_text(gap), gap, np.array([[4.5]]))
@@ -180,7 +167,7 @@ def _cases(folder: Path | None) -> dict[str, Case]:
     for name in EXAMPLES_READ + EXAMPLES_REFUSED:
         text = (EXAMPLES / f"{name}.fis").read_text()
         model = parse_fis(text, name)
-        cases[f"example_{name}"] = Case(f"example_{name}", octave_fis_text(model), model, _points(model, rng))
+        cases[f"example_{name}"] = Case(f"example_{name}", octave_fis_text(model), model, probe_points(model, rng))
     if folder is not None:
         tip = folder / "sugeno_tip_calculator.fis"
         cases["sugeno_tip"] = Case("sugeno_tip", tip.read_text(), None, np.array([[5.0, 5.0], [2.0, 9.0]]))
