@@ -19,6 +19,7 @@ from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.design import DesignSpec, check_and_method, check_defuzz, check_linear_arch
 from dsgen.quantized.options import SpecOptions
 from tests.unit.test_linear_consequents import linear
+from tests.unit.test_or_rules import or_model
 from tests.unit.test_rule_lists import MF, MODELS, _fis, and_min, wtsum
 
 #: three inputs (2 + 3 + 2 MFs), NOT, don't-cares, first order with min AND and wtsum: the deep
@@ -85,6 +86,16 @@ def test_f_fits_before_the_products_for_any_input_count(pipeline):
     for n in range(1, 12):
         lat = stream.latency(n, 7, 12, params)
         assert lat.mf_rom + lat.rule_product >= stream.lin_cycles(n, params), n
+
+
+def test_the_deep_or_stages_register_the_product_before_the_op():
+    """Deep pipeline, OR rules: the product a * b in the M register with its operands beside it,
+    the op (max, probor, min, the product's shift) in the P register's cycle."""
+    src = render_design(_spec(or_model("or3", "probor", "min"), "deep"))["stream_rule_product.vhd"]
+    assert "function stage_m_f(is_or : integer; m, a, b : unsigned; shift : natural)" in src
+    assert "b_r(s)(r) <= mu_word_f(mu, s, rule_mf_g(r * n_inputs_g + s));" in src
+    assert "p_r(s)(r) <= resize(stage_m_f(rule_or_g(r), m_r(s)(r), a_r(s)(r), b_r(s)(r)" in src
+    assert "stage_f(" not in src.replace("stage_m_f(", "")  # no op before M
 
 
 @pytest.mark.parametrize("pipeline", stream.PIPELINES)
