@@ -135,3 +135,43 @@ def test_optimized_epoch_equals_the_fast_compile_epoch(monkeypatch: pytest.Monke
         np.testing.assert_allclose(a.consequents, b.consequents, rtol=1e-8, atol=1e-10)
         for p, q in zip(a.premises, b.premises):
             np.testing.assert_allclose(p, q, rtol=1e-11, atol=1e-13)
+
+
+def test_split_epoch_on_two_threads_equals_the_one_program_epoch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each pass's blocks in two halves on two threads (an odd count padded by a weight-0 block):
+    the same training as the one-program epoch, to rounding, with checking data, two networks."""
+    from dsgen.anfis.fit import fit_options
+
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0.0, 1.0, (1100, 2))  # 9 blocks of 128 rows (odd: padded to 10), the last padded
+    t = np.stack([np.sin(3.0 * x[:, 0]) * x[:, 1], x[:, 0] - x[:, 1] ** 2])
+    xc = rng.uniform(0.0, 1.0, (300, 2))  # 3 checking blocks
+    tc = np.stack([np.sin(3.0 * xc[:, 0]) * xc[:, 1], xc[:, 0] - xc[:, 1] ** 2])
+    init = genfis_grid(np.array([[0.0, 1.0]] * 2), "gbellmf", 3, "linear")
+    opts = fit_options(epochs=3)
+    monkeypatch.setattr(hy, "FAST_COMPILE_MAX_WORK", 0)
+    split_calls = []
+    monkeypatch.setattr(hy._SplitEpoch, "_sum", _counting(hy._SplitEpoch._sum, split_calls))
+    fits = []
+    for limit in (10**9, 2):  # the one-program epoch, then the split one (2 blocks suffice)
+        monkeypatch.setattr(hy, "SPLIT_MIN_BLOCKS", limit)
+        fits.append(hy.train_grid(x, t, init, opts, x_check=xc, targets_check=tc, chunk_rows=128))
+    one, split = fits
+    assert len(split_calls) == 3 * 3  # every pass of every epoch split
+    np.testing.assert_allclose(split.train_rmse, one.train_rmse, rtol=1e-11)
+    np.testing.assert_allclose(split.check_rmse, one.check_rmse, rtol=1e-11)
+    assert split.best_epoch.tolist() == one.best_epoch.tolist()
+    assert not np.array_equal(one.params[0].premises[0], init.premises[0])  # the premises moved
+    for a, b in zip(split.params, one.params):
+        np.testing.assert_allclose(a.consequents, b.consequents, rtol=1e-8, atol=1e-10)
+        for p, q in zip(a.premises, b.premises):
+            np.testing.assert_allclose(p, q, rtol=1e-11, atol=1e-13)
+
+
+def _counting(f, calls: list):  # noqa: ANN202
+    def wrapped(self, fn, parts, *args, **kw):  # noqa: ANN001, ANN202
+        calls.append(len(parts))
+        assert len(parts) == 2
+        return f(self, fn, parts, *args, **kw)
+
+    return wrapped
