@@ -53,8 +53,16 @@ import numpy as np
 from dsgen.anfis import jax_forward as jf
 from dsgen.anfis import jax_mf as jm
 from dsgen.anfis.grid import GridAnfis, GridStructure, physical_consequents
-from dsgen.anfis.step_size import StepState, initial_state, update_step_size
-from dsgen.anfis.train import FAST_COMPILE_MAX_WORK, TrainOptions, solve_normal_equations
+from dsgen.anfis.step_size import StepState, initial_state
+from dsgen.anfis.train import (
+    FAST_COMPILE_MAX_WORK,
+    TrainOptions,
+    _as_inputs,
+    _as_targets,
+    _blocks,
+    epoch_end,
+    solve_normal_equations,
+)
 from dsgen.errors import DsgenError
 from dsgen.model_file import MAX_SLOPE
 from dsgen.progress import ProgressFn
@@ -321,16 +329,10 @@ def _update(
     chk = jnp.sqrt(sse_c / n_check) if has_check else jnp.full((), jnp.nan)
     sel = chk if has_check else trn
 
-    epoch = carry.step.epoch  # 0-based
-    active = (~carry.done) & (epoch < hp.n_epochs)
-    finite = jnp.isfinite(trn) & jnp.isfinite(sel)
-    better = active & finite & (sel < carry.best_sel)
-    goal = trn <= hp.error_goal
-
     # MATLAB's anfisUpdateParameter: one step of length `step` along the gradient of every trained
     # parameter (hybrid: the premises; backprop: the consequents too)
-    gnorm = jnp.sqrt(sum(jnp.sum(g * g) for g in grads) + jnp.sum(g_theta * g_theta))
-    scale = jnp.where(gnorm > 0, carry.step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
+    end = epoch_end(carry.step, carry.done, carry.best_sel, trn, chk, sel, (*grads, g_theta), hp)
+    better, move, scale = end.better, end.move, end.scale
     moved = []
     repaired = jnp.zeros((), dtype=jnp.int64)
     for i, (t, p, g) in enumerate(zip(struct.types, prem, grads)):
@@ -338,23 +340,19 @@ def _update(
         fixed = jm.repair(t, raw, hp.min_width[i], hp.min_slope, hp.max_slope)
         repaired = repaired + jnp.sum(jnp.any(fixed != raw, axis=1))
         moved.append(fixed)
-    move = active & finite & ~goal
-    new_step = update_step_size(carry.step, trn, hp.decrease_rate, hp.increase_rate)
     new_theta = theta - scale * g_theta if backprop else theta
     out = _Carry(
         prem=tuple(jnp.where(move, q, p) for q, p in zip(moved, prem)),
         theta=jnp.where(move, new_theta, theta),
-        step=jax.tree_util.tree_map(lambda n, o: jnp.where(move, n, o), new_step, carry.step),
+        step=end.step,
         best_sel=jnp.where(better, sel, carry.best_sel),
         best_prem=tuple(jnp.where(better, p, b) for p, b in zip(prem, carry.best_prem)),
         best_theta=jnp.where(better, theta, carry.best_theta),
-        best_epoch=jnp.where(better, epoch + 1, carry.best_epoch),
-        done=carry.done | (active & (goal | ~finite)),
+        best_epoch=jnp.where(better, carry.step.epoch + 1, carry.best_epoch),
+        done=end.done,
         repairs=carry.repairs + jnp.where(move, repaired, 0),
     )
-    nan = jnp.nan
-    hist = (jnp.where(active, trn, nan), jnp.where(active, chk, nan), jnp.where(active, carry.step.step, nan))
-    return out, hist
+    return out, end.hist
 
 
 def _epochs_k(
@@ -425,25 +423,11 @@ def _solve_k(gram: Array, rhs: Array, n_rows: Array, hp: _Hyper, like: Array) ->
     return solve(gram, rhs, n_rows, hp.lse_rcond).reshape(like.shape)
 
 
-def _finish_k(
-    carry: _Carry,
-    theta: Array,
-    sse_t: Array,
-    grads: Any,
-    g_theta: Array,
-    sse_c: Array,
-    n_rows: Array,
-    n_check: Array,
-    hp: _Hyper,
-    *,
-    struct: GridStructure,
-    has_check: bool,
-    method: str,
-) -> Any:
-    """:func:`_update` of the K networks."""
+def _finish_k(*args: Any, struct: GridStructure, has_check: bool, method: str) -> Any:
+    """:func:`_update` of the K networks, *args* its positional arguments (``carry`` to ``hp``)."""
     f = partial(_update, struct=struct, has_check=has_check, method=method)
     axes = (0, 0, 0, 0, 0, 0, None, None, None)
-    return jax.vmap(f, in_axes=axes)(carry, theta, sse_t, grads, g_theta, sse_c, n_rows, n_check, hp)
+    return jax.vmap(f, in_axes=axes)(*args)
 
 
 #: XLA:CPU options of the optimized epoch: its dots through YNNPACK, measured 12 % less CPU per
@@ -569,16 +553,8 @@ def blocks(x: np.ndarray, t: np.ndarray, rows: int | None = None) -> tuple[np.nd
     """``x`` ``(N, n)`` and ``t`` ``(K, N)`` as ``(B, r, n)``, a 0/1 row weight ``(B, r)`` and
     ``(K, B, r)``: one block of all rows when ``N <= rows`` (default :data:`LSE_CHUNK_ROWS`), else
     blocks of *rows*, the last padded with copies of the first row and weight 0."""
-    rows = rows or LSE_CHUNK_ROWS
-    n = x.shape[0]
-    r = min(n, rows)
-    n_blocks = -(-n // r)
-    pad = n_blocks * r - n
-    xp = np.concatenate([x, np.repeat(x[:1], pad, axis=0)]) if pad else x
-    tp = np.concatenate([t, np.repeat(t[:, :1], pad, axis=1)], axis=1) if pad else t
-    m = np.ones(n_blocks * r)
-    m[n:] = 0.0
-    return xp.reshape(n_blocks, r, x.shape[1]), m.reshape(n_blocks, r), tp.reshape(t.shape[0], n_blocks, r)
+    rows = min(x.shape[0], rows or LSE_CHUNK_ROWS)
+    return _blocks(x, t, rows)
 
 
 # ------------------------------------------------------------------------------------ public API
@@ -621,25 +597,6 @@ class GridFit:
         if self.has_check:
             out["check_rmse"] = self.check_rmse[k, :r].tolist()
         return out
-
-
-def _as_x(x: np.ndarray, name: str, n: int) -> np.ndarray:
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] != n:
-        raise DsgenError(f"{name} must be a non-empty (N, {n}) array, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise DsgenError(f"{name} contain NaN or infinite values")
-    return arr
-
-
-def _as_t(t: np.ndarray, name: str, n_samples: int) -> np.ndarray:
-    arr = np.asarray(t, dtype=np.float64)
-    arr = arr[None, :] if arr.ndim == 1 else arr
-    if arr.ndim != 2 or arr.shape[1] != n_samples:
-        raise DsgenError(f"{name} must have shape (K, {n_samples}), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise DsgenError(f"{name} contain NaN or infinite values")
-    return arr
 
 
 def _epochs(
@@ -721,14 +678,14 @@ def train_grid(
         except DsgenError as exc:
             raise DsgenError(f"initial network {k}: {exc.bare_message}") from None
     n = struct.n_inputs
-    x = _as_x(x_train, "training inputs", n)
-    t = _as_t(targets_train, "training targets", x.shape[0])
+    x = _as_inputs(x_train, "training inputs", n)
+    t = _as_targets(targets_train, "training targets", x.shape[0])
     has_check = x_check is not None
     if x_check is not None:
         if targets_check is None:
             raise DsgenError("checking inputs given without checking targets")
-        xc = _as_x(x_check, "checking inputs", n)
-        tc = _as_t(targets_check, "checking targets", xc.shape[0])
+        xc = _as_inputs(x_check, "checking inputs", n)
+        tc = _as_targets(targets_check, "checking targets", xc.shape[0])
         if tc.shape[0] != t.shape[0]:
             raise DsgenError(f"{t.shape[0]} training target rows but {tc.shape[0]} checking rows")
     else:

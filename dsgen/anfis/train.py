@@ -285,6 +285,56 @@ def _epoch_chunked(
     return _step(carry, c, trn, chk, ga, gb, ge, hp)
 
 
+class EpochEnd(NamedTuple):
+    """The decisions at the end of an epoch of one network (:func:`epoch_end`)."""
+
+    better: jax.Array  #: the selection error is the lowest so far: keep this epoch's parameters
+    move: jax.Array  #: take the gradient step (active, finite and the error goal not reached)
+    scale: jax.Array  #: the step length over the gradient's norm (0 for a zero gradient)
+    step: StepState  #: the step-size state after the rule (unchanged unless *move*)
+    done: jax.Array
+    hist: tuple[jax.Array, jax.Array, jax.Array]  #: training, checking RMSE and step (NaN if inactive)
+
+
+def epoch_end(
+    step: StepState,
+    done: jax.Array,
+    best_sel: jax.Array,
+    trn: jax.Array,
+    chk: jax.Array,
+    sel: jax.Array,
+    grads: tuple[jax.Array, ...],
+    hp: Any,
+) -> EpochEnd:
+    """What both trainers (this one and :mod:`dsgen.anfis.hybrid`) decide once an epoch's
+    training RMSE *trn*, checking RMSE *chk*, selection error *sel* and gradient (the arrays
+    *grads*) are known: best-epoch bookkeeping (MATLAB's ``chkFis``/``fis``), the length of the
+    normalized step ``step / ||g||`` over all *grads* together (``anfisUpdateParameter``), the
+    step-size rule and the stop (error goal or a non-finite error). *hp* holds ``n_epochs``,
+    ``error_goal``, ``decrease_rate`` and ``increase_rate``."""
+    epoch = step.epoch  # 0-based
+    active = (~done) & (epoch < hp.n_epochs)
+    finite = jnp.isfinite(trn) & jnp.isfinite(sel)
+    better = active & finite & (sel < best_sel)
+    goal = trn <= hp.error_goal
+    sq = jnp.sum(grads[0] * grads[0])
+    for g in grads[1:]:
+        sq = sq + jnp.sum(g * g)
+    gnorm = jnp.sqrt(sq)
+    scale = jnp.where(gnorm > 0, step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
+    move = active & finite & ~goal
+    new_step = update_step_size(step, trn, hp.decrease_rate, hp.increase_rate)
+    nan = jnp.nan
+    return EpochEnd(
+        better=better,
+        move=move,
+        scale=scale,
+        step=jax.tree_util.tree_map(lambda n, o: jnp.where(move, n, o), new_step, step),
+        done=done | (active & (goal | ~finite)),
+        hist=(jnp.where(active, trn, nan), jnp.where(active, chk, nan), jnp.where(active, step.step, nan)),
+    )
+
+
 def _step(
     carry: _Carry,
     c: jax.Array,
@@ -296,41 +346,26 @@ def _step(
     hp: _Hyper,
 ) -> tuple[_Carry, tuple[jax.Array, jax.Array, jax.Array]]:
     """The rest of an epoch once its errors and gradient are known: best-epoch bookkeeping,
-    the normalized gradient step with the guards, and the step-size rule."""
+    the normalized gradient step with the guards, and the step-size rule (:func:`epoch_end`)."""
     a, b, e = carry.a, carry.b, carry.e
-    epoch = carry.step.epoch  # 0-based
-    active = (~carry.done) & (epoch < hp.n_epochs)
-    finite = jnp.isfinite(trn) & jnp.isfinite(chk)
-
-    better = active & finite & (chk < carry.best_chk)
-    goal = trn <= hp.error_goal
-
-    # normalized gradient step on the premises
-    gnorm = jnp.sqrt(jnp.sum(ga * ga) + jnp.sum(gb * gb) + jnp.sum(ge * ge))
-    scale = jnp.where(gnorm > 0, carry.step.step / jnp.where(gnorm > 0, gnorm, 1.0), 0.0)
+    end = epoch_end(carry.step, carry.done, carry.best_chk, trn, chk, chk, (ga, gb, ge), hp)
+    better, move, scale = end.better, end.move, end.scale
     a1, b1 = apply_guards(a - scale * ga, b - scale * gb, hp.min_width, hp.min_slope)
     e1 = e - scale * ge
-
-    move = active & finite & ~goal
-    new_step = update_step_size(carry.step, trn, hp.decrease_rate, hp.increase_rate)
-    step = jax.tree_util.tree_map(lambda n, o: jnp.where(move, n, o), new_step, carry.step)
-
     out = _Carry(
         a=jnp.where(move, a1, a),
         b=jnp.where(move, b1, b),
         e=jnp.where(move, e1, e),
-        step=step,
+        step=end.step,
         best_chk=jnp.where(better, chk, carry.best_chk),
         best_a=jnp.where(better, a, carry.best_a),
         best_b=jnp.where(better, b, carry.best_b),
         best_e=jnp.where(better, e, carry.best_e),
         best_c=jnp.where(better, c, carry.best_c),
-        best_epoch=jnp.where(better, epoch + 1, carry.best_epoch),
-        done=carry.done | (active & (goal | ~finite)),
+        best_epoch=jnp.where(better, carry.step.epoch + 1, carry.best_epoch),
+        done=end.done,
     )
-    nan = jnp.nan
-    hist = (jnp.where(active, trn, nan), jnp.where(active, chk, nan), jnp.where(active, carry.step.step, nan))
-    return out, hist
+    return out, end.hist
 
 
 def _chunk(
