@@ -355,7 +355,10 @@ YOSYS_MREG_BUG = pytest.mark.xfail(
 @pytest.mark.parametrize("arch", ["rtl", pytest.param("one_array", marks=YOSYS_MREG_BUG)])
 def test_stream_sum_of_products_netlist_equals_its_rtl(tools, small_model, tmp_path: Path, arch: str):
     """The N sum of products alone (6 DSP48E1): the emitted stream_sop (``rtl``) and, as the
-    record of the Yosys bug, its earlier one-array layout, whose netlist differs from its RTL."""
+    record of the Yosys bug, its earlier one-array layout, whose netlist differs from its RTL.
+    The emitted one keeps its product registers in the fabric (their initial value): no
+    DSP48E1 M or P register, so no post-adder of the tree in a DSP48E1 and no path through two
+    of them (Yosys sta)."""
     import subprocess
 
     from dsgen.hwsynth.flow import _synthesize_analysed
@@ -371,11 +374,15 @@ def test_stream_sum_of_products_netlist_equals_its_rtl(tools, small_model, tmp_p
     analyse(ghdl, [vdir / "stream_sop.vhd", tmp_path / "one_array.vhd", tmp_path / "wrap_sop.vhd"], work / "lib")
     unit = _synthesize_analysed(
         ghdl, yosys, work / "lib", "wrap_sop", "wrap_sop", generics={}, run_dir=work, work_dir=work,
-        signed_multiplies=True, block_roms=True, block_rom_min_depth=64, depth=False, timeout=600,
+        signed_multiplies=True, block_roms=True, block_rom_min_depth=64, depth=arch == "rtl", timeout=600,
         netlist_verilog=True,
     )  # fmt: skip
     assert unit.counts["dsp48e1"] > 0
-    models, _ = cell_models(yosys, (work / "wrap_sop.netlist.v").read_text(encoding="utf-8"), work)
+    netlist = (work / "wrap_sop.netlist.v").read_text(encoding="utf-8")
+    if arch == "rtl":
+        assert ".MREG(1'h1)" not in netlist and ".PREG(1'h1)" not in netlist
+        assert unit.timing is not None and unit.timing.describe().count("DSP48E1") <= 1, unit.timing.describe()
+    models, _ = cell_models(yosys, netlist, work)
 
     def run(*sources: Path) -> str:
         exe = work / "sim.vvp"
