@@ -111,3 +111,16 @@ def test_arch_param_on_emit_verify_and_synth(small_model, tmp_path: Path):
     assert r.exit_code != 0 and "--arch-param needs --model" in r.output
     r = runner.invoke(cli, ["synth", "--model", str(model), "--arch", "paper", "--arch-param", "cores_per_mac=3"])
     assert r.exit_code != 0 and "no --arch has parameter 'cores_per_mac' (paper: none)" in r.output
+
+
+def test_synth_applies_each_arch_param_to_the_architectures_that_have_it(small_model, tmp_path: Path):
+    from dsgen.commands.synth import _emit_for_model
+    from dsgen.emit.folder_info import read_folder_info
+
+    model = small_model(tmp_path / "model.json")
+    dirs = _emit_for_model(model, ("paper", "stream"), tmp_path / "w", ("deep",), (), ("sop_fan_in=4",))
+    assert [d.parent.name for d in dirs] == ["paper", "stream-deep-sop_fan_in4"]
+    info = read_folder_info(dirs[1], "vhdl")
+    assert info["pipeline"] == "deep"
+    pkg = (dirs[1] / "dsgen_pkg.vhd").read_text(encoding="utf-8")
+    assert "stream_sop_fan_in_c : positive := 4" in pkg and "stream_div_bits_c : positive := 1" in pkg
