@@ -35,7 +35,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from dsgen.errors import DataError, SpecError
-from dsgen.quantized.design import DesignSpec, stage_op
+from dsgen.quantized.design import DesignSpec, or_complement, stage_op
 from dsgen.quantized.fixed import FixFormat, FixRound, FixSaturate
 
 __all__ = [
@@ -131,7 +131,7 @@ def rule_product_stages(spec: DesignSpec, mu: np.ndarray) -> tuple[np.ndarray, .
             t = mu[:, k, idx[:, k]]
             nxt = np.empty_like(p)
             for op, sel in groups:
-                nxt[:, sel] = stage_op(op, p[:, sel], t[:, sel], spec.prod_shifts[k - 1], spec.mu_fmt.max_int)
+                nxt[:, sel] = stage_op(op, p[:, sel], t[:, sel], spec.prod_shifts[k - 1])
             p = nxt
             out.append(p)
         return tuple(out)
@@ -147,9 +147,7 @@ def rule_product_stages(spec: DesignSpec, mu: np.ndarray) -> tuple[np.ndarray, .
 def rule_product(spec: DesignSpec, mu: np.ndarray) -> np.ndarray:
     """Rule weights ``w`` ``(N, R)``: the last product stage (``mu_{1,j_1}`` for n = 1)."""
     stages = rule_product_stages(spec, mu)
-    if stages:
-        return stages[-1]
-    return mu[:, 0, np.asarray(spec.rule_mf)[:, 0]]
+    return or_complement(spec, stages[-1] if stages else mu[:, 0, np.asarray(spec.rule_mf)[:, 0]])
 
 
 def consequents(spec: DesignSpec, core: int, codes: np.ndarray) -> np.ndarray:
@@ -424,7 +422,7 @@ def anfis_core(spec: DesignSpec, core: int, codes: np.ndarray, *, check: bool = 
     st = arch_stages(spec)
     mu = st.mf_rom(spec, core, codes)
     products = st.rule_product_stages(spec, mu)
-    w = products[-1] if products else mu[:, 0, np.asarray(spec.rule_mf)[:, 0]]
+    w = or_complement(spec, products[-1] if products else mu[:, 0, np.asarray(spec.rule_mf)[:, 0]])
     v = consequents(spec, core, codes)
     n_sum = st.sum_of_products(spec, w, v)
     d_sum = st.sum_of_products(spec, w)

@@ -58,8 +58,9 @@ from dsgen.quantized.regmap import MAX_CORES
 if TYPE_CHECKING:  # pragma: no cover
     from dsgen.quantized.design import DesignSpec, StageLatency
 
-#: The stage ops of an OR rule (:func:`dsgen.quantized.design.stage_op`).
-OR_OPS: tuple[str, ...] = ("max", "probor")
+#: The stage ops of an OR rule's levels (op ``n + k``): max, or probor's product of its complement
+#: tables (its MAC uses ``w = V_r - P_n``: ``serial_or_top_c``); an AND level (op ``k``) is min or prod.
+OR_LEVEL_OPS: tuple[str, ...] = ("max", "probor")
 #: Default parameters: cores served by one multiply-accumulate lane (1: one MAC per core).
 PARAMS: dict[str, int] = {"cores_per_mac": 1}
 #: Cycles from start to the first operation (code latch, ROM read, ROM word register).
@@ -141,7 +142,7 @@ def core_program(
     Rules in the reference's order (the grid: last input fastest; a rule list: its order);
     before the MAC of rule r, the products of every level from the first whose table differs
     from rule r - 1's (all of them for r = 0). With *ops*, an OR rule's level ``k`` is op
-    ``n + k`` (the lane applies the OR op; its MF read is of input k).
+    ``n + k`` (the lane applies the OR rule's op; its MF read is of input k).
     """
     n, m = n_inputs, n_mfs
     c_base, _ = rom_layout(n, m, input_bits, cores, rules)
@@ -153,7 +154,7 @@ def core_program(
         digits = table[r]
         first_changed = 0 if prev is None else _first_changed(digits, prev, ops, r)
         for level in range(first_changed, n):
-            op = n + level if ops is not None and level > 0 and ops[r] in OR_OPS else level
+            op = n + level if ops is not None and level > 0 and ops[r] in OR_LEVEL_OPS else level
             steps.append(Step(op, mf_addr(n, m, input_bits, core, level, digits[level]), core, digits[level]))
         steps.append(Step(n, c_base + core * R + r, core, r, first=r == 0, last=r == R - 1))
         prev = digits
@@ -341,6 +342,18 @@ def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
                 int(spec.div_quotient_bits >= spec.y_fmt.width),
                 "1: a Q-bit quotient can exceed y_fmt and is clamped",
             ),
+        )
+        + (
+            (
+                ConstantSpec(
+                    "serial_or_top_c",
+                    "vector",
+                    tuple(v for _ in range(c) for v in spec.rule_or_top),
+                    "at j * R + r: V_r of a probor rule (its MAC uses w = V_r - P_n), 0 for the others",
+                ),
+            )
+            if spec.rule_connectives and spec.or_method == "probor"
+            else ()
         )
         + (
             (  # first order: the MAC's B operand is f_r (formed in the lane), wider than a ROM word

@@ -408,12 +408,9 @@ def c_declarations(
         if spec.is_grid and spec.and_method == "prod" and not spec.is_linear and not spec.rule_connectives
         else [", ".join(f"{t}U" for t in row) for row in spec.rule_mf],
         "and_min": spec.and_method == "min",
-        # OR rules (docs/rules.md): per rule 1 for OR; the OR op; 1.0 saturated (probor)
-        "rule_or": _rows([int(c == 2) for c in spec.rule_connectives], 16, lambda v: f"{v}U")
-        if spec.rule_connectives
-        else [],
+        # OR rules (docs/rules.md): per rule 0 AND, 1 max OR, V_r probor OR (w = V_r - p_n)
+        "rule_or": _rows(list(spec.rule_or_words), 16, lambda v: f"{v}U") if spec.rule_connectives else [],
         "or_max": spec.or_method == "max",
-        "mu_max": spec.mu_fmt.max_int,
         "prod_shifts": ", ".join(f"{s}U" for s in (0, *spec.prod_shifts)),
         "y_dz": ", ".join(str(v) for v in spec.y_dz),
         "d_one": f"{spec.d_one}" if spec.defuzz == "wtsum" else "",

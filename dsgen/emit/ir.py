@@ -276,8 +276,9 @@ def package_constants(spec: DesignSpec, sched: Schedule) -> tuple[ConstGroup, ..
                     Const(
                         "rule_or_c",
                         "vector",
-                        tuple(int(c == 2) for c in spec.rule_connectives),
-                        f"1: an OR rule ({spec.or_method} stages), 0: an AND rule ({spec.and_method})",
+                        spec.rule_or_words,
+                        f"0: an AND rule ({spec.and_method}); an OR rule ({spec.or_method}): "
+                        + ("V_r, w = V_r - p_n" if spec.or_method == "probor" else "1"),
                         per_line=16,
                     ),
                 )

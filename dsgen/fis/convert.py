@@ -97,8 +97,8 @@ __all__ = [
 SUPPORTED = (
     "inputs with MFs of any MATLAB type, "
     f"1..{MFS_RANGE[1]} MFs on each of {INPUTS_RANGE[0]}..{INPUTS_RANGE[1]} inputs, a grid rule base or a rule list "
-    "(AND rules and max OR rules with weights, probor OR rules of weight 1, MF index 0 for an unused input, "
-    "negative for NOT), prod or min AND, max or probor OR, wtaver or wtsum, "
+    "(AND and OR rules with weights, MF index 0 for an unused input, negative for NOT), prod or min AND, "
+    "max or probor OR, wtaver or wtsum, "
     "constant or linear outputs"
 )
 
@@ -274,8 +274,8 @@ def _check_subset(fis: FisModel) -> np.ndarray | None:
         raise _refuse(fis, f"a rule base of {len(fis.rules)} rules (1..{MAX_RULES})")
     seen: dict[tuple[int, ...], int] = {}
     for r, rule in enumerate(fis.rules, 1):
-        if rule.connective != Connective.AND and rule.weight != 1.0 and fis.or_method == OrMethod.PROBOR:
-            raise _refuse(fis, f"rule {r}: a probor OR rule of weight {rule.weight:g} (not 1)")
+        if rule.connective != Connective.AND and rule.weight == 0.0 and fis.or_method == OrMethod.PROBOR:
+            raise _refuse(fis, f"rule {r}: a probor OR rule of weight 0 (it never fires: leave it out)")
         if any(k == 0 for k in rule.consequent):
             raise _refuse(fis, f"rule {r}: no consequent for an output (index 0)")
         if not any(rule.antecedent):

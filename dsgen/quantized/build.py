@@ -19,6 +19,7 @@ from dsgen.quantized.design import (
     DesignSpec,
     check_linear_arch,
     check_or_rules,
+    rule_or_tops,
 )
 from dsgen.quantized.fixed import DATAPATH_RULES, FixFormat, FixRound
 from dsgen.quantized.options import SpecOptions
@@ -79,6 +80,11 @@ class RuleStructure:
     table_weights: tuple[tuple[float, ...], ...] = ()
 
 
+def grid_mf(n: int, m: int) -> tuple[tuple[int, ...], ...]:
+    """The grid's table of each input in each rule (``DesignSpec.rule_mf`` of a grid)."""
+    return tuple(tuple(int(v) for v in row) for row in rule_mf_indices(n, m))
+
+
 def rule_structure(params: AnfisParams) -> RuleStructure:
     """The :class:`RuleStructure` of a network: per input the tables some rule reads (MFs
     ascending, then NOT tables by MF, then ONE, then ZERO: an unused input of an OR rule), and
@@ -90,15 +96,15 @@ def rule_structure(params: AnfisParams) -> RuleStructure:
     ante = params.antecedents().copy()
     weights = np.ones(len(ante)) if params.weights is None else np.asarray(params.weights)
     is_or = params.or_mask()
-    for r in np.flatnonzero(is_or & (weights != 1.0)):
-        if params.or_method == "probor":
-            raise SpecError(
-                f"rule {r + 1}: an OR rule (probor) of weight {weights[r]:g}: a weight cannot be folded into "
-                "its tables (probor(v a, v b) != v probor(a, b)); probor OR rules need weight 1"
-            )
-    ante[is_or[:, None] & (ante == 0)] = ZERO_TABLE  # 0, the OR's neutral element
-    # a weight on every table of a min or max rule (min(v a, v b) = v min(a, b)), on input 0's of a product
-    spread = is_or if params.and_method == "prod" else np.ones(len(ante), dtype=bool)
+    if params.or_method == "probor":
+        # v probor(f) = v - v prod_i (1 - f_i): products of the complement tables (NOT for an MF, the
+        # MF for a NOT, ONE for an unused input), the weight on input 0's, then w = V - p_n
+        ante[is_or] = -ante[is_or]
+        spread = np.zeros(len(ante), dtype=bool) if params.and_method == "prod" else ~is_or
+    else:
+        ante[is_or[:, None] & (ante == 0)] = ZERO_TABLE  # 0, the max's neutral element
+        spread = is_or if params.and_method == "prod" else np.ones(len(ante), dtype=bool)
+    # a weight on every table of a min or max rule (min(v a, v b) = v min(a, b)), on input 0's otherwise
 
     def weight(r: int, i: int, j: int) -> float:
         return float(weights[r]) if (i == 0 or spread[r]) and j != ZERO_TABLE else 1.0
@@ -195,8 +201,9 @@ def build_spec(
         rules = None
     counts = [len(t) for t in input_tables] if input_tables else [m] * n
     ops = tuple(or_method if c == 2 else and_method for c in connectives)
+    tops = rule_or_tops(connectives, or_method, structure.table_weights, rule_tables or grid_mf(n, m), mu_fmt)
     if connectives:  # every stage mu_fmt, each rule its own op (docs/datapath.md, OR rules)
-        plan = ra.plan_ops(tables.max(axis=3), mu_fmt, ops, rules)
+        plan = ra.plan_ops(tables, mu_fmt, ops, rules, tops)
     elif and_method == "min":
         plan = ra.plan_min(tables.max(axis=3), mu_fmt, rules)
     else:
@@ -277,7 +284,7 @@ def build_spec(
         c_rom=tuple(tuple(int(v) for v in c_int[k]) for k in range(K)),
         norm_lo=tuple(float(v) for v in lo),
         norm_hi=tuple(float(v) for v in hi),
-        d_min_bound=ra.d_min_ops(tables, mu_fmt, ops, rules)
+        d_min_bound=ra.d_min_ops(tables, mu_fmt, ops, rules, tops)
         if connectives
         else ra.d_min_bound(tables, plan, mu_fmt, rules, and_method),
         dsp_a_bits=o.dsp_a_bits,

@@ -19,10 +19,11 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -67,22 +68,50 @@ AND_RULE, OR_RULE = 1, 2
 ZERO_TABLE: int = 1000
 
 
-def stage_op(op: str, p: Any, mu: Any, shift: int, max_int: int) -> Any:
+def stage_op(op: str, p: Any, mu: Any, shift: int) -> Any:
     """One rule stage ``p_k = op(p_{k-1}, mu_k)`` on non-negative integers (numpy arrays or ints):
-    ``prod`` ``(p * mu) >> shift`` (floor, ``prod_rounding``), ``min``, ``max``, ``probor``
-    ``min(p + mu - ((p * mu) >> shift), max_int)`` (``a + b - a b`` in the words' format of
-    ``shift`` fraction bits; the floor can carry it one LSB past 1.0: saturated to ``max_int``).
-    Every op is non-decreasing in both operands (range analysis bounds a rule by its tables'
-    extreme words)."""
+    ``prod`` ``(p * mu) >> shift`` (floor, ``prod_rounding``), ``min``, ``max``; a ``probor`` rule's
+    stages are products on the complement tables (``1 - f``: ``docs/datapath.md``, OR rules), its
+    ``w`` the complement of the last (:func:`or_complement`). Every op is non-decreasing in both
+    operands (range analysis bounds a rule by its tables' extreme words)."""
     if op == "min":
         return np.minimum(p, mu)
     if op == "max":
         return np.maximum(p, mu)
-    if op == "prod":
+    if op in ("prod", "probor"):
         return (p * mu) >> shift
-    if op == "probor":
-        return np.minimum(p + mu - ((p * mu) >> shift), max_int)
     raise SpecError(f"unknown rule stage op {op!r}")
+
+
+def or_complement(spec: "DesignSpec", w: np.ndarray) -> np.ndarray:
+    """*w* ``(N, R)`` with every probor rule's ``V_r - p_n`` (``rule_or_top``; others as they are)."""
+    top = np.asarray(spec.rule_or_top, dtype=np.int64)
+    if not top.any():
+        return w
+    return np.where(top[None, :] > 0, top[None, :] - w, w)
+
+
+def rule_or_tops(
+    connectives: Sequence[int],
+    or_method: str,
+    table_weights: Sequence[Sequence[float]],
+    rule_mf: Sequence[Sequence[int]],
+    mu_fmt: FixFormat,
+) -> tuple[int, ...]:
+    """``DesignSpec.rule_or_top`` from its fields: per probor rule :func:`or_top` of the weight of
+    its input-0 table, 0 for every other rule (and everywhere without probor OR rules)."""
+    if or_method != "probor" or not connectives:
+        return (0,) * len(rule_mf)
+    return tuple(
+        or_top(table_weights[0][row[0]] if table_weights else 1.0, mu_fmt) if c == OR_RULE else 0
+        for c, row in zip(connectives, rule_mf)
+    )
+
+
+def or_top(weight: float, mu_fmt: FixFormat) -> int:
+    """``V``, the word a probor rule's ``w`` is the complement of: its weight in ``mu_fmt``
+    (``round_half_up(v 2**F_mu)``, 1.0 saturated to ``max_int``, as the MF words)."""
+    return int(min(math.floor(weight * 2.0**mu_fmt.frac_bits + 0.5), mu_fmt.max_int))
 
 
 #: The architectures that build first-order (``linear``) consequents (fields ``lin_rom``, ``f_fmt``).
@@ -398,27 +427,46 @@ class DesignSpec:
             raise SpecError(f"OR rules: every rule stage is mu_fmt {self.mu_fmt} with shift {F}")
         if self.w_fmt != self.mu_fmt:
             raise SpecError("OR rules: w_fmt is mu_fmt")
-        for op in ("max", "probor"):
-            if op in self._unfolded_weights():
-                r = self._unfolded_weights()[op]
-                raise SpecError(
-                    f"rule {r + 1}: an OR rule ({op}) with a weight that is not on every table of the rule"
-                    + (" (probor: a weight cannot be folded into its tables)" if op == "probor" else "")
-                )
+        if self.or_method == "probor" and 0 in [v for v, c in zip(self.rule_or_top, conn) if c == OR_RULE]:
+            r = next(r for r, (v, c) in enumerate(zip(self.rule_or_top, conn)) if c == OR_RULE and v == 0)
+            raise SpecError(f"rule {r + 1}: a probor OR rule of weight 0 (V = 0) never fires: leave it out")
+        unfolded = self._unfolded_weights()
+        if "max" in unfolded:
+            raise SpecError(f"rule {unfolded['max'] + 1}: an OR rule (max) with a weight that is not on every table")
+        if "probor" in unfolded:
+            raise SpecError(
+                f"rule {unfolded['probor'] + 1}: an OR rule (probor) with a weight not on its input-0 table"
+            )
 
     def _unfolded_weights(self) -> dict[str, int]:
         """Per stage op, the first rule whose weight is not folded as the op needs (``docs/rules.md``):
         ``min``/``max`` the same weight on every table of the rule (the ZERO table excepted: 0 is
-        0 at any weight), ``probor`` none at all; ``prod`` takes it on any one table."""
+        0 at any weight), ``probor`` on its input-0 table only (the factor of ``V``); ``prod`` on any."""
         out: dict[str, int] = {}
         if not self.table_weights:
             return out
         for r, (row, op) in enumerate(zip(self.rule_mf, self.rule_ops)):
             vs = [self.table_weights[i][t] for i, t in enumerate(row) if self.tables[i][t] != ZERO_TABLE]
-            bad = (op in ("min", "max") and len(set(vs)) > 1) or (op == "probor" and any(v != 1.0 for v in vs))
+            bad = (op in ("min", "max") and len(set(vs)) > 1) or (
+                op == "probor" and any(self.table_weights[i][t] != 1.0 for i, t in enumerate(row) if i > 0)
+            )
             if bad and op not in out:
                 out[op] = r
         return out
+
+    @property
+    def rule_or_top(self) -> tuple[int, ...]:
+        """Per rule ``V_r`` of a probor rule (``w_r = V_r - p_n``, :func:`or_top` of its weight, the
+        factor of its input-0 table), 0 for every other rule."""
+        return rule_or_tops(self.rule_connectives, self.or_method, self.table_weights, self.rule_mf, self.mu_fmt)
+
+    @property
+    def rule_or_words(self) -> tuple[int, ...]:
+        """The hardware's per-rule OR word (``rule_or_c``, the C model's ``RuleOr``): 0 for an AND
+        rule, 1 for a max OR rule, ``V_r`` for a probor OR rule (``w = V_r - p_n``)."""
+        if self.or_method == "probor":
+            return self.rule_or_top
+        return tuple(int(c == OR_RULE) for c in self.rule_connectives) or (0,) * self.n_rules
 
     @property
     def rule_ops(self) -> tuple[str, ...]:

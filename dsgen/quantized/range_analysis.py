@@ -372,11 +372,17 @@ def plan_min(table_max: np.ndarray, mu_fmt: FixFormat, rules: np.ndarray | None 
     return ProductPlan((mu_fmt,) * (n - 1), (0,) * (n - 1), mu_fmt, w_max, Fraction(0))
 
 
-def rule_chains(words: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None) -> np.ndarray:
+def rule_chains(
+    words: np.ndarray,
+    mu_fmt: FixFormat,
+    ops: Sequence[str],
+    rules: np.ndarray | None,
+    complement: Sequence[int] | None = None,
+) -> np.ndarray:
     """``(K, R)`` python ints: each rule's stages (:func:`~dsgen.quantized.design.stage_op`, shift
     ``F_mu``) applied to one word per table, *words* ``(K, n, m)``. Every op is non-decreasing in
-    both operands, so the tables' largest words give each rule's largest ``w``, their least
-    words its least."""
+    both operands, so the tables' largest words give each rule's largest last stage, their least
+    words its least. *complement* ``[r]``: ``V_r - p_n`` for a probor rule (``V_r > 0``)."""
     K, n, m = words.shape
     idx = rule_mf_indices(n, m) if rules is None else np.asarray(rules)
     w = words[:, 0, idx[:, 0]].astype(object)
@@ -384,32 +390,57 @@ def rule_chains(words: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules:
         t = words[:, i, idx[:, i]].astype(object)
         w = np.stack(
             [
-                np.asarray(
-                    [stage_op(op, w[c, r], t[c, r], mu_fmt.frac_bits, mu_fmt.max_int) for r, op in enumerate(ops)]
-                )
+                np.asarray([stage_op(op, w[c, r], t[c, r], mu_fmt.frac_bits) for r, op in enumerate(ops)])
                 for c in range(K)
             ]
         ).astype(object)
+    if complement is not None:
+        top = np.asarray(complement, dtype=object)
+        w = np.where(top[None, :] > 0, top[None, :] - w, w)
     return w
 
 
+def _w_bounds(
+    tables: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None, tops: Sequence[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(w_max, w_min)`` ``(K, R)`` of every rule over every code (tables ``(K, n, m, Q)``): the
+    chains on the largest and least words, swapped for a probor rule (``V - p``, decreasing in p)."""
+    hi = rule_chains(tables.max(axis=3), mu_fmt, ops, rules)
+    lo = rule_chains(tables.min(axis=3), mu_fmt, ops, rules)
+    top = np.asarray(tops, dtype=object)[None, :]
+    comp = np.asarray(tops) > 0
+    return np.where(comp[None, :], top - lo, hi), np.where(comp[None, :], top - hi, lo)
+
+
 def plan_ops(
-    table_max: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None = None
+    tables: np.ndarray,
+    mu_fmt: FixFormat,
+    ops: Sequence[str],
+    rules: np.ndarray | None = None,
+    tops: Sequence[int] | None = None,
 ) -> ProductPlan:
     """The stages of a rule base with OR rules (``docs/datapath.md``, OR rules): every stage
-    ``mu_fmt`` with shift ``F_mu`` (``prod``: ``(p * mu) >> F_mu``, ``probor`` its product term;
-    ``min``/``max`` no shift), each rule its own op *ops* ``[r]``; ``w_max`` exact (:func:`rule_chains`
-    on the largest words). The loss bound is not used (:func:`d_min_ops` is exact)."""
-    n = table_max.shape[1]
-    w_max = tuple(int(v) for v in rule_chains(table_max, mu_fmt, ops, rules).max(axis=0))
+    ``mu_fmt`` with shift ``F_mu`` (``prod`` and ``probor``: ``(p * mu) >> F_mu``, ``probor`` on the
+    complement tables and ``w = V - p_n``; ``min``/``max`` no shift), each rule its own op *ops*
+    ``[r]``, *tops* ``[r]`` the probor rules' ``V`` (0 others); ``w_max`` exact over the tables
+    ``(K, n, m, Q)`` (:func:`_w_bounds`). The loss bound is not used (:func:`d_min_ops` is exact)."""
+    n = tables.shape[1]
+    w_hi, _ = _w_bounds(tables, mu_fmt, ops, rules, tops or [0] * len(ops))
+    w_max = tuple(int(v) for v in w_hi.max(axis=0))
     return ProductPlan((mu_fmt,) * (n - 1), (mu_fmt.frac_bits,) * (n - 1), mu_fmt, w_max, Fraction(0))
 
 
-def d_min_ops(tables: np.ndarray, mu_fmt: FixFormat, ops: Sequence[str], rules: np.ndarray | None = None) -> int:
+def d_min_ops(
+    tables: np.ndarray,
+    mu_fmt: FixFormat,
+    ops: Sequence[str],
+    rules: np.ndarray | None = None,
+    tops: Sequence[int] | None = None,
+) -> int:
     """A lower bound of ``D`` over all codes and cores of ``tables`` ``(K, n, m, Q)`` for the
-    stages of :func:`plan_ops`: each rule at least its stages on its tables' least words."""
-    low = rule_chains(tables.min(axis=3), mu_fmt, ops, rules)
-    return int(min(sum(int(v) for v in row) for row in low))
+    stages of :func:`plan_ops`: each rule at least its least ``w`` (:func:`_w_bounds`)."""
+    _, w_lo = _w_bounds(tables, mu_fmt, ops, rules, tops or [0] * len(ops))
+    return int(min(sum(int(v) for v in row) for row in w_lo))
 
 
 # ---- sums, output, divider --------------------------------------------------------------------

@@ -258,7 +258,7 @@ def check_c_tables(
         ("CRom", spec.c_rom_array(), "[core][rule]"),
     ) + ((("LinRom", spec.lin_rom_array(), "[core][rule][input]"),) if spec.is_linear else ())
     if spec.rule_connectives:  # OR rules: 1 per OR rule (docs/datapath.md, OR rules)
-        tables += (("RuleOr", np.asarray([int(c == 2) for c in spec.rule_connectives]), "[rule]"),)
+        tables += (("RuleOr", np.asarray(spec.rule_or_words), "[rule]"),)
     findings: list[Finding] = []
     compared = 0
     for name, want, layout in tables:

@@ -3,8 +3,8 @@ a ``.fis`` with OR rules (max or probor, mixed with prod or min AND rules, NOT a
 in OR rules), ``emit-vhdl`` for ``paper``, ``serial`` and ``stream`` (standard and deep) and ``verify`` (every stage bit-exact);
 the accelerator C model of the two-input models by gcc against the reference on vectors, on
 every code and with forced D = 0. The three-input model has rules that share their first tables
-but not their op (the prefix sharing of both architectures); rule weights on max OR and min AND
-rules (folded into every table of their rule); examples/matlab_fis/trap_scattered.fis on every
+but not their op (the prefix sharing of both architectures); rule weights on OR and AND rules (folded into
+every table of a min or max rule, into input 0's of a prod or probor rule); examples/matlab_fis/trap_scattered.fis on every
 architecture."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
 VECTORS = 200
 CASES = {"or2_probor_prod": ("or2", "probor", "prod"), "or2_max_min": ("or2", "max", "min"),
          "or3_max_prod": ("or3", "max", "prod"), "or3_probor_min": ("or3", "probor", "min"),
-         "or2_max_min_weighted": ("or2", "max", "min")}  # fmt: skip
+         "or2_max_min_weighted": ("or2", "max", "min"), "or2_probor_min_weighted": ("or2", "probor", "min")}  # fmt: skip
 
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "matlab_fis" / "trap_scattered.fis"
@@ -53,7 +53,7 @@ def imported(tmp_path_factory) -> dict[str, Path]:
 
 #: (model, arch, pipeline): every model on paper and serial, the stream pipelines on some
 RUNS = [(key, arch, "") for key in CASES for arch in ("paper", "serial")] + [
-    ("or2_max_min_weighted", "stream", ""),
+    ("or2_max_min_weighted", "stream", ""), ("or2_probor_min_weighted", "stream", "deep"),
     ("or2_probor_prod", "stream", ""), ("or3_max_prod", "stream", ""),
     ("or3_probor_min", "stream", "deep"), ("or2_max_min", "stream", "deep"),
     ("trap_scattered", "paper", ""), ("trap_scattered", "serial", ""), ("trap_scattered", "stream", ""),
@@ -85,7 +85,7 @@ def test_or_rules_through_ghdl(ghdl, imported, tmp_path, key, arch, pipeline):
         assert spec.spec_hash == spec_from_model(load_model(model_json), SpecOptions(arch=arch)).spec_hash
 
 
-@pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min", "or2_max_min_weighted"])
+@pytest.mark.parametrize("key", ["or2_probor_prod", "or2_max_min", "or2_max_min_weighted", "or2_probor_min_weighted"])
 def test_or_rules_through_gcc(imported, tmp_path, key):
     require_gcc()
     spec = spec_from_model(load_model(imported[key]))
@@ -95,8 +95,14 @@ def test_or_rules_through_gcc(imported, tmp_path, key):
     assert "RuleOr[6]" in text
     findings, _ = check_c_tables(spec, tmp_path / "c")
     assert not findings
-    # the integrity check names a flipped connective of the C model
+    # the integrity check names a changed OR word of the C model (1 for max, V_r for probor)
+    r, v = next((r, v) for r, v in enumerate(spec.rule_or_words) if v)
     start = text.index("RuleOr[6] = {")
-    model_c.write_text(text[:start] + text[start:].replace("1U", "0U", 1))
+    body = text[start:].split("};", 1)[0]
+    words = body.split("{", 1)[1].replace("\n", " ").split(",")
+    assert int(words[r].strip().rstrip("U")) == v
+    words[r] = f" {v - 1}U"
+    model_c.write_text(text[:start] + body.split("{", 1)[0] + "{" + ",".join(words) + text[start + len(body) :])
     findings, _ = check_c_tables(spec, tmp_path / "c")
-    assert len(findings) == 1 and "table RuleOr[0] ([rule]): expected 1, the file holds 0" in findings[0].message
+    assert len(findings) == 1
+    assert f"table RuleOr[{r}] ([rule]): expected {v}, the file holds {v - 1}" in findings[0].message

@@ -132,9 +132,9 @@ def _variant(fis, **changes):
 
 REFUSALS = [
     (
-        "weighted OR rule",
-        lambda f: _variant(f, rules=(replace(f.rules[0], connective=2, weight=0.5),) + f.rules[1:]),
-        "rule 1: a probor OR rule of weight 0.5 (not 1)",
+        "probor OR rule of weight 0",
+        lambda f: _variant(f, rules=(replace(f.rules[0], connective=2, weight=0.0),) + f.rules[1:]),
+        "rule 1: a probor OR rule of weight 0 (it never fires: leave it out)",
     ),
     (
         "duplicate",
@@ -237,12 +237,10 @@ def test_cli_eval_refuses_bad_csv(style_model, tmp_path, content, message):
 def test_cli_import_refusal_exit_code(tmp_path):
     path = tmp_path / "or.fis"
     fis = _grid_fis(k_out=1)
-    path.write_text(fis_text(replace(fis, rules=(replace(fis.rules[0], connective=2, weight=0.25),) + fis.rules[1:])))
+    path.write_text(fis_text(replace(fis, rules=(replace(fis.rules[0], connective=2, weight=0.0),) + fis.rules[1:])))
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
     assert res.exit_code == 2
-    assert (
-        "rule 1: a probor OR rule of weight 0.25 (not 1) is not yet supported by the hardware generator" in res.output
-    )
+    assert "rule 1: a probor OR rule of weight 0 (it never fires: leave it out) is not yet supported" in res.output
     assert not (tmp_path / "m.json").exists()
 
 

@@ -22,7 +22,7 @@ from dsgen.fis.writer import fis_text
 from dsgen.model_file import model_from_dict
 from dsgen.quantized import range_analysis as ra
 from dsgen.quantized.build import spec_from_model
-from dsgen.quantized.design import ZERO_TABLE, DesignSpec, check_or_rules, stage_op
+from dsgen.quantized.design import ZERO_TABLE, DesignSpec, check_or_rules, or_top, stage_op
 from dsgen.quantized.fixed import FixFormat
 from dsgen.quantized.options import SpecOptions
 from dsgen.reference import accelerator, y_to_float
@@ -104,34 +104,37 @@ def test_or_rules_against_the_float_fis(name, or_method, and_method):
     assert spec.rule_connectives == {"or2": OR2_CONNECTIVES, "or3": OR3_CONNECTIVES}[name]
     assert (spec.or_method, spec.and_method, spec.mu_normalize) == (or_method, and_method, "none")
     assert spec.w_fmt == spec.mu_fmt and set(spec.prod_shifts) == {spec.mu_fmt.frac_bits}
-    # an OR rule's unused input reads the ZERO table (all 0), an AND rule's the ONE table
+    # a max rule's unused input reads the ZERO table (all 0), an AND rule's the ONE table; a probor
+    # rule reads the complement of each of its factors (NOT for an MF, the MF for a NOT, ONE)
     for r, row in enumerate(fis.rules):
         for i, j in enumerate(row.antecedent):
-            if j == 0:
-                name_ = spec.input_tables[i][spec.rule_tables[r][i]]
+            name_ = spec.input_tables[i][spec.rule_tables[r][i]]
+            if row.connective == 2 and or_method == "probor":
+                assert name_ == -j
+            elif j == 0:
                 assert name_ == (ZERO_TABLE if row.connective == 2 else 0)
                 assert not any(spec.mf_rom[0][i][spec.rule_tables[r][i]]) or row.connective == 1
+    assert spec.rule_or_top == tuple(
+        spec.mu_fmt.max_int if c == 2 and or_method == "probor" else 0 for c in spec.rule_connectives
+    )
     trace = accelerator(spec, codes)
     err = np.abs(y_to_float(spec, trace.y[:, 0]) - y_float)
     assert err.max() <= 1e-3 * (fis.outputs[0].hi - fis.outputs[0].lo), err.max()
     # w is each rule's ops on its ROM words, recomputed here rule by rule
     mu = trace.cores[0].mu
-    F, top = spec.mu_fmt.frac_bits, spec.mu_fmt.max_int
-    for r, (row, op) in enumerate(zip(spec.rule_tables, spec.rule_ops)):
+    F = spec.mu_fmt.frac_bits
+    for r, (row, op, top) in enumerate(zip(spec.rule_tables, spec.rule_ops, spec.rule_or_top)):
         w = mu[:, 0, row[0]].copy()
         for i in range(1, spec.n_inputs):
             t = mu[:, i, row[i]]
-            w = {
-                "prod": lambda a, b: (a * b) >> F,
-                "min": np.minimum,
-                "max": np.maximum,
-                "probor": lambda a, b: np.minimum(a + b - ((a * b) >> F), top),
-            }[op](w, t)
+            w = {"prod": lambda a, b: (a * b) >> F, "min": np.minimum, "max": np.maximum,
+                 "probor": lambda a, b: (a * b) >> F}[op](w, t)  # fmt: skip
+        if op == "probor":
+            w = top - w  # v probor(f) = v - v prod(1 - f)
         assert np.array_equal(trace.cores[0].w[:, r], w), r
     assert trace.cores[0].d.min() >= spec.d_min_bound > 0
-    assert max(trace.cores[0].w.max(axis=0) <= np.asarray(ra.plan_ops(
-        spec.mf_rom_array().max(axis=3), spec.mu_fmt, spec.rule_ops, np.asarray(spec.rule_tables)
-    ).w_max))  # fmt: skip
+    plan = ra.plan_ops(spec.mf_rom_array(), spec.mu_fmt, spec.rule_ops, np.asarray(spec.rule_tables), spec.rule_or_top)
+    assert np.all(trace.cores[0].w.max(axis=0) <= np.asarray(plan.w_max))
     back = fis_from_model(model)[0]
     assert [r.connective for r in back.rules] == [r.connective for r in fis.rules]
     assert back.or_method == fis.or_method
@@ -142,16 +145,19 @@ WEIGHTS = (0.6, 1.0, 0.35, 1.0, 0.8, 0.5)
 
 
 def weighted_model(name: str, or_method: str, and_method: str) -> FisModel:
-    """``or2`` with :data:`WEIGHTS` (max OR and any AND: the weight on every table of a min or
-    max rule, on input 0's table of a product rule)."""
+    """``or2`` with :data:`WEIGHTS` (on every table of a min or max rule, on input 0's table of a
+    product or probor rule)."""
     fis = or_model(name, or_method, and_method)
     rules = tuple(dataclasses.replace(r, weight=v) for r, v in zip(fis.rules, WEIGHTS))
     return dataclasses.replace(fis, name=f"{fis.name}_weighted", rules=rules)
 
 
+@pytest.mark.parametrize("or_method", ["max", "probor"])
 @pytest.mark.parametrize("and_method", ["prod", "min"])
-def test_weights_on_max_or_and_min_and_rules_fold_into_every_table(and_method):
-    fis = weighted_model("or2", "max", and_method)
+def test_rule_weights_fold_into_the_tables_their_op_needs(and_method, or_method):
+    """max OR and min AND: the weight on every table of the rule; prod AND and probor OR (its
+    complement product, w = V - p with V the weight): on input 0's table."""
+    fis = weighted_model("or2", or_method, and_method)
     model = model_from_dict(model_document(fis))
     spec = spec_from_model(model)
     assert spec.table_weights
@@ -164,35 +170,37 @@ def test_weights_on_max_or_and_min_and_rules_fold_into_every_table(and_method):
     assert err.max() <= 1e-3 * (fis.outputs[0].hi - fis.outputs[0].lo), err.max()
 
 
-def test_probor_saturates_at_one_and_every_op_is_monotone():
-    top, F = (1 << 17) - 1, 17
-    assert stage_op("probor", top, top, F, top) == top  # top + top - (top * top >> F) = 2**17: saturated
-    assert stage_op("probor", top, 1, F, top) == top
-    assert stage_op("probor", 0, 5, F, top) == 5 and stage_op("max", 0, 5, F, top) == 5  # 0 skips
+def test_probor_is_the_complement_of_a_product_and_every_op_is_monotone():
+    F, top = 17, (1 << 17) - 1
+    assert or_top(1.0, FixFormat(0, 0, 17)) == top and or_top(0.5, FixFormat(0, 0, 17)) == 1 << 16
     words = np.array([0, 1, 2, 1000, 65536, top - 1, top])
     for op in ("prod", "min", "max", "probor"):
-        v = np.array([[int(stage_op(op, int(a), int(b), F, top)) for b in words] for a in words])
+        v = np.array([[int(stage_op(op, int(a), int(b), F)) for b in words] for a in words])
         assert np.all(np.diff(v, axis=0) >= 0) and np.all(np.diff(v, axis=1) >= 0), op
         assert v.max() <= top
-    # the probor model saturates on the trapezoid's plateau (mu = 1 there)
-    model = model_from_dict(model_document(or_model("or2", "probor")))
-    spec = spec_from_model(model)
-    trace = accelerator(spec, _all_codes(spec))
-    or_rules = np.asarray(spec.rule_connectives) == 2
-    assert (trace.cores[0].w[:, or_rules] == spec.mu_fmt.max_int).any()
+    # w = V - p_n never leaves 0..V (p_n <= V: its tables' words are at most V, each stage a product)
+    for name in ("or2", "or3"):
+        spec = spec_from_model(model_from_dict(model_document(or_model(name, "probor"))))
+        trace = accelerator(spec, _codes(spec))
+        sel = np.asarray(spec.rule_or_top) > 0
+        assert sel.any() and trace.cores[0].w[:, sel].min() >= 0
+        assert np.all(trace.cores[0].w[:, sel] <= np.asarray(spec.rule_or_top)[sel])
+        # the OR rules' w reach 1.0 (V) where a degree is 1 (the trapezoid's plateau), and 0 nowhere else
+        assert (trace.cores[0].w[:, sel] == spec.mu_fmt.max_int).any() or name == "or3"
 
 
 def test_the_plan_bounds_are_exact_on_small_tables():
     mu_fmt = FixFormat(0, 0, 4)
     table_max = np.array([[[15, 8], [12, 15]]])  # (K=1, n=2, m=2)
-    rules = np.array([[0, 0], [0, 1], [1, 1]])
-    plan = ra.plan_ops(table_max, mu_fmt, ("probor", "prod", "max"), rules)
-    assert plan.w_max == (15, 14, 15)  # min(15 + 12 - 11, 15); 15 * 15 >> 4; max(8, 15)
-    assert plan.prod_fmts == (mu_fmt,) and plan.prod_shifts == (4,) and plan.w_fmt == mu_fmt
     tables = np.stack([table_max, table_max - 3], axis=3)  # the least words 3 below
-    assert (
-        ra.d_min_ops(tables, mu_fmt, ("probor", "prod", "max"), rules) == 15 + (12 * 12 >> 4) + 12
-    )  # probor(12, 9), 12 * 12 >> 4, max(5, 12)
+    rules = np.array([[0, 0], [0, 1], [1, 1]])
+    ops, tops = ("probor", "prod", "max"), (15, 0, 0)
+    plan = ra.plan_ops(tables, mu_fmt, ops, rules, tops)
+    # probor: 15 - (least 12 * 9 >> 4 = 6); prod: 15 * 15 >> 4; max(8, 15)
+    assert plan.w_max == (15 - (12 * 9 >> 4), 15 * 15 >> 4, 15)
+    assert plan.prod_fmts == (mu_fmt,) and plan.prod_shifts == (4,) and plan.w_fmt == mu_fmt
+    # probor: 15 - (15 * 12 >> 4 = 11); prod: 12 * 12 >> 4; max(5, 12)
+    assert ra.d_min_ops(tables, mu_fmt, ops, rules, tops) == (15 - 11) + (12 * 12 >> 4) + 12
 
 
 def test_prefix_sharing_and_the_serial_program_tell_the_ops_apart():
@@ -222,15 +230,15 @@ def test_refusals_name_what_is_not_built(tmp_path):
     with pytest.raises(SpecError, match="OR rules need mu_normalize 'none'"):
         check_or_rules("paper", "fit")
     probor = or_model("or2", "probor")
-    weighted = dataclasses.replace(probor, rules=(dataclasses.replace(probor.rules[0], weight=0.5),) + probor.rules[1:])
+    never = dataclasses.replace(probor, rules=(dataclasses.replace(probor.rules[0], weight=0.0),) + probor.rules[1:])
     path = tmp_path / "w.fis"
-    path.write_text(fis_text(weighted))
+    path.write_text(fis_text(never))
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
-    assert res.exit_code == 2 and "rule 1: a probor OR rule of weight 0.5 (not 1) is not yet supported" in res.output
+    assert res.exit_code == 2 and "rule 1: a probor OR rule of weight 0 (it never fires" in res.output
     assert not (tmp_path / "m.json").exists()
     doc = model_document(probor)
-    doc["anfis"]["rule_weights"] = [0.5] + [1.0] * 5
-    with pytest.raises(SpecError, match=r"rule 1: an OR rule \(probor\) of weight 0.5: a weight cannot be folded"):
+    doc["anfis"]["rule_weights"] = [0.0] + [1.0] * 5
+    with pytest.raises(SpecError, match=r"rule 1: a probor OR rule of weight 0 \(V = 0\) never fires"):
         spec_from_model(model_from_dict(doc))
     # a spec whose weight is not on every table of a max (or min) rule is refused
     spec = spec_from_model(model_from_dict(model_document(weighted_model("or2", "max", "min"))))
