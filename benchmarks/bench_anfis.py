@@ -240,17 +240,18 @@ def report(info: dict[str, str], rows: list, large: Run, sinc: list[dict], sizes
         f"- {ep} epochs: first {large.first_s:.2f} s wall (with compilation), steady {large.steady_s:.2f} s wall, "
         f"{large.steady_cpu_s:.2f} s CPU",
         f"- per epoch: {per:.2f} s wall, {large.steady_cpu_s / large.epochs:.2f} s CPU; goal <= 2 s per epoch on 2 "
-        f"cores: {'met' if per <= 2.0 else 'NOT met'} (wall, on the shared machine)",
+        f"cores: {'met' if per <= 2.0 else 'NOT met'} (wall, on the shared machine: with other jobs running, see the "
+        "load averages above, the wall time measures this run's share of the 2 cores, not the program)",
         f"- training RMSE at epoch {ep}: " + " / ".join(f"{v:.4f}" for v in large.train_rmse),
         f"- the least squares alone costs 2 P^2 = {2 * p_lin**2:,} flop per sample and network (P = {p_lin} "
         f"regressors): {2 * p_lin**2 * n * k / 1e9:.0f} GFLOP per epoch here; the whole epoch ran at "
         f"{2 * p_lin**2 * n * k * ep / large.steady_cpu_s / 1e9:.1f} GFLOP of it per CPU second; 2 s per epoch "
-        f"needs {2 * p_lin**2 * n * k / 2.0 / 1e9:.0f} GFLOP/s for the Gram matrices alone, while XLA's float64 "
-        "GEMM of this shape (108 x 4096 blocks, a_t @ a_t.T, XLA's own dots) ran at about 40 GFLOP/s per CPU second in isolation "
-        "and a 1000^3 float64 GEMM at 55: even on two idle cores the Gram products alone take most of the 2 s, "
-        "and the epoch's second pass (error and premise gradient) comes on top",
-        "- the epoch runs on one core (its CPU time equals its wall time on a quiet machine): XLA executes the "
-        "block loop's body serially although the three networks' products are independent",
+        f"needs {2 * p_lin**2 * n * k / 2.0 / 1e9:.0f} GFLOP/s for the Gram matrices alone; one core's float64 "
+        "Gram products of this shape (108 x 4096 blocks, a_t @ a_t.T through YNNPACK) ran at about 50 GFLOP/s "
+        "per CPU second in isolation",
+        "- from 64 row blocks each pass of the epoch runs its blocks in two halves on two threads (one XLA "
+        "program each, the halves' sums added: dsgen.anfis.hybrid._SplitEpoch), so the Gram products of the "
+        "two halves run on both cores; the one-program epoch runs its block loop's dots serially",
         "",
         "## Sinc (Jang 1993, example 1)",
         "",
@@ -291,18 +292,22 @@ def report(info: dict[str, str], rows: list, large: Run, sinc: list[dict], sizes
         "- Time: the toolbox builds its regressors in Python loops over rules and solves with NumPy; dsgen runs",
         "  one XLA program per epoch over 4096-row blocks, two passes over the data per epoch (the least",
         "  squares needs every block before the error and gradient pass can use its consequents): the",
-        "  normal equations from the transposed regressors (a_t @ a_t.T, 2x faster than a.T @ a), and the",
+        "  normal equations from the transposed regressors (a_t @ a_t.T, 2x faster than a.T @ a) built from",
+        "  the MFs computed along the samples ((m, rows) layout: 1.1x (gauss), 1.35x (gbell) faster per",
+        "  least-squares pass than the (rows, m) layout), and the",
         "  error with the premise gradient by the chain rule written out over the rule grid (autodiff only",
-        "  through the MFs, 1.3x faster than autodiff through the whole network); each network's products",
+        "  through the MFs, 1.3x faster than autodiff through the whole network; gbellmf by a hand-written",
+        "  JVP sharing the forward's log and exp, select-free: 1.3x faster error pass); each network's products",
         "  written out in the loop body (vmap over networks sharing x was 1.4x slower); the optimized program",
         "  is compiled with its dots through YNNPACK (XLA:CPU's xla_cpu_experimental_ynn_fusion_type, a per-jit",
         "  option: about 14 % (gbell) and 30 % (gauss) less CPU per epoch than XLA's own dots). At N = 132 and",
         "  50 epochs dsgen picks the fast (unoptimized) compile: its first call is dominated by compilation.",
-        "- The 250-epoch sinc runs amplify rounding: the same trainer with a different summation order",
-        "  (the block products of this page's version against the previous one) agrees to 1e-16 relative",
-        "  in the training RMSE for the first 50 epochs (1e-13 at the 0.1 step), then the trajectories part",
-        "  (0.1 to 4 % by epoch 100-180, where the step-size rule first decides differently); their last",
-        "  digits above are one such trajectory, not a property of the method.",
+        "- The 250-epoch sinc runs amplify rounding: the same trainer with other rounding (this page's",
+        "  version, with the hand-written gbell JVP and the MFs computed along the samples, against the",
+        "  previous one) agrees to 4e-16 relative in the training RMSE for the first 50 epochs (1.3e-13 at",
+        "  the 0.1 step), then the trajectories part (by more than 0.1 % from epoch 179 at step 0.01 and",
+        "  epoch 85 at step 0.1, where the step-size rule first decides differently); their last digits",
+        "  above are one such trajectory, not a property of the method.",
         "- Tried and not kept (no gain or slower, CPU per epoch at N = 1e5): the Gram from the 10 distinct",
         "  basis products (C = wn x bb, C^T wn: 7,290 instead of 11,664 MAC per sample) or from the rule",
         "  pairs r <= s (3,780 MAC), both slower (narrow GEMM shapes, larger blocks); the Gram in two",
@@ -339,6 +344,7 @@ def main() -> None:
         large = run_dsgen(xs, ts, "gbellmf", ep, repeat=2)
         print(f"large N={n}: {large.steady_s / ep:.2f} s wall per epoch", flush=True)
         sinc = sinc_runs()
+    info["load average (1 min) at end"] = f"{os.getloadavg()[0]:.2f}"
     text = report(info, rows, large, sinc, sizes)
     print(text)
     if not args.quick:
