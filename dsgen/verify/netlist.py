@@ -51,6 +51,8 @@ def testbench_context(spec: DesignSpec, top: str = NETLIST_TOP) -> dict[str, Any
         "w_bits": spec.n_rules * spec.w_fmt.width,
         "n_width": spec.n_fmt.width,
         "d_width": spec.d_fmt.width,
+        # first-order consequents: the f stage (f_o), 0 at zero order (no port)
+        "f_bits": spec.n_rules * spec.f_fmt.width if spec.is_linear and spec.f_fmt is not None else 0,
         "timeout_cycles": TIMEOUT_FACTOR * spec.latency_cycles + TIMEOUT_MARGIN,
     }
 

@@ -75,6 +75,23 @@ endmodule
 """
 
 
+def test_the_netlist_testbench_writes_f_of_a_first_order_design():
+    """As the VHDL tb_accelerator: f_k after dz_k, only where the design is first order."""
+    from dsgen.fis.convert import model_document
+    from dsgen.model_file import model_from_dict
+    from dsgen.quantized.build import spec_from_model
+    from tests.unit.test_rule_lists import MODELS
+    from tests.unit.test_stream_general import LINEAR_SYSTEMS
+
+    spec = spec_from_model(model_from_dict(model_document(LINEAR_SYSTEMS["weighted"])), SpecOptions(arch="stream"))
+    assert spec.is_linear and spec.f_fmt is not None
+    tb = nl.render_testbench(spec)
+    assert f"localparam F_BITS      = {spec.n_rules * spec.f_fmt.width};" in tb
+    assert ".d_o(d_o), .f_o(f_o));" in tb and '$fwrite(fo, " %h", f_o[k * F_BITS +: F_BITS]);' in tb
+    zero = nl.render_testbench(spec_from_model(model_from_dict(model_document(MODELS["weighted"]))))
+    assert "f_o" not in zero and "F_BITS" not in zero and ".d_o(d_o));" in zero
+
+
 def test_quoted_bit_strings_become_sized_binary_literals():
     text, fixes = fix_string_constants(GHDL_WIDE_CONSTANT)
     assert [(f.module, f.name, f.width) for f in fixes] == [("core", "n93_o", 72), ("core", "n94_o", 4)]
