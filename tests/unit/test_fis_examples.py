@@ -83,5 +83,8 @@ def test_scattered_example_imports_min_and_with_weights_and_a_max_or_rule(tmp_pa
 
 def test_readme_names_only_files_that_exist():
     readme = (EXAMPLES / "README.md").read_text()
-    for name in set(re.findall(r"(?<![\w*/])(\w+\.(?:fis|csv))", readme)) - {"y.csv"}:
-        assert (EXAMPLES / name).is_file(), name
+    names = set(re.findall(r"(?<![\w*/])(\w+\.(?:fis|csv))", readme)) - {"y.csv"}
+    for name in names:
+        if not name.split(".")[0].isupper():  # FILE.fis: a placeholder of the commands
+            assert (EXAMPLES / name).is_file(), name
+    assert "FILE.fis" in names and "trap_rules.fis" in names
