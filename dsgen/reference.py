@@ -415,17 +415,30 @@ class AcceleratorTrace:
     cls: np.ndarray
 
 
-def anfis_core(spec: DesignSpec, core: int, codes: np.ndarray, *, check: bool = True) -> CoreTrace:
-    """Run core *core* (0-based) on *codes* ``(N, n)``; with *check*, assert every format holds."""
+def anfis_core(
+    spec: DesignSpec, core: int, codes: np.ndarray, *, check: bool = True, premises: CoreTrace | None = None
+) -> CoreTrace:
+    """Run core *core* (0-based) on *codes* ``(N, n)``; with *check*, assert every format holds.
+
+    *premises*: the trace of another core of a spec with ``shared_premises`` on the same codes,
+    whose MF words, products, ``w`` and ``D`` are this core's (computed once, as the hardware
+    does: ``docs/datapath.md``, several outputs); only ``N``, the quotient (and ``f``) are computed.
+    """
     if not 0 <= core < spec.n_cores:
         raise DataError(f"core {core} out of range 0..{spec.n_cores - 1}")
     st = arch_stages(spec)
-    mu = st.mf_rom(spec, core, codes)
-    products = st.rule_product_stages(spec, mu)
-    w = or_complement(spec, products[-1] if products else mu[:, 0, np.asarray(spec.rule_mf)[:, 0]])
+    if premises is not None and not spec.shared_premises:
+        raise DataError("premises of another core are only shared where the spec has shared_premises")
+    if premises is not None:
+        mu, products, w, d_sum = premises.mu, premises.products, premises.w, premises.d
+    else:
+        mu = st.mf_rom(spec, core, codes)
+        products = st.rule_product_stages(spec, mu)
+        w = or_complement(spec, products[-1] if products else mu[:, 0, np.asarray(spec.rule_mf)[:, 0]])
     v = consequents(spec, core, codes)
     n_sum = st.sum_of_products(spec, w, v)
-    d_sum = st.sum_of_products(spec, w)
+    if premises is None:
+        d_sum = st.sum_of_products(spec, w)
     y, dz = dz_output(spec, core, *st.divider(spec, n_sum, divisor(spec, d_sum)))
     if check:
         _check(spec.mu_fmt, mu, "mu")
@@ -441,9 +454,12 @@ def anfis_core(spec: DesignSpec, core: int, codes: np.ndarray, *, check: bool = 
 
 
 def accelerator(spec: DesignSpec, codes: np.ndarray, *, check: bool = True) -> AcceleratorTrace:
-    """Run every core on *codes* ``(N, n)`` and pick the class."""
+    """Run every core on *codes* ``(N, n)`` and pick the class (``shared_premises``: one premise
+    computation, core 0's, and K sums of products)."""
     codes = np.asarray(codes, dtype=np.int64)
-    traces = tuple(anfis_core(spec, k, codes, check=check) for k in range(spec.n_cores))
+    first = anfis_core(spec, 0, codes, check=check)
+    shared = first if spec.shared_premises else None
+    traces = (first,) + tuple(anfis_core(spec, k, codes, check=check, premises=shared) for k in range(1, spec.n_cores))
     y = np.stack([t.y for t in traces], axis=1)
     dz = np.stack([t.dz for t in traces], axis=1)
     return AcceleratorTrace(codes, traces, y, dz, arch_stages(spec).argmax(y))

@@ -90,8 +90,8 @@ class Architecture:
         streaming_testbench: the testbench (of ``templates.testbenches``) that feeds one
             vector per cycle and measures the initiation interval ("" if none).
         check_params: ``params -> None``, refuses values the templates cannot build.
-        cores_latency: ``(n_inputs, n_mfs, div_quotient_bits, n_cores, params) ->
-            StageLatency`` for an architecture whose latency depends on the number of cores
+        cores_latency: ``(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules[, ops][, shared=True])
+            -> StageLatency`` for an architecture whose latency depends on the number of cores
             (units shared between cores, e.g. ``serial``); when set it replaces ``latency``
             (None: ``latency`` decides). Read through :meth:`stage_latency`.
         optional_params: parameters added after specs were published, with their defaults:
@@ -136,13 +136,17 @@ class Architecture:
         n_rules: int | None = None,
         rules: Sequence[Sequence[int]] | None = None,
         ops: Sequence[str] | None = None,
+        shared: bool = False,
     ) -> "StageLatency":
         """The stage latencies of a design: ``cores_latency`` when the architecture has one,
         else ``latency`` (which does not depend on the number of cores); *n_rules* and *rules*
         (the table of each input in each rule) of a rule list (``docs/rules.md``; default the
         grid of ``n_mfs**n_inputs`` rules); *ops* each rule's stage op where the rules' ops differ
-        (OR rules; ``None``: one op for every rule)."""
+        (OR rules; ``None``: one op for every rule); *shared*: the cores share their premises (spec
+        field ``shared_premises``)."""
         if self.cores_latency is not None:
+            if shared:
+                return self.cores_latency(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops, shared=True)
             if ops is not None:
                 return self.cores_latency(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops)
             return self.cores_latency(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules)

@@ -37,6 +37,15 @@ the lane program (to the last core's ``N`` and ``D``), ``divider`` to the last q
 ``argmax`` 1 (the output register of y, dz, class and done). For the default model:
 3 + 3 + 63 + 96 + 1 = 166 cycles.
 
+**Shared premises** (spec field ``shared_premises``: the K networks have the same MF ROMs, a
+multi-output FIS): one lane serves every output, the product chain of each rule prefix runs
+once and each rule has K MACs, one per output (:func:`shared_program`: ``N_k += P_n * c_rk``
+into the lane's accumulator ``N_k``; ``D += P_n`` at the MAC of output 0 only, one ``D``);
+``m + .. + m**n + K R`` operations in all (instead of ``K`` times ``m + .. + m**n + R``, or ``K``
+lanes), one multiplier, one set of MF tables in the lane ROM. ``cores_per_mac`` must be 1
+(the default) or K: both mean this one lane. Output k's ``N_k`` is final after its last MAC
+(step ``steps - K + k``); the divider and the running argmax are unchanged.
+
 The lane ROM (:func:`rom_layout`): word ``((j n + i) m + f) 2**Wx + q`` is ``mu[i][f][q]`` of
 the lane's local core ``j``, word ``c_base + j R + r`` the consequent ``c_r``; MF words are
 zero-extended, consequents sign-extended to ``max(W_mu + 1, W_c)`` bits, the multiplier's signed
@@ -123,9 +132,12 @@ def _first_changed(digits: tuple[int, ...], prev: tuple[int, ...], ops: Ops = No
     return min(first, 1) if ops is not None and ops[r] != ops[r - 1] else first
 
 
-def rom_layout(n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None) -> tuple[int, int]:
-    """``(c_base, depth)`` of a lane ROM holding *cores* cores (see the module doc)."""
-    c_base = cores * n_inputs * n_mfs * (1 << input_bits)
+def rom_layout(
+    n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None, shared: bool = False
+) -> tuple[int, int]:
+    """``(c_base, depth)`` of a lane ROM holding *cores* cores (see the module doc); *shared*:
+    one set of MF tables for all of them (shared premises)."""
+    c_base = (1 if shared else cores) * n_inputs * n_mfs * (1 << input_bits)
     return c_base, c_base + cores * len(rule_digits(n_inputs, n_mfs, rules))
 
 
@@ -170,10 +182,38 @@ def obs_index(step: Step, n_inputs: int, n_mfs: int, n_rules: int | None = None)
     return step.core * (n_mfs**n_inputs if n_rules is None else n_rules) + step.sel
 
 
-def lane_program(
+def shared_program(
     n_inputs: int, n_mfs: int, input_bits: int, cores: int, rules: Rules = None, ops: Ops = None
 ) -> tuple[Step, ...]:
-    """The program of a lane of *cores* cores: each core's :func:`core_program` in turn."""
+    """The program of the one lane of *cores* outputs on shared premises (module doc): the
+    products of core 0's :func:`core_program` (MF tables of local core 0), and at each of its
+    MACs (rule r) one MAC per output k, reading ``c_rk``."""
+    n, m = n_inputs, n_mfs
+    c_base, _ = rom_layout(n, m, input_bits, cores, rules, shared=True)
+    R = len(rule_digits(n, m, rules))
+    steps: list[Step] = []
+    for s in core_program(n, m, input_bits, 0, 1, rules, ops):
+        if s.op != n:  # a load, product or OR level
+            steps.append(s)
+            continue
+        r = s.sel
+        steps += [Step(n, c_base + k * R + r, k, r, first=s.first, last=s.last) for k in range(cores)]
+    return tuple(steps)
+
+
+def lane_program(
+    n_inputs: int,
+    n_mfs: int,
+    input_bits: int,
+    cores: int,
+    rules: Rules = None,
+    ops: Ops = None,
+    shared: bool = False,
+) -> tuple[Step, ...]:
+    """The program of a lane of *cores* cores: each core's :func:`core_program` in turn
+    (*shared*: :func:`shared_program`)."""
+    if shared:
+        return shared_program(n_inputs, n_mfs, input_bits, cores, rules, ops)
     return tuple(s for j in range(cores) for s in core_program(n_inputs, n_mfs, input_bits, j, cores, rules, ops))
 
 
@@ -213,17 +253,30 @@ def timing(
     params: Mapping[str, int],
     rules: Rules = None,
     ops: Ops = None,
+    shared: bool = False,
 ) -> Timing:
-    """The :class:`Timing` of a design (:class:`SpecError` if ``cores_per_mac`` does not divide K)."""
+    """The :class:`Timing` of a design (:class:`SpecError` if ``cores_per_mac`` does not divide K;
+    *shared*: one lane for the K outputs on shared premises, ``cores_per_mac`` 1 or K)."""
     c = params["cores_per_mac"]
-    _check_cores(n_cores, c)
-    P = ops_per_core(n_inputs, n_mfs, rules, ops)
     Q = div_quotient_bits
-    ready = tuple(PIPELINE_CYCLES + ((k % c) + 1) * P for k in range(n_cores))
+    if shared:
+        if c not in (1, n_cores):
+            raise SpecError(
+                f"serial parameter cores_per_mac={c}: the {n_cores} outputs share their premises and one lane "
+                f"computes them all (cores_per_mac 1 or {n_cores})"
+            )
+        P = ops_per_core(n_inputs, n_mfs, rules, ops) + (n_cores - 1) * len(rule_digits(n_inputs, n_mfs, rules))
+        ready = tuple(PIPELINE_CYCLES + P - n_cores + k + 1 for k in range(n_cores))  # after output k's last MAC
+        steps = P
+    else:
+        _check_cores(n_cores, c)
+        P = ops_per_core(n_inputs, n_mfs, rules, ops)
+        steps = c * P
+        ready = tuple(PIPELINE_CYCLES + ((k % c) + 1) * P for k in range(n_cores))
     loads: list[int] = []
     for k in range(n_cores):
         loads.append(ready[k] if k == 0 else max(loads[-1] + Q + 1, ready[k]))
-    return Timing(ops=P, steps=c * P, ready=ready, loads=tuple(loads), latency=loads[-1] + Q + 2)
+    return Timing(ops=P, steps=steps, ready=ready, loads=tuple(loads), latency=loads[-1] + Q + 2)
 
 
 def latency(n_inputs: int, n_rules: int, div_quotient_bits: int, params: Mapping[str, int]) -> "StageLatency":
@@ -239,11 +292,12 @@ def cores_latency(
     params: Mapping[str, int],
     rules: Rules = None,
     ops: Ops = None,
+    shared: bool = False,
 ) -> "StageLatency":
     """Cycles per stage (see the module doc), from :func:`timing`."""
     from dsgen.quantized.design import StageLatency
 
-    t = timing(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops)
+    t = timing(n_inputs, n_mfs, div_quotient_bits, n_cores, params, rules, ops, shared)
     sums_end = PIPELINE_CYCLES + t.steps  # the last core's N and D are final
     return StageLatency(
         mf_rom=PIPELINE_CYCLES,
@@ -266,6 +320,7 @@ def schedule(spec: "DesignSpec") -> Schedule:
         spec.arch_params,
         _spec_rules(spec),
         _spec_ops(spec),
+        spec.shared_premises,
     )
     if t.latency != spec.latency_cycles or lat.core != t.latency - lat.argmax:
         raise SpecError(f"serial timing gives {t.latency} cycles, the spec {spec.latency_cycles}")
@@ -297,11 +352,12 @@ def _spec_ops(spec: "DesignSpec") -> Ops:
 def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
     """The package constants of the lanes, the lane program and the divider."""
     n, m, K = spec.n_inputs, spec.n_mfs, spec.n_cores
-    c = spec.arch_params["cores_per_mac"]
+    shared = spec.shared_premises
+    c = K if shared else spec.arch_params["cores_per_mac"]  # shared premises: one lane for every output
     rules, ops = _spec_rules(spec), _spec_ops(spec)
-    prog = lane_program(n, m, spec.input_bits, c, rules, ops)
-    c_base, depth = rom_layout(n, m, spec.input_bits, c, rules)
-    t = timing(n, m, spec.div_quotient_bits, K, spec.arch_params, rules, ops)
+    prog = lane_program(n, m, spec.input_bits, c, rules, ops, shared)
+    c_base, depth = rom_layout(n, m, spec.input_bits, c, rules, shared)
+    t = timing(n, m, spec.div_quotient_bits, K, spec.arch_params, rules, ops, shared)
     rom_width = max(spec.mu_fmt.width + 1, spec.c_fmt.width)
     obs = tuple(obs_index(s, n, m, spec.n_rules) for s in prog)
     return (
@@ -318,7 +374,12 @@ def constants(spec: "DesignSpec") -> tuple[str, tuple[ConstantSpec, ...]]:
             ConstantSpec(
                 "serial_mf_base_c",
                 "vector",
-                tuple(mf_addr(n, m, spec.input_bits, j, i, f) for j in range(c) for i in range(n) for f in range(m)),
+                tuple(
+                    mf_addr(n, m, spec.input_bits, j, i, f)
+                    for j in range(1 if shared else c)
+                    for i in range(n)
+                    for f in range(m)
+                ),
                 "first word of MF table (local core j, input i, MF f) at (j * n + i) * m + f",
             ),
             ConstantSpec(

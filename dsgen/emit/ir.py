@@ -157,7 +157,9 @@ def multiplier_count(spec: DesignSpec) -> dict[str, int]:
     Counted from the emitted structure: the rule-product stage ``s`` has one product per
     distinct prefix of ``s + 2`` MF indices (shared prefixes, ``m**(s + 2)``; none for
     n = 1), the N sum one per rule, the D sum none (``v = 1``), the divider none. The same
-    for ``paper`` and ``stream`` (both keep every product of one vector in parallel).
+    for ``paper`` and ``stream`` (both keep every product of one vector in parallel). With
+    ``shared_premises`` (``paper``) the rule products are built once and the N sums once per
+    output: ``total`` is ``rule_product + K R`` (``per_core`` still counts one output alone).
     """
     n, R = spec.n_inputs, spec.n_rules
     reps = spec_prefix_representatives(spec)
@@ -169,7 +171,7 @@ def multiplier_count(spec: DesignSpec) -> dict[str, int]:
         "sum_d": 0,
         "divider": 0,
         "per_core": per_core,
-        "total": per_core * spec.n_cores,
+        "total": rule + R * spec.n_cores if spec.shared_premises else per_core * spec.n_cores,
     }
 
 

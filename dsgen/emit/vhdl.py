@@ -360,6 +360,7 @@ def emitted_files(spec: DesignSpec, design: str = DEFAULT_DESIGN) -> dict[str, s
         initiation_interval=arch.initiation_interval(spec.latency_cycles),
         **({"interface": "axis"} if axis else {}),
         **({"pipeline": "deep"} if _stream_deep(spec) else {}),
+        **({"shared_premises": True} if spec.shared_premises else {}),
     )
     files[manifest_mod.MANIFEST_NAME] = manifest_mod.manifest_of(spec, files, kind="vhdl")
     return files

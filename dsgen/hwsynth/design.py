@@ -110,7 +110,8 @@ def read_design(vhdl_dir: str | Path, *, top: str | None = None) -> EmittedDesig
                     consts[m.group(1).lower()] = int(m.group(2))
     if info is not None:
         consts = {
-            "n_cores_c": int(info["n_cores"]),
+            # shared premises: one core entity computes every output (docs/datapath.md)
+            "n_cores_c": 1 if info.get("shared_premises") else int(info["n_cores"]),
             "latency_c": int(info["latency_cycles"]),
             "initiation_interval_c": int(info["initiation_interval"]),
         }

@@ -14,6 +14,7 @@ from dsgen.errors import SpecError
 from dsgen.limits import INPUTS_RANGE, MFS_RANGE
 from dsgen.quantized import range_analysis as ra
 from dsgen.quantized.design import (
+    SHARED_ARCHS,
     SPEC_SCHEMA_VERSION,
     ZERO_TABLE,
     DesignSpec,
@@ -225,6 +226,8 @@ def build_spec(
         y_bound = int(max(int(v) for v in v_abs))
     y_fmt, div_shift = ra.choose_y_format(y_bound, v_fmt, o)
     q_bits = o.y_bits - 1
+    # several outputs on one premise datapath: every network's MF words are the same (docs/datapath.md)
+    shared = o.share_premises and o.arch in SHARED_ARCHS and K >= 2 and bool(np.all(tables == tables[:1]))
     arch = archs.get(o.arch)
     arch_params = arch.resolve_params(o.arch_params)
     lat = arch.stage_latency(
@@ -236,6 +239,7 @@ def build_spec(
         n_rules=R,
         rules=rule_tables or None,
         ops=ops or None,
+        shared=shared,
     )
     class_bits = max(1, K.bit_length())
     regmap = default_regmap(
@@ -302,6 +306,7 @@ def build_spec(
         or_method=or_method,
         lin_rom=() if lin is None else tuple(tuple(tuple(int(v) for v in row) for row in core) for core in lin.p_int),
         f_fmt=None if lin is None else lin.f_fmt,
+        shared_premises=shared,
         **{name: rule.value for name, rule in DATAPATH_RULES.items()},
     )
     return spec.with_hash()

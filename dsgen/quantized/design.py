@@ -117,6 +117,9 @@ def or_top(weight: float, mu_fmt: FixFormat) -> int:
 #: The architectures that build first-order (``linear``) consequents (fields ``lin_rom``, ``f_fmt``).
 LINEAR_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
+#: The architectures that build several outputs on shared premises (field ``shared_premises``).
+SHARED_ARCHS: tuple[str, ...] = ("paper", "serial")
+
 #: String fields left out of the JSON (and the hash) when they hold their default.
 STRING_DEFAULTS: dict[str, str] = {
     "interface": DEFAULT_INTERFACE,
@@ -253,6 +256,10 @@ class DesignSpec:
             and then left out of the JSON (and the hash).
         f_fmt: first order: the signed format of ``f_r`` (exact, ``F = F_c``), the ``v`` operand of
             the N sum of products; ``None`` for zero order and then left out.
+        shared_premises: the K networks share their premises (the MF ROMs of every core are
+            identical, the rules are the model's): one MF / rule-product datapath and one ``D``
+            feed K sums ``N_k`` (``docs/datapath.md``, several outputs); built by
+            :data:`SHARED_ARCHS`. ``False`` (one core per network) is left out of the JSON (and the hash).
         spec_hash: SHA-256 hex of the canonical JSON of everything else (see module doc).
     """
 
@@ -311,6 +318,7 @@ class DesignSpec:
     or_method: str = DEFAULT_OR
     lin_rom: tuple[tuple[tuple[int, ...], ...], ...] = ()
     f_fmt: FixFormat | None = None
+    shared_premises: bool = False
     spec_hash: str = ""
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -357,6 +365,7 @@ class DesignSpec:
             n_rules=self.n_rules,
             rules=self.rule_tables or None,
             ops=self.rule_ops if self.rule_connectives else None,
+            shared=self.shared_premises,
         ):
             raise SpecError(f"the stage latencies {self.latency.to_dict()} are not those of architecture {self.arch}")
         check_defuzz(self.defuzz, self.arch, self.mu_normalize)
@@ -372,6 +381,7 @@ class DesignSpec:
         if self.defuzz == "wtsum" and not self.d_fmt.fits(np.asarray([self.d_one])):
             raise SpecError(f"wtsum: d_fmt {self.d_fmt} cannot hold the divisor 1 (2**F_w)")
         self._check_linear()
+        self._check_shared()
         if self.y_dz and (len(self.y_dz) != K or not self.y_fmt.fits(np.asarray(self.y_dz)) or not any(self.y_dz)):
             raise SpecError("y_dz needs one y_fmt word per core, not all 0 (empty: 0)")
         if not self.mu_fmt.fits(self.mf_rom_array()) or not self.c_fmt.fits(self.c_rom_array()):
@@ -492,6 +502,20 @@ class DesignSpec:
         if not self.c_fmt.fits(self.lin_rom_array()):
             raise SpecError("a lin_rom word does not fit c_fmt")
 
+    def _check_shared(self) -> None:
+        """Shared premises: K >= 2 networks whose MF ROMs are identical, on :data:`SHARED_ARCHS`."""
+        if not self.shared_premises:
+            return
+        if self.arch not in SHARED_ARCHS:
+            raise SpecError(
+                f"shared_premises: several outputs on one premise datapath are built by the "
+                f"{' and '.join(SHARED_ARCHS)} architectures, not (yet) by {self.arch}"
+            )
+        if self.n_cores < 2:
+            raise SpecError("shared_premises needs at least 2 networks (outputs)")
+        if any(core != self.mf_rom[0] for core in self.mf_rom[1:]):
+            raise SpecError("shared_premises: the MF ROMs of the networks differ (their premises are not shared)")
+
     @property
     def is_linear(self) -> bool:
         """True for first-order consequents (:attr:`lin_rom`)."""
@@ -589,6 +613,7 @@ class DesignSpec:
             and not (f.name in STRING_DEFAULTS and getattr(self, f.name) == STRING_DEFAULTS[f.name])
             and not (f.name in OPTIONAL_FIELDS and not getattr(self, f.name))
             and not (f.name == "f_fmt" and self.f_fmt is None)
+            and not (f.name == "shared_premises" and not self.shared_premises)
         }
 
     def to_json(self) -> str:
@@ -642,6 +667,12 @@ class DesignSpec:
                 if f.name == "f_fmt":
                     v = d.get(f.name)
                     kw[f.name] = None if v is None else FixFormat(**v)
+                    continue
+                if f.name == "shared_premises":
+                    v = d.get(f.name, False)
+                    if not isinstance(v, bool):
+                        raise SpecError("shared_premises: expected true or false")
+                    kw[f.name] = v
                     continue
                 if f.name in STRING_DEFAULTS:
                     v = d.get(f.name, STRING_DEFAULTS[f.name])

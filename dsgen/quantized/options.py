@@ -70,6 +70,9 @@ class SpecOptions:
         interface: the top's bus interface, ``"axilite"`` (AXI4-Lite, the default) or ``"axis"``
             (AXI4-Stream, architectures of initiation interval 1), see
             :data:`dsgen.quantized.design.INTERFACES`.
+        share_premises: where every network has the same MF ROMs (a multi-output FIS) and the
+            architecture builds it (:data:`dsgen.quantized.design.SHARED_ARCHS`), one premise
+            datapath for all outputs (spec field ``shared_premises``); ``False``: one core per network.
     """
 
     arch: str = "paper"
@@ -88,6 +91,7 @@ class SpecOptions:
     dsp_b_bits: int = 18
     arch_params: dict[str, int] | None = None
     interface: str = "axilite"
+    share_premises: bool = True
 
     def __post_init__(self) -> None:
         from dsgen import archs
@@ -121,6 +125,8 @@ class SpecOptions:
         d = asdict(self)
         if d["interface"] == "axilite":  # the default is left out (earlier reports keep their bytes)
             del d["interface"]
+        if d["share_premises"]:  # likewise
+            del d["share_premises"]
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @classmethod

@@ -39,6 +39,9 @@ SHIPPED = ("cubic_approximator", "heart_disease_risk", "linear_tip_calculator")
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "matlab_fis"
 EXAMPLES_READ = ("headway_risk", "gauss_linear")
 EXAMPLES_REFUSED = ("gbell_grid", "trap_scattered")
+#: Multi-output systems of the shared-premises tests (tests/data): several outputs, one premise datapath.
+MULTI_OUTPUT = ("multi_output", "multi_output_driving")
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @dataclass
@@ -168,6 +171,9 @@ def _cases(folder: Path | None) -> dict[str, Case]:
         text = (EXAMPLES / f"{name}.fis").read_text()
         model = parse_fis(text, name)
         cases[f"example_{name}"] = Case(f"example_{name}", octave_fis_text(model), model, probe_points(model, rng))
+    for name in MULTI_OUTPUT:
+        model = read_fis(DATA / f"{name}.fis")
+        cases[name] = Case(name, octave_fis_text(model), model, probe_points(model, rng, 200))
     if folder is not None:
         tip = folder / "sugeno_tip_calculator.fis"
         cases["sugeno_tip"] = Case("sugeno_tip", tip.read_text(), None, np.array([[5.0, 5.0], [2.0, 9.0]]))
@@ -255,6 +261,25 @@ def test_or_rules_through_model_json_agree(octave, combo, tmp_path):
     res = CliRunner().invoke(cli, ["fis", "eval", str(model), str(inputs), "--out", str(out)])
     assert res.exit_code == 0, res.output
     _assert_agree(np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2), case.y)
+
+
+@pytest.mark.parametrize("name", MULTI_OUTPUT)
+def test_multi_output_systems_agree_through_the_imported_model(octave, name, tmp_path):
+    """The .fis and its dsgen import (one network per output, shared premises in hardware):
+    ``dsgen fis eval`` of both against Octave's evalfis, every output."""
+    case = octave[name]
+    assert case.error is None, case.error
+    assert case.y.shape == (len(case.x), case.model.n_outputs) and case.model.n_outputs >= 2
+    _assert_agree(evalfis(case.model, case.x), case.y)
+    inputs, model_json = tmp_path / "x.csv", tmp_path / "model.json"
+    inputs.write_text("".join(",".join(repr(float(v)) for v in row) + "\n" for row in case.x))
+    res = CliRunner().invoke(cli, ["fis", "import", str(DATA / f"{name}.fis"), "--out", str(model_json)])
+    assert res.exit_code == 0, res.output
+    for source in (DATA / f"{name}.fis", model_json):
+        out = tmp_path / f"{source.stem}.csv"
+        res = CliRunner().invoke(cli, ["fis", "eval", str(source), str(inputs), "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        _assert_agree(np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2), case.y)
 
 
 @pytest.mark.parametrize("name", EXAMPLES_READ)

@@ -1,0 +1,140 @@
+"""Several outputs sharing the firing strengths, in GHDL and gcc (docs/datapath.md, several outputs).
+
+``tests/data/multi_output.fis`` (2 inputs x 3 MFs, 9 rules, 3 constant outputs) through the CLI:
+``fis import`` -> ``emit-vhdl`` (``paper``: one core with 3 N sums and 3 dividers; ``serial``: one
+lane, 3 MACs per rule) -> ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and its
+accelerator C (all 2**16 codes). ``tests/data/multi_output_driving.fis`` (2 outputs over the
+driving-style features) through ``emit-c`` and ``verify --c`` (the application). A first-order
+``wtsum`` variant covers the consequent and divisor paths of the shared core. A corrupted
+consequent word of output 2 is named as stage N of core 2, after identical mu and w.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from conftest import flip_mem_word
+
+from dsgen.cli import cli
+from dsgen.emit.rom import c_rom_filename
+from dsgen.emit.vhdl import emit_vhdl
+from dsgen.fis.convert import model_from_fis
+from dsgen.fis.model import DefuzzMethod, MembershipFunction
+from dsgen.fis.reader import read_fis
+from dsgen.model_file import load_model
+from dsgen.quantized.build import spec_from_model
+from dsgen.quantized.design import load_spec
+from dsgen.quantized.options import SpecOptions
+from dsgen.verify.run import verify_vhdl
+
+from .test_c_build import require_gcc
+from .test_fis_hw_sim import check_accelerator_c
+
+pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+VECTORS = 200
+
+
+def _run(*args: str) -> str:
+    res = CliRunner().invoke(cli, list(args))
+    assert res.exit_code == 0, res.output
+    return res.output
+
+
+@pytest.fixture(scope="module")
+def model_json(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("shared") / "model.json"
+    text = _run("fis", "import", str(DATA / "multi_output.fis"), "--out", str(out))
+    assert "3 networks" in text
+    return out
+
+
+@pytest.mark.parametrize("arch", ["paper", "serial"])
+def test_multi_output_fis_through_ghdl(ghdl, model_json, tmp_path, arch):
+    spec_json, vhdl, report = tmp_path / "spec.json", tmp_path / "vhdl", tmp_path / "report.json"
+    _run("spec", str(model_json), "--arch", arch, "--out", str(spec_json))
+    spec = load_spec(spec_json)
+    assert spec.shared_premises and spec.n_cores == 3
+    _run("emit-vhdl", str(model_json), "--spec", str(spec_json), "--out", str(vhdl))
+    acc = (vhdl / "accelerator.vhd").read_text()
+    if arch == "paper":  # one core entity, three N sums and dividers inside it
+        assert acc.count("entity work.anfis_core") == 1 and "g_core" not in acc
+        core = (vhdl / "anfis_core.vhd").read_text()
+        assert "g_out : for k in 0 to n_cores_c - 1 generate" in core and core.count("entity work.divider") == 1
+    else:
+        pkg = (vhdl / "dsgen_pkg.vhd").read_text()
+        assert "serial_lanes_c : positive := 1;" in pkg and "serial_steps_c : positive := 39;" in pkg
+    text = _run(
+        "verify", str(model_json), "--vhdl", str(vhdl), "--spec", str(spec_json),
+        "--vectors", str(VECTORS), "--json", str(report),
+    )  # fmt: skip
+    assert "verification passed: VHDL (GHDL) bit-exact" in text
+    v = json.loads(report.read_text())["vhdl"]
+    assert v["passed"] and v["vectors"] == VECTORS and v["mismatches"] == 0
+    assert v["latency_cycles"] == v["latency_expected"] == spec.latency_cycles == {"paper": 42, "serial": 137}[arch]
+    regmap = json.loads((vhdl / "regmap.json").read_text())
+    outputs = [r for r in regmap["registers"] if r["name"].startswith("OUTPUT_")]
+    assert [r["offset"] for r in outputs] == [0x40, 0x44, 0x48]  # the AXI layout of one core per output
+
+
+def test_multi_output_fis_through_gcc(model_json, tmp_path):
+    require_gcc()
+    spec = spec_from_model(load_model(model_json))
+    assert spec.shared_premises
+    check_accelerator_c(spec, tmp_path / "c", n_vectors=VECTORS)
+
+
+def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
+    require_gcc()
+    model = tmp_path / "model.json"
+    _run("fis", "import", str(DATA / "multi_output_driving.fis"), "--out", str(model))
+    vhdl, c_dir, report = tmp_path / "vhdl", tmp_path / "c", tmp_path / "report.json"
+    _run("emit-vhdl", str(model), "--out", str(vhdl))
+    _run("emit-c", str(model), "--out", str(c_dir))
+    text = _run(
+        "verify", str(model), "--vhdl", str(vhdl), "--c", str(c_dir), "--vectors", "100", "--no-fidelity",
+        "--json", str(report),
+    )  # fmt: skip
+    assert "verification passed: VHDL (GHDL) and C (gcc) bit-exact" in text
+    r = json.loads(report.read_text())
+    assert r["vhdl"]["passed"] and r["vhdl"]["mismatches"] == 0
+    c = r["c"]
+    assert c["ok"] and c["mismatches"] == 0 and c["exhaustive"]["mismatches"] == 0 and c["trip_identical"]
+    assert json.loads((vhdl / "dsgen.json").read_text())["shared_premises"] is True
+
+
+@pytest.mark.parametrize("arch", ["paper", "serial"])
+def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
+    fis = read_fis(DATA / "multi_output.fis")
+    outputs = tuple(
+        dataclasses.replace(
+            var,
+            mfs=tuple(
+                MembershipFunction(mf.name, "linear", ((k + 1) * 0.004 - 0.01 * r, 0.05 * (k - 1), mf.params[0]))
+                for r, mf in enumerate(var.mfs)
+            ),
+        )
+        for k, var in enumerate(fis.outputs)
+    )
+    fis = dataclasses.replace(fis, outputs=outputs, defuzz_method=DefuzzMethod.WTSUM)
+    spec = spec_from_model(model_from_fis(fis), SpecOptions(arch=arch))
+    assert spec.shared_premises and spec.is_linear and spec.defuzz == "wtsum" and spec.y_dz
+    emit_vhdl(spec, tmp_path / "vhdl")
+    rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, axi_vectors=1)
+    assert rep.passed and rep.mismatches == 0, rep.first_mismatch
+
+
+def test_a_corrupted_consequent_of_output_2_is_named_stage_n_of_core_2(ghdl, model_json, tmp_path):
+    spec = spec_from_model(load_model(model_json))
+    out = tmp_path / "vhdl"
+    emit_vhdl(spec, out)
+    flip_mem_word(out / "rom" / c_rom_filename(2), 4)  # rule 4 of output 2
+    rep = verify_vhdl(spec, out, n_vectors=40, axi_vectors=1)
+    assert not rep.passed
+    assert (rep.first_mismatch["stage"], rep.first_mismatch["core"]) == ("N", 2)
+    assert rep.stage_mismatches["mu"] == 0 and rep.stage_mismatches["w"] == 0 and rep.stage_mismatches["D"] == 0
