@@ -5,7 +5,8 @@
 lane, 3 MACs per rule) -> ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and its
 accelerator C (all 2**16 codes). ``tests/data/multi_output_driving.fis`` (2 outputs over the
 driving-style features) through ``emit-c`` and ``verify --c`` (the application). A first-order
-``wtsum`` variant covers the consequent and divisor paths of the shared core. A corrupted
+``wtsum`` variant covers the consequent and divisor paths of the shared core, a two-output copy
+of an OR-rule model (``or3``, probor) the serial lane's OR levels in the shared program. A corrupted
 consequent word of output 2 is named as stage N of core 2, after identical mu and w.
 """
 
@@ -30,6 +31,7 @@ from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.design import load_spec
 from dsgen.quantized.options import SpecOptions
 from dsgen.verify.run import verify_vhdl
+from tests.unit.test_or_rules import or_model
 
 from .test_c_build import require_gcc
 from .test_fis_hw_sim import check_accelerator_c
@@ -124,6 +126,28 @@ def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
     fis = dataclasses.replace(fis, outputs=outputs, defuzz_method=DefuzzMethod.WTSUM)
     spec = spec_from_model(model_from_fis(fis), SpecOptions(arch=arch))
     assert spec.shared_premises and spec.is_linear and spec.defuzz == "wtsum" and spec.y_dz
+    emit_vhdl(spec, tmp_path / "vhdl")
+    rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, axi_vectors=1)
+    assert rep.passed and rep.mismatches == 0, rep.first_mismatch
+
+
+@pytest.mark.parametrize("arch", ["paper", "serial"])
+def test_or_rules_with_two_outputs_on_shared_premises(ghdl, tmp_path, arch):
+    fis = or_model("or3", "probor", "prod")
+    first = fis.outputs[0]
+    second = dataclasses.replace(
+        first,
+        name="second",
+        mfs=tuple(
+            MembershipFunction(f"s{r}", mf.type, tuple(0.1 * r - 0.5 * v for v in mf.params))
+            for r, mf in enumerate(first.mfs)
+        ),
+    )
+    rules = tuple(dataclasses.replace(r, consequent=tuple(r.consequent) * 2) for r in fis.rules)
+    spec = spec_from_model(
+        model_from_fis(dataclasses.replace(fis, outputs=(first, second), rules=rules)), SpecOptions(arch=arch)
+    )
+    assert spec.shared_premises and spec.n_cores == 2 and spec.rule_connectives
     emit_vhdl(spec, tmp_path / "vhdl")
     rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, axi_vectors=1)
     assert rep.passed and rep.mismatches == 0, rep.first_mismatch
