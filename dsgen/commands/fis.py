@@ -8,6 +8,8 @@ import click
 import numpy as np
 
 from dsgen.errors import DsgenError
+from dsgen.fidelity import TARGET_REL_ERROR
+from dsgen.fis.convert import SUPPORTED
 
 
 @click.group("fis")
@@ -30,7 +32,18 @@ def _is_model_json(path: Path) -> bool:
 _CHECK_SWEEP_BITS = 16
 
 
-@fis_group.command("import")
+#: ``dsgen fis import --help``: the subset quoted from :data:`dsgen.fis.convert.SUPPORTED`, the
+#: list every refusal names, so the two cannot drift apart.
+_IMPORT_HELP = (
+    "Build a dsgen model.json from FIS_FILES (each output of each FIS is one network).\n\n"
+    f"The model format and every architecture build this subset of Sugeno FIS: {SUPPORTED} (docs/rules.md). "
+    "Where no rule fires the output is its range's midpoint, as in MATLAB. Anything else is refused, "
+    "naming the feature. The fixed-point design is compared with float at the input width: an error "
+    f"above {TARGET_REL_ERROR:g} of an output's range is refused, naming the width to raise."
+)
+
+
+@fis_group.command("import", help=_IMPORT_HELP)
 @click.argument("fis_files", nargs=-1, required=True, type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True, help="model.json to write.")
 @click.option(
@@ -41,16 +54,8 @@ _CHECK_SWEEP_BITS = 16
     "fixed point is compared with float.",
 )
 def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None) -> None:
-    """Build a dsgen model.json from FIS_FILES (each output of each FIS is one network).
-
-    Today's model format and hardware take Sugeno FIS with input MFs of any MATLAB type (1..15
-    MFs per input), a grid rule base or a rule list of AND rules (weights, NOT, unused inputs:
-    docs/rules.md), prod AND, wtaver and constant outputs, and 1 to 16 networks in all; where no
-    rule fires the output is its range's midpoint, as in MATLAB. Anything else is refused, naming
-    the feature. The fixed-point design is compared with float at the input width: an error
-    above 1e-3 of an output's range is refused, naming the width to raise.
-    """
-    from dsgen.fidelity import TARGET_REL_ERROR, sample_sweep, sweep, width_advice
+    """Build a dsgen model.json from FIS_FILES (the help text is :data:`_IMPORT_HELP`)."""
+    from dsgen.fidelity import sample_sweep, sweep, width_advice
     from dsgen.fis.convert import model_document
     from dsgen.fis.reader import read_fis
     from dsgen.io_util import check_outputs

@@ -20,16 +20,22 @@ of MFs per input, constant or first-order ``linear`` outputs, on the physical ax
 as MATLAB's ``genfis``/``anfis`` write such a system.
 
 **Import** (:func:`model_from_fis`): a dsgen ``model.json`` (kind generic) from one or more
-FIS for the subset that today's model format and hardware generator build: input MFs of any
-MATLAB type (:mod:`dsgen.fis.mf`, mixed freely across inputs and MFs), the same number of MFs
-(2..8) on every input (1..8 inputs), a grid rule base naming every MF combination exactly
-once, AND rules with weight 1 using every input without NOT, ``prod`` AND, ``wtaver``,
-constant or first-order ``linear`` output MFs (``model.json`` keeps a linear MF's ``[p1 .. pn q]``
-as read: ``c`` the ``q`` and ``p`` the ``p1 .. pn`` of each rule, physical units; an output with
-both kinds writes a constant ``q`` as ``[0 .. 0 q]``; the export writes them back as read). Each output of each FIS becomes one network (a model holds 1 to 16; all
-must share the inputs' names and ranges), which records the output's name and range. Anything
-else is refused with a :class:`~dsgen.fis.errors.FisError` that names the feature the
-hardware generator does not build yet.
+FIS for what the model format and every hardware architecture build (:data:`SUPPORTED`, which
+every refusal quotes): input MFs of any MATLAB type (:mod:`dsgen.fis.mf`, mixed freely across
+inputs and MFs), 1 to 15 MFs per input (:data:`dsgen.limits.MFS_RANGE`, a different count per
+input) on 1 to 8 inputs (:data:`dsgen.limits.INPUTS_RANGE`), the full grid or a rule list (AND
+and OR rules, MF index 0 for an unused input, negative for NOT, any weight in [0, 1]; a probor
+OR rule of weight 0 is refused: it never fires), every AND method (``prod``, ``min``), OR
+method (``max``, ``probor``) and defuzzification (``wtaver``, ``wtsum``) of
+:mod:`dsgen.fis.model`, constant or first-order ``linear`` output MFs (``model.json`` keeps a
+linear MF's ``[p1 .. pn q]`` as read: ``c`` the ``q`` and ``p`` the ``p1 .. pn`` of each rule,
+physical units; an output with both kinds writes a constant ``q`` as ``[0 .. 0 q]``; the export
+writes them back as read). A grid of equal MF counts with prod AND, wtaver, AND rules of weight
+1 and no NOT or unused input is kept as a grid; anything else becomes a rule list
+(``docs/rules.md``). Each output of each FIS becomes one network (a model holds 1 to 16:
+:data:`dsgen.model_file.NETWORKS_RANGE`; all must share the inputs' names and ranges), which
+records the output's name and range. Anything else is refused with a
+:class:`~dsgen.fis.errors.FisError` that names the feature and quotes :data:`SUPPORTED`.
 
 A FIS whose input MFs are all ``gbellmf`` becomes bells ``a, b, e`` (the form dsgen's trainer
 writes); any other FIS becomes MFs by type (``mfs``), each moved to the unit axis with
@@ -93,13 +99,16 @@ __all__ = [
     "unfired_codes",
 ]
 
-#: What the hardware generator builds today (named in every refusal).
+#: What the hardware generator builds today (named in every refusal and in ``dsgen fis import
+#: --help``), from the limits and the FIS methods themselves: every shipped architecture builds each
+#: (``dsgen.quantized.design`` OR_ARCHS, MIN_ARCHS, WTSUM_ARCHS, LINEAR_ARCHS).
 SUPPORTED = (
-    "inputs with MFs of any MATLAB type, "
+    f"inputs with MFs of any MATLAB type ({', '.join(MF_TYPES)}), "
     f"1..{MFS_RANGE[1]} MFs on each of {INPUTS_RANGE[0]}..{INPUTS_RANGE[1]} inputs, a grid rule base or a rule list "
-    "(AND and OR rules with weights, MF index 0 for an unused input, negative for NOT), prod or min AND, "
-    "max or probor OR, wtaver or wtsum, "
-    "constant or linear outputs"
+    "(AND and OR rules with weights, MF index 0 for an unused input, negative for NOT), "
+    f"{' or '.join(m.value for m in AndMethod)} AND, {' or '.join(m.value for m in OrMethod)} OR, "
+    f"{' or '.join(m.value for m in DefuzzMethod)}, constant or linear outputs, "
+    f"{NETWORKS_RANGE[0]}..{NETWORKS_RANGE[1]} networks in all (one per output of each FIS)"
 )
 
 
