@@ -240,8 +240,10 @@ def _train_streamed(
 
 @dataclass(frozen=True, eq=False)
 class FirstOrderResult:
-    """First-order (``linear``) one-vs-rest networks of the driving-style chain: float only (the
-    model file and the hardware hold constant outputs), exported as MATLAB ``.fis`` systems."""
+    """First-order (``linear``) one-vs-rest networks of the driving-style chain: float only, exported
+    as MATLAB ``.fis`` systems; this chain writes no model document for them yet
+    (``docs/extending.md``), though the model file and every architecture hold first-order
+    networks (``dsgen anfis fit --output linear --out``, ``dsgen fis import``)."""
 
     table: FeatureTable
     clustering: Clustering

@@ -5,8 +5,9 @@
 (:mod:`dsgen.anfis.subclust`, MATLAB ``genfis2``), trains it by hybrid learning or backprop
 (:mod:`dsgen.anfis.hybrid`) and returns a :class:`FitResult`, which gives the MATLAB ``.fis``
 (:meth:`FitResult.fis`, any MF types and counts, constant or linear outputs) and, for what the
-model file and the hardware build today (constant outputs, up to 15 MFs per input, a grid or a
-rule list as ``docs/rules.md``), the ``model.json`` document of a one-network regressor
+model file and the hardware build today (constant or first-order outputs, 1 to 15 MFs per
+input, a grid or a rule list as ``docs/rules.md``: :meth:`dsgen.anfis.grid.GridStructure.model_file_problem`),
+the ``model.json`` document of a one-network regressor
 (:meth:`FitResult.model_document`).
 
 Options default to MATLAB's ``anfisOptions`` (10 epochs, initial step 0.01, step-size factors 0.9

@@ -15,6 +15,7 @@ from dsgen.commands.common import (
     arch_option,
     arch_overrides,
     arch_param_option,
+    archs_with_param,
     check_spec_params,
     echo_progress,
     force_option,
@@ -63,11 +64,12 @@ def pipeline_option(when: str) -> Callable[..., Any]:
     """``--pipeline``: the stream architecture's pipeline depth (``deep``: recorded in the spec)."""
     from dsgen.archs.stream import PIPELINES
 
+    deep_on = ", ".join(f"--arch {a}" for a in archs_with_param("pipeline"))
     return click.option(
         "--pipeline",
         type=click.Choice(list(PIPELINES)),
         default=None,
-        help=f"{when}: standard, or deep (--arch stream): the ROM words registered, two registers per DSP product "
+        help=f"{when}: standard, or deep ({deep_on}): the ROM words registered, two registers per DSP product "
         "(M, P), adder trees of fan-in 2 and one quotient bit per divider register: a faster clock for more cycles.",
     )
 

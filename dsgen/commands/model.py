@@ -61,8 +61,9 @@ from dsgen.model_file import MAX_THW_S
     type=click.Choice(["constant", "linear"]),
     default="constant",
     show_default=True,
-    help="Rule outputs: constant (the paper's, what the hardware builds) or linear (first order: float only, "
-    "written as one MATLAB .fis per network, <out>_cluster<k>.fis, and no model.json).",
+    help="Rule outputs: constant (the paper's; writes model.json) or linear (first order: float only, "
+    "written as one MATLAB .fis per network, <out>_cluster<k>.fis, and no model.json; first-order hardware: "
+    "dsgen anfis fit --output linear --out, or dsgen fis import).",
 )
 @click.option(
     "--min-thw",

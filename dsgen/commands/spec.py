@@ -37,7 +37,7 @@ def _int_option(name: str, help_text: str):
 @_int_option("c_bits", f"Width of the signed consequents (default {_DEFAULTS.c_bits}).")
 @_int_option("y_bits", f"Width of the signed output y (default {_DEFAULTS.y_bits}).")
 @pipeline_option("Pipeline (default standard)")
-@arch_param_option("Architecture parameter")
+@arch_param_option("Recorded in the spec and its hash")
 @interface_option(f"Bus interface of the top (default {_DEFAULTS.interface})")
 def spec_cmd(
     model_json: Path,
