@@ -117,14 +117,17 @@ def test_gbell_centre_and_far_tail_for_every_exponent_sign():
     """The select-free bell: at the centre 1 (b > 0), 1/2 (b == 0, 0^0 = 1), 0 (b < 0), as
     dsgen.fis.mf and MATLAB; at an overflowing z^2 0 (b > 0); derivatives finite everywhere."""
     x = np.array([4.0, 4.0 + 1e-200, 5.0, 1e200])
+
+    @jax.jit
+    def run(row):
+        mu = jm.membership("gbellmf", jnp.asarray(x), row)
+        jac = jax.jacobian(lambda q: jm.membership("gbellmf", jnp.asarray(x), q)[:, 0])(row)
+        return mu[:, 0], jm.membership_t("gbellmf", jnp.asarray(x), row)[0], jac
+
     for b in (2.3, 0.0, -1.5):
         row = np.array([[1.7, b, 4.0]])
         with x64():
-            mu = np.asarray(jm.membership("gbellmf", jnp.asarray(x), jnp.asarray(row)))[:, 0]
-            mu_t = np.asarray(jm.membership_t("gbellmf", jnp.asarray(x), jnp.asarray(row)))[0]
-            jac = np.asarray(
-                jax.jacobian(lambda q: jm.membership("gbellmf", jnp.asarray(x), q)[:, 0])(jnp.asarray(row))
-            )
+            mu, mu_t, jac = (np.asarray(v) for v in run(jnp.asarray(row)))
         np.testing.assert_array_equal(mu, mu_t)
         np.testing.assert_allclose(mu, MF_TYPES["gbellmf"].function(x, row[0]), rtol=0, atol=1e-15)
         assert mu[0] == {2.3: 1.0, 0.0: 0.5, -1.5: 0.0}[b]
