@@ -276,6 +276,40 @@ def test_deep_stream_netlist_is_bit_exact_and_meets_the_clock_target(tools, smal
     assert build.fixes["fabric_registers_kept"] == spec.n_cores  # the ROM output registers
 
 
+@pytest.mark.yosys
+@pytest.mark.slow
+@pytest.mark.parametrize("arch, pipeline", [("paper", "standard"), ("stream", "deep")])
+def test_first_order_netlist_is_bit_exact(tools, tmp_path: Path, arch: str, pipeline: str):
+    """A first-order design (``weighted`` of tests/unit/test_linear_consequents, narrow widths:
+    f on 20 bits) through the netlist flow: every stage, f included, bit-exact (the f registers
+    stay fabric flip-flops, ``*_fabric_r``); the deep stream meets the deep target."""
+    from dsgen.archs.stream import DEEP_TARGET_NS, pipeline_params
+    from dsgen.emit.vhdl import emit_vhdl
+    from dsgen.fis.convert import model_document
+    from dsgen.hwsynth.netlist_sim import simulate_netlist, synthesize_netlist
+    from dsgen.model_file import model_from_dict
+    from dsgen.quantized.build import spec_from_model
+    from tests.unit.test_stream_general import LINEAR_SYSTEMS
+
+    _, yosys, iverilog = tools
+    options = SpecOptions(
+        arch=arch, arch_params=pipeline_params(pipeline) if arch == "stream" else None,
+        input_bits=6, mu_bits=10, prod_bits=12, c_bits=6, y_bits=10,
+    )  # fmt: skip
+    spec = spec_from_model(model_from_dict(model_document(LINEAR_SYSTEMS["weighted"])), options)
+    assert spec.is_linear and spec.f_fmt is not None and spec.f_fmt.width <= 25  # a DSP48E1 port
+    emit_vhdl(spec, tmp_path / "vhdl")
+    work = tmp_path / "work"
+    build = synthesize_netlist(tmp_path / "vhdl", work, timing=pipeline == "deep")
+    vectors = make_vectors(spec, VECTORS)
+    text, _, _, _ = simulate_netlist(iverilog, yosys, spec, build, vectors, work)
+    res = nl.compare_results(spec, vectors, text, source="results")
+    assert res.comparison.mismatches == 0 and res.unknown_vectors == 0, res.first_unknown
+    assert res.comparison.stage_mismatches["f"] == 0
+    if pipeline == "deep":
+        assert build.timing is not None and build.timing.arrival_ns <= DEEP_TARGET_NS, build.timing.describe()
+
+
 def test_missing_iverilog_is_named_before_any_work(small_model, tmp_path: Path, monkeypatch):
     from dsgen.commands.hw import verify_cmd
 

@@ -113,7 +113,7 @@ def test_the_stream_vhdl_of_min_wtsum_and_first_order(pipeline):
     assert "d => d_div" not in zero["stream_core.vhd"] and "d => d_div" not in files["min"]["stream_core.vhd"]
     core = files["linear"]["stream_core.vhd"]
     assert "f_o      : out std_logic_vector(n_rules_c * f_width_c - 1 downto 0)" in core
-    assert "v => f_r, p => n_sum" in core and "read_lin_rom_f" in core
+    assert "v => f_fabric_r, p => n_sum" in core and "read_lin_rom_f" in core
     assert ("b_lin : block" in core) == (pipeline == "deep")
     assert "f_o" in files["linear"]["accelerator.vhd"] and "f_o" not in zero["accelerator.vhd"]
     assert "stream_lin_at_c" not in zero["dsgen_pkg.vhd"] and "lin_rom" not in zero["stream_core.vhd"]
