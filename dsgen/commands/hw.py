@@ -256,12 +256,14 @@ def verify_cmd(
 ) -> None:
     """Verify the generated hardware (--vhdl) and software (--c) against the bit-accurate reference.
 
-    --vhdl: simulate with GHDL and compare every stage (mu, w, N, D, y, dz, class, latency);
-    drive the AXI4-Lite top with a bus-functional model. --c: build the C on the host and for
-    the ARM target, run the driver path over the mock AXI layer on the same vectors, sweep every
-    input code through the C model, replay the default trips and check the fault cases.
-    --cosim: the same driver and application against the simulated AXI4-Lite top (docs/cosim.md).
-    Exit 1 on any mismatch.
+    --vhdl: simulate with GHDL and compare every stage (mu, w, f of a first-order design, N, D,
+    y, dz, class, latency); drive the AXI4-Lite top with a bus-functional model. --c: build the
+    C on the host and for the ARM target, run the driver path over the mock AXI layer on the
+    same vectors, sweep every input code through the C model and check the fault cases; replay
+    the default trips through a driving-style model's application (a generic model's folder,
+    the accelerator's C alone: the bare-metal driver library's symbols are checked instead).
+    --cosim (a driving-style model): the same driver and application against the simulated
+    AXI4-Lite top (docs/cosim.md). Exit 1 on any mismatch.
     """
     from dsgen.errors import DsgenError, VerificationError
     from dsgen.model_file import load_model
