@@ -6,8 +6,8 @@ same integers in every stage as ``paper`` (exact N and D; the radix-2 quotient),
 reference's stage functions are the paper's. Shares ``mf_rom``, ``rule_product``,
 ``argmax``, the package, the AXI top and the testbenches; its own sums, divider, core and
 accelerator (entity ``accelerator``, same ports) live in ``templates/vhdl/stream/``. The
-general model (min AND, wtsum, first-order consequents: :func:`lin_read_cycle`) in both
-pipelines, at no extra latency. ``docs/datapath.md``, section ``stream``.
+general model (min AND, max and probor OR rules, rule weights, wtsum, first-order consequents:
+:func:`lin_read_cycle`) in both pipelines, at no extra latency. ``docs/datapath.md``, section ``stream``.
 """
 
 from __future__ import annotations
