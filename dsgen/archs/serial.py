@@ -19,6 +19,11 @@ per clock by a micro-programmed sequencer:
   the cores' ``N`` and ``D`` in core order as they become final; a running argmax over its
   outputs gives the class (strict ``>``: ties to the lowest core, as the reference).
 
+The general model (``docs/datapath.md``): a rule list walks its rules and recomputes from the
+first input whose table changes; min AND makes ``MUL`` a compare; an OR rule's level ``k`` is op
+``n + k`` (max, or probor's product; a probor MAC takes ``V_r - P_n``); wtsum loads the divider
+with ``d_one`` or 0; first order forms ``f_r`` from the latched codes at each MAC.
+
 ``cores_per_mac = 1`` (default): one lane per core, ``K`` multipliers; ``cores_per_mac = K``:
 one multiplier for the whole accelerator, the cores one after the other. It must divide ``K``.
 
