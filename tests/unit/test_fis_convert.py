@@ -249,3 +249,19 @@ def test_fis_subcommands_have_help(sub):
     res = CliRunner().invoke(cli, ["fis", sub, "--help"])
     assert res.exit_code == 0 and "Usage:" in res.output, res.output
     assert len(res.output.splitlines()) > 5
+
+
+def test_fis_import_help_quotes_the_list_every_refusal_names():
+    """``dsgen fis import --help`` and the refusals quote one list, made from the limits, the MF
+    types and the FIS methods (no list retyped)."""
+    from dsgen.fis.convert import SUPPORTED
+    from dsgen.fis.mf import MF_TYPES
+    from dsgen.fis.model import AndMethod, DefuzzMethod, OrMethod
+    from dsgen.limits import INPUTS_RANGE, MFS_RANGE
+
+    res = CliRunner().invoke(cli, ["fis", "import", "--help"])
+    assert res.exit_code == 0, res.output
+    assert " ".join(SUPPORTED.split()) in " ".join(res.output.split())
+    assert f"1..{MFS_RANGE[1]} MFs on each of {INPUTS_RANGE[0]}..{INPUTS_RANGE[1]} inputs" in SUPPORTED
+    for name in (*MF_TYPES, *(m.value for m in (*AndMethod, *OrMethod, *DefuzzMethod))):
+        assert name in SUPPORTED, name
