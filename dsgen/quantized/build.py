@@ -89,9 +89,10 @@ def grid_mf(n: int, m: int) -> tuple[tuple[int, ...], ...]:
 def rule_structure(params: AnfisParams) -> RuleStructure:
     """The :class:`RuleStructure` of a network: per input the tables some rule reads (MFs
     ascending, then NOT tables by MF, then ONE, then ZERO: an unused input of an OR rule), and
-    per rule the table of each input. A rule weight other than 1 is folded into the table its
-    rule reads on input 0 (a copy of that table scaled by the weight, one per distinct weight,
-    after the unweighted one); an OR rule's weight cannot be (:class:`SpecError`)."""
+    per rule the table of each input. A rule weight other than 1 is folded into a copy of a
+    table scaled by the weight (one per distinct weight, after the unweighted one): the table
+    a prod AND or probor OR rule reads on input 0, every table of a min AND or max OR rule (the
+    ZERO table excepted: ``v 0 = 0``)."""
     if params.is_grid:
         return RuleStructure()
     ante = params.antecedents().copy()
