@@ -568,10 +568,10 @@ class GridEvaluator:
     sums are vectorized over the block: in float64 when that is exact (:func:`_float_exact`:
     the floor of the exactly scaled product is the shifted integer, and ``N``, ``D`` are one
     BLAS product), else in int64. The tables and buffers are prepared once per spec. A rule list
-    (``docs/rules.md``), min AND or first-order consequents have no grid structure to share: a
-    block is the reference's stages. Equal to
+    (``docs/rules.md``), min AND, OR rules or first-order consequents have no grid structure to
+    share: a block is the reference's stages. Equal to
     :func:`accelerator` on every code vector (tested), for every architecture whose reference
-    stages are the paper's (``paper``, ``stream``; another is refused).
+    stages are the paper's (``paper``, ``stream``, ``serial``; another is refused).
 
     Args:
         spec: the design spec.
