@@ -79,6 +79,27 @@ def test_the_spec_refuses_shared_premises_it_cannot_build(model):
         DesignSpec.from_dict(d)
 
 
+def test_first_order_outputs_share_premises_on_serial_only():
+    """paper's shared first-order f registers stop GHDL 2.0's synthesis (an internal error): a
+    first-order multi-output model keeps one core per output there, and a spec claiming otherwise
+    is refused."""
+    fis = read_fis(FIS)
+    outputs = tuple(
+        dataclasses.replace(
+            var,
+            mfs=tuple(dataclasses.replace(mf, type="linear", params=(0.01 * r, -0.02 * k, mf.params[0]))
+                      for r, mf in enumerate(var.mfs)),
+        )
+        for k, var in enumerate(fis.outputs)
+    )  # fmt: skip
+    linear = model_from_fis(dataclasses.replace(fis, outputs=outputs))
+    paper, ser = _spec(linear, "paper"), _spec(linear, "serial")
+    assert paper.is_linear and not paper.shared_premises and "shared_premises" not in paper.to_dict()
+    assert ser.is_linear and ser.shared_premises
+    with pytest.raises(SpecError, match="first-order outputs on shared premises are built by serial, not by paper"):
+        dataclasses.replace(paper, shared_premises=True, spec_hash="")
+
+
 @pytest.mark.parametrize("arch", ["paper", "serial"])
 def test_the_reference_computes_the_premises_once_with_the_integers_of_one_core_per_output(model, arch):
     shared, apart = _spec(model, arch), _spec(model, arch, share=False)
