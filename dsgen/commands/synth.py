@@ -142,8 +142,9 @@ def tradeoff_points(reports: Sequence["ResourceReport"], clock_mhz: float = 100.
     "pipelines",
     type=click.Choice(["standard", "deep"]),
     multiple=True,
-    help="With --model: the stream architecture's pipelines to emit and compare (repeatable; default standard; "
-    "deep: the faster clock, see 'dsgen emit-vhdl --pipeline').",
+    help=f"With --model: the pipelines to emit and compare of each architecture that has them "
+    f"({', '.join(archs_with_param('pipeline'))}; repeatable; default standard; deep: the faster clock, see "
+    "'dsgen emit-vhdl --pipeline').",
 )
 @click.option(
     "--interface",
