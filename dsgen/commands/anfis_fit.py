@@ -86,7 +86,7 @@ def _types(text: str, n: int) -> list[str]:
     "--out",
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
-    help="model.json to write: a one-network regressor for dsgen spec, emit-vhdl and verify (constant or linear "
+    help="model.json to write: a one-network regressor for dsgen spec, emit-vhdl, emit-c and verify (constant or linear "
     f"outputs, {mfs_bound_text()} MFs per input; a subclust network as a rule list, docs/rules.md).",
 )
 @click.option(
