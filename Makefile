@@ -11,7 +11,7 @@ DSGEN        := $(BIN)/dsgen
 DEMO_DIR     ?= build/demo
 # Debian packages the tool chain needs: GHDL (VHDL simulation), gcc (host C), the ARM cross
 # compiler (bare-metal build), Yosys (resource estimates).
-APT_PACKAGES := ghdl ghdl-llvm gcc make yosys gcc-arm-none-eabi libnewlib-arm-none-eabi octave octave-fuzzy-logic-toolkit tcl iverilog
+APT_PACKAGES := ghdl ghdl-llvm gcc make yosys gcc-arm-none-eabi libnewlib-arm-none-eabi octave octave-fuzzy-logic-toolkit tcl iverilog verilator
 
 .PHONY: demo test lint setup system-packages clean
 

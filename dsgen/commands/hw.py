@@ -205,7 +205,16 @@ def emit_vhdl_cmd(
     "--netlist",
     is_flag=True,
     help="Also synthesize the --vhdl folder's accelerator as 'dsgen synth' does (GHDL + Yosys xc7) and simulate "
-    "the mapped netlist with Icarus Verilog on the first --netlist-vectors of the same vectors (slow: minutes).",
+    "the mapped netlist (--netlist-sim) on the first --netlist-vectors of the same vectors (slow: minutes).",
+)
+@click.option(
+    "--netlist-sim",
+    type=click.Choice(["icarus", "verilator"]),
+    default="icarus",
+    show_default=True,
+    help="Netlist simulator: icarus (Icarus Verilog, four-state: an x/z bit fails; seconds to compile, "
+    "slow per vector on a large netlist) or verilator (two-state, minutes to compile a large netlist, "
+    "then thousands of times faster: the default model's netlists).",
 )
 @click.option(
     "--netlist-vectors",
@@ -247,6 +256,7 @@ def verify_cmd(
     no_fidelity: bool,
     netlist: bool,
     netlist_vectors: int,
+    netlist_sim: str,
     cosim: bool,
     cosim_vectors: int | None,
     arch: str | None,
@@ -279,7 +289,7 @@ def verify_cmd(
     if netlist:
         from dsgen.hwsynth.netlist_sim import find_tools
 
-        find_tools()  # a missing GHDL, Yosys or iverilog is named before any long run
+        find_tools(netlist_sim)  # a missing GHDL, Yosys or simulator is named before any long run
     from dsgen.io_util import check_outputs
 
     check_outputs([model_json, spec_json, vhdl_dir, c_dir], files={"--json": json_path, "--wave": wave})
@@ -335,6 +345,7 @@ def verify_cmd(
                 vhdl_dir,
                 vectors=first_vectors(spec, make_vectors(spec, n_vectors, seed=seed), netlist_vectors),
                 progress=echo_progress,
+                simulator=netlist_sim,
             )
             report = dataclasses.replace(report, netlist=nl_report.to_dict())
         click.echo(report.to_text())
@@ -378,7 +389,7 @@ def verify_cmd(
             n
             for n, d in (
                 ("VHDL (GHDL)", vhdl_dir),
-                ("netlist (Yosys, iverilog)", netlist or None),
+                (f"netlist (Yosys, {'iverilog' if netlist_sim == 'icarus' else netlist_sim})", netlist or None),
                 ("C (gcc)", c_dir),
                 ("C driver with the RTL (co-simulation)", cosim or None),
             )

@@ -12,16 +12,27 @@ DSP48E1, ...). Yosys 0.23 declares RAMB18E1 there as a black box, so dsgen bring
 of its own (``templates/netlist/RAMB18E1.v``: what Yosys' ROM mapping instantiates, anything
 else refused); a netlist that uses another black-box cell is refused with its name.
 
-The results are compared bit for bit with the reference (:mod:`dsgen.verify.netlist`). Icarus
-is a four-state simulator: an undriven or uninitialized net shows as x/z and fails the check.
-(Verilator 5.006 was measured too: 46 s to compile the small test design against 2 s, then
-300x faster, but two-state, so an x is silently 0, and the same testbench and models gave
-results different from Icarus' (it warns about cells_sim.v's combinational non-blocking
-assignments, COMBDLY; not investigated further).)
+The results are compared bit for bit with the reference (:mod:`dsgen.verify.netlist`). Two
+simulators (``simulator``, ``dsgen verify --netlist-sim``):
+
+- ``icarus`` (the default, and the reference): Icarus Verilog with the Verilog testbench
+  (``templates/netlist/tb_accelerator.v.j2``). Four-state: an undriven or uninitialized net
+  shows as x/z and fails the check. Fast to start (seconds to compile the small test designs),
+  slow to run on a large netlist: the default model's stream netlist takes about 45 s of CPU per
+  vector (``benchmarks/netlist.md`` says where the time goes).
+- ``verilator``: Verilator compiles the netlist and the cell models to C++, driven by a C++
+  testbench of the same protocol and files (``templates/netlist/tb_accelerator.cpp.j2``, no
+  ``--timing``: Verilator 5.006's scheduler of a timing-controlled Verilog testbench does not
+  propagate the testbench's new input codes through the netlist's inverters into the block RAM
+  address, so every vector repeated the first one's outputs). Two-state (an x is 0), so Icarus
+  stays the reference on the small models, where the two agree bit for bit (tested); a minute or
+  more to compile, then thousands of times faster per vector on the default model.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
 import shutil
@@ -45,9 +56,39 @@ from dsgen.verify import ghdl as ghdl_mod
 from dsgen.verify import netlist as nl
 from dsgen.verify.vectors import VectorSet, make_vectors, vectors_text
 
-#: Binaries used when ``DSGEN_IVERILOG`` / ``DSGEN_VVP`` are not set.
+#: Binaries used when ``DSGEN_IVERILOG`` / ``DSGEN_VVP`` / ``DSGEN_VERILATOR`` are not set.
 IVERILOG_DEFAULT: str = "iverilog"
 VVP_DEFAULT: str = "vvp"
+VERILATOR_DEFAULT: str = "verilator"
+#: The netlist simulators (``dsgen verify --netlist-sim``) and the default.
+SIMULATORS: tuple[str, ...] = ("icarus", "verilator")
+DEFAULT_SIMULATOR: str = "icarus"
+#: Verilator's options: C++ model with the C++ main, no timing (the testbench drives the clock),
+#: the generated C++ compiled with -O0 (the default model's netlists are 40-50 MB of C++: g++ -Os
+#: takes 8.6x longer than -O0 on one of their files, 16.4 s against 1.9 s, and the model runs
+#: fast enough unoptimized), and the warnings of Yosys' cell models that are not errors
+#: (combinational non-blocking assignments, bits driven from several assigns of one vector,
+#: style and lint).
+VERILATOR_FLAGS: tuple[str, ...] = (
+    "--cc",
+    "--exe",
+    "--build",
+    "--no-timing",
+    "-MAKEFLAGS",
+    "OPT_FAST=-O0",
+    "-MAKEFLAGS",
+    "OPT_SLOW=-O0",
+    "-MAKEFLAGS",
+    "OPT_GLOBAL=-O0",
+    "-Wno-fatal",
+    "-Wno-lint",
+    "-Wno-style",
+    "-Wno-COMBDLY",
+    "-Wno-MULTIDRIVEN",
+)
+#: The C++ class Verilator makes of the netlist (``--prefix``) and the simulation program.
+VERILATOR_PREFIX: str = "Vnetlist"
+VERILATOR_EXE: str = "tb_netlist"
 #: Cell models dsgen brings for cells Yosys' ``cells_sim.v`` declares as black boxes.
 DSGEN_CELL_MODELS: dict[str, str] = {"RAMB18E1": "netlist/RAMB18E1.v"}
 #: Seconds allowed per simulated vector, plus a fixed margin (Icarus needs minutes to start on the
@@ -61,6 +102,8 @@ _MODULE = re.compile(r"^[ \t]*module\s+(\w+)\b(.*?)\bendmodule\b[^\n]*\n?", re.M
 _SPECIFY = re.compile(r"\bspecify\b.*?\bendspecify\b", re.S)
 _LINE_COMMENT = re.compile(r"//[^\n]*")
 _BEHAVIOUR = re.compile(r"\b(always|assign)\b|(?:^|;)\s*[A-Za-z_]\w*\s+(?:#\s*\(|\\?[\w.$\[\]]+\s*\()", re.M)
+_Z_ASSIGN = re.compile(r"^[ \t]*assign[ \t]+(\\\S+|[A-Za-z_][\w$]*)[ \t]*=[^;\n]*'[bh][zZ?]+[^;\n]*;[^\n]*\n", re.M)
+_IDENT = re.compile(r"\\\S+|[A-Za-z_][\w$]*")
 _INSTANCE = re.compile(r"^\s{2}(?P<type>[A-Z][A-Z0-9_]*)\s+(?:#\(|\\?\S+\s*\()", re.M)
 
 
@@ -98,10 +141,47 @@ def find_iverilog() -> Iverilog:
     return Iverilog(iverilog=paths["iverilog"], vvp=paths["vvp"], version=text[0])
 
 
-def find_tools() -> tuple[ghdl_mod.Ghdl, Yosys, Iverilog]:
-    """GHDL, Yosys and Icarus Verilog, each or a ToolError naming the missing one (call before long work)."""
-    iverilog = find_iverilog()  # first: the tool a machine set up for 'dsgen verify' most likely lacks
-    return ghdl_mod.find_ghdl(), find_yosys(), iverilog
+@dataclass(frozen=True)
+class Verilator:
+    """A Verilator installation: the binary and its version."""
+
+    exe: str
+    version: str
+
+
+def find_verilator() -> Verilator:
+    """The Verilator to use (``DSGEN_VERILATOR`` or on PATH); ToolError naming what is missing."""
+    name = os.environ.get("DSGEN_VERILATOR") or VERILATOR_DEFAULT
+    path = shutil.which(name)
+    if not path:
+        raise ToolError(
+            f"Verilator not found ({name}); --netlist-sim verilator needs it: install the Debian package verilator"
+        )
+    try:
+        out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise ToolError(f"Verilator ({path}) does not start: {exc}") from exc
+    text = (out.stdout or out.stderr).strip().splitlines()
+    if not text or not text[0].startswith("Verilator"):
+        raise ToolError(f"{path} --version does not name Verilator: {(text or ['(no output)'])[0][:200]}")
+    return Verilator(exe=path, version=text[0])
+
+
+def _check_simulator(simulator: str) -> None:
+    if simulator not in SIMULATORS:
+        raise DsgenError(f"netlist simulator {simulator!r}: expected one of {', '.join(SIMULATORS)}")
+
+
+def find_simulator(simulator: str = DEFAULT_SIMULATOR) -> Iverilog | Verilator:
+    """The installation of *simulator* (a name of :data:`SIMULATORS`), or a ToolError naming it."""
+    _check_simulator(simulator)
+    return find_verilator() if simulator == "verilator" else find_iverilog()
+
+
+def find_tools(simulator: str = DEFAULT_SIMULATOR) -> tuple[ghdl_mod.Ghdl, Yosys, Iverilog | Verilator]:
+    """GHDL, Yosys and the netlist simulator, each or a ToolError naming the missing one (call before long work)."""
+    sim = find_simulator(simulator)  # first: the tool a machine set up for 'dsgen verify' most likely lacks
+    return ghdl_mod.find_ghdl(), find_yosys(), sim
 
 
 def yosys_cells_sim(yosys: Yosys) -> Path:
@@ -164,6 +244,35 @@ def cell_models(yosys: Yosys, netlist_text: str, work: Path) -> tuple[list[Path]
     return files, origin
 
 
+def without_dead_z_assigns(netlist_text: str) -> tuple[str, int]:
+    """The netlist without its ``assign`` statements of constant z bits to wires nothing reads.
+
+    ``write_verilog`` keeps GHDL's named intermediate wires; where only part of one is driven
+    (the padding of a sum-of-products array), it assigns the rest ``'bz``. Verilator refuses a z
+    in an expression ("Unsupported tristate construct"); such a wire that appears only in its
+    declaration and that assign is read by no cell and is dropped. A z that something reads is a
+    ToolError (Icarus shows it as x/z and the check fails there: simulate with icarus).
+    """
+    hits = list(_Z_ASSIGN.finditer(netlist_text))
+    if not hits:
+        return netlist_text, 0
+    uses: dict[str, int] = {}
+    for tok in _IDENT.findall(netlist_text):
+        uses[tok] = uses.get(tok, 0) + 1
+    read = [m.group(1) for m in hits if uses.get(m.group(1), 0) != 2]  # more than declaration + assign
+    if read:
+        raise ToolError(
+            f"the netlist assigns constant z bits to {len(read)} wires that its logic reads (first: {read[0]}); "
+            "Verilator has no z: simulate with --netlist-sim icarus, which shows them as x/z"
+        )
+    out, last = [], 0
+    for m in hits:
+        out.append(netlist_text[last : m.start()])
+        last = m.end()
+    out.append(netlist_text[last:])
+    return "".join(out), len(hits)
+
+
 @dataclass(frozen=True)
 class NetlistBuild:
     """The mapped netlist of one synthesized unit."""
@@ -186,6 +295,7 @@ def synthesize_netlist(
     progress: ProgressFn | None = None,
     timeout: float | None = 7200,
     timing: bool = False,
+    reuse: bool = False,
 ) -> NetlistBuild:
     """Synthesize *top* of the emitted folder with the flow of ``dsgen synth`` and write its
     mapped xc7 netlist (``<work_dir>/netlist_accelerator.netlist.v``).
@@ -193,6 +303,11 @@ def synthesize_netlist(
     ``rewrite`` changes the fixed Verilog before Yosys reads it (tests break a fix with it);
     the default flow is exactly ``dsgen synth``'s. ``timing`` also runs ``dsgen synth``'s
     logic depth and ``sta`` on the same netlist (:attr:`NetlistBuild.timing`).
+
+    Every synthesis records what it was made from (``<stem>.build.json``: the digest of the
+    emitted folder's files, the top and the code of the synthesis flow, with the counts, rewrites, tools and
+    seconds). ``reuse`` returns the netlist already in *work_dir* when that record matches (never
+    with ``rewrite`` or ``timing``); anything else synthesizes again.
     """
     say = progress or silent
     design = read_design(vhdl_dir)
@@ -204,6 +319,14 @@ def synthesize_netlist(
     yosys = find_yosys()
     wdir = Path(work_dir).resolve()
     wdir.mkdir(parents=True, exist_ok=True)
+    path = wdir / f"{_safe(UNIT_NAME)}.netlist.v"
+    record = wdir / f"{_safe(UNIT_NAME)}.build.json"
+    digest = sources_digest(design.vhdl_dir, top)
+    if reuse and rewrite is None and not timing:
+        kept = _kept_build(record, path, digest)
+        if kept is not None:
+            say(f"netlist: reusing {path} (synthesized from the same sources in {kept.seconds:.0f} s)")
+            return kept
     lib = wdir / "ghdl-lib"
     say(f"netlist: analysing {len(design.sources)} VHDL sources of {design.vhdl_dir}")
     ghdl_mod.analyse(ghdl, list(design.sources), lib)
@@ -226,7 +349,6 @@ def synthesize_netlist(
         rewrite=rewrite,
         netlist_verilog=True,
     )
-    path = wdir / f"{_safe(UNIT_NAME)}.netlist.v"
     if not path.is_file():
         raise ToolError(f"Yosys wrote no netlist {path}")
     secs = sum(unit.seconds.values())
@@ -234,7 +356,7 @@ def synthesize_netlist(
         f"netlist: {top}: {unit.counts['lut']} LUT, {unit.counts['ff']} FF, {unit.counts['dsp48e1']} DSP48E1, "
         f"{unit.counts['ramb18e1']} RAMB18E1 ({secs:.0f} s)"
     )
-    return NetlistBuild(
+    build = NetlistBuild(
         path=path,
         top=top,
         counts=dict(unit.counts),
@@ -242,6 +364,47 @@ def synthesize_netlist(
         tools={"ghdl": ghdl.version, "yosys": yosys.version},
         seconds=secs,
         timing=unit.timing,
+    )
+    if rewrite is None:
+        doc = {"digest": digest, "top": top, "counts": build.counts, "fixes": build.fixes}
+        record.write_text(json.dumps({**doc, "tools": build.tools, "seconds": secs}, indent=1), encoding="utf-8")
+    elif record.exists():
+        record.unlink()
+    return build
+
+
+#: The code of the synthesis flow: a netlist is reused only if these files are unchanged.
+FLOW_MODULES: tuple[str, ...] = ("flow.py", "verilog_fix.py", "ghdl_synth.py", "yosys.py", "design.py")
+
+
+def sources_digest(vhdl_dir: str | Path, top: str) -> str:
+    """SHA-256 of every file of the emitted folder (relative names and bytes: the sources and
+    the data files they read), the *top* and the code of the synthesis flow."""
+    root = Path(vhdl_dir).resolve()
+    h = hashlib.sha256(top.encode() + b"\0")
+    for src in sorted(p for p in root.rglob("*") if p.is_file()):
+        h.update(src.relative_to(root).as_posix().encode() + b"\0" + src.read_bytes() + b"\0")
+    here = Path(__file__).resolve().parent
+    for name in FLOW_MODULES:
+        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _kept_build(record: Path, path: Path, digest: str) -> NetlistBuild | None:
+    """The build recorded in *record* when it was made from *digest* and its netlist is there."""
+    try:
+        doc = json.loads(record.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("digest") != digest or not path.is_file():
+        return None
+    return NetlistBuild(
+        path=path,
+        top=str(doc["top"]),
+        counts=dict(doc["counts"]),
+        fixes=dict(doc["fixes"]),
+        tools=dict(doc["tools"]),
+        seconds=float(doc["seconds"]),
     )
 
 
@@ -263,8 +426,56 @@ def _log_excerpt(path: Path, limit: int = 5) -> str:
     return " | ".join((picked or lines[-limit:])[:limit]) or "(empty log)"
 
 
+def _run_simulation(
+    cmd: list[str], work: Path, res: Path, n_vectors: int, name: str, say: ProgressFn
+) -> tuple[str, float]:
+    """Run a simulation program that writes *res*; its results text and wall seconds (ToolError
+    naming the log's error lines when it does not finish)."""
+    if res.exists():
+        res.unlink()
+    log = work / "netlist_sim.log"
+    t1 = time.monotonic()
+    timeout = SIM_MARGIN_S + SECONDS_PER_VECTOR * n_vectors
+    with open(log, "w", encoding="utf-8") as out:
+        try:
+            p = subprocess.Popen(cmd, cwd=work, stdout=out, stderr=subprocess.STDOUT, text=True)
+        except OSError as exc:
+            raise ToolError(f"{name} could not start: {exc}") from exc
+        last = 0.0
+        try:
+            while p.poll() is None:
+                time.sleep(0.25)
+                now = time.monotonic() - t1
+                if now > timeout:
+                    raise ToolError(f"netlist simulation timed out after {timeout:.0f} s")
+                if now - last >= 30:
+                    last = now
+                    say(f"  netlist: {_count_lines(res)}/{n_vectors} vectors simulated ({now:.0f} s)")
+        finally:  # never leave a simulator behind (timeout, Ctrl-C, SIGTERM)
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    sim_s = time.monotonic() - t1
+    text = res.read_text(encoding="utf-8") if res.is_file() else ""
+    if not text.rstrip().splitlines() or not text.rstrip().splitlines()[-1].startswith("end "):
+        raise ToolError(f"the netlist simulation did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+    return text, sim_s
+
+
+def _prepare(
+    yosys: Yosys, spec: DesignSpec, build: NetlistBuild, vectors: VectorSet, work: Path
+) -> tuple[list[Path], dict[str, str], Path, Path]:
+    """The cell models (and their origins), the vectors file and the results file of a simulation."""
+    work.mkdir(parents=True, exist_ok=True)
+    netlist_text = build.path.read_text(encoding="utf-8", errors="replace")
+    models, origin = cell_models(yosys, netlist_text, work)
+    vec = work / "netlist_vectors.txt"
+    vec.write_text(vectors_text(spec, vectors), encoding="utf-8")
+    return models, origin, vec, work / "netlist_results.txt"
+
+
 def simulate_netlist(
-    iverilog: Iverilog,
+    simulator: Iverilog | Verilator,
     yosys: Yosys,
     spec: DesignSpec,
     build: NetlistBuild,
@@ -273,21 +484,19 @@ def simulate_netlist(
     *,
     progress: ProgressFn | None = None,
 ) -> tuple[str, dict[str, str], float, float]:
-    """Compile the netlist with its cell models and the testbench, run it on *vectors*.
+    """Compile the netlist with its cell models and the testbench, run it on *vectors*, with
+    Icarus Verilog or Verilator (the installation given decides).
 
     Returns the results text, the model of each cell type, and the compile and run seconds.
     """
+    if isinstance(simulator, Verilator):
+        return _simulate_verilator(simulator, yosys, spec, build, vectors, work, progress=progress)
+    iverilog = simulator
     say = progress or silent
     work = Path(work).resolve()
-    netlist_text = build.path.read_text(encoding="utf-8", errors="replace")
-    models, origin = cell_models(yosys, netlist_text, work)
+    models, origin, vec, res = _prepare(yosys, spec, build, vectors, work)
     tb = work / "tb_accelerator.v"
     tb.write_text(nl.render_testbench(spec, build.top), encoding="utf-8")
-    vec = work / "netlist_vectors.txt"
-    vec.write_text(vectors_text(spec, vectors), encoding="utf-8")
-    res = work / "netlist_results.txt"
-    if res.exists():
-        res.unlink()
     exe = work / "tb_netlist.vvp"
     t0 = time.monotonic()
     cmd = [iverilog.iverilog, "-g2005", "-o", str(exe), "-s", nl.TB_MODULE, str(tb), str(build.path), *map(str, models)]
@@ -302,38 +511,62 @@ def simulate_netlist(
         errs = [ln for ln in (proc.stderr + proc.stdout).splitlines() if "error" in ln.lower()]
         raise ToolError(f"iverilog failed on the netlist: {' | '.join((errs or [proc.stderr.strip()[-300:]])[:3])}")
     say(f"netlist: iverilog: simulating {len(vectors)} vectors ({iverilog.version})")
-    log = work / "netlist_sim.log"
-    t1 = time.monotonic()
-    timeout = SIM_MARGIN_S + SECONDS_PER_VECTOR * len(vectors)
-    with open(log, "w", encoding="utf-8") as out:
+    cmd = [iverilog.vvp, "-n", str(exe), f"+vectors={vec}", f"+results={res}"]
+    text, sim_s = _run_simulation(cmd, work, res, len(vectors), "vvp", say)
+    return text, origin, compile_s, sim_s
+
+
+def _simulate_verilator(
+    verilator: Verilator,
+    yosys: Yosys,
+    spec: DesignSpec,
+    build: NetlistBuild,
+    vectors: VectorSet,
+    work: Path,
+    *,
+    progress: ProgressFn | None = None,
+) -> tuple[str, dict[str, str], float, float]:
+    """:func:`simulate_netlist` with Verilator: the netlist, the cell models and the C++ testbench
+    built into one program (in ``<work>/verilator``), then run on *vectors*."""
+    say = progress or silent
+    work = Path(work).resolve()
+    models, origin, vec, res = _prepare(yosys, spec, build, vectors, work)
+    tb = work / "tb_accelerator.cpp"
+    tb.write_text(nl.render_cpp_testbench(spec, VERILATOR_PREFIX, build.top), encoding="utf-8")
+    netlist_text, dropped = without_dead_z_assigns(build.path.read_text(encoding="utf-8", errors="replace"))
+    netlist = work / "netlist_verilator.v"
+    netlist.write_text(netlist_text, encoding="utf-8")
+    if dropped:
+        say(f"netlist: verilator: {dropped} assigns of z bits to wires nothing reads left out")
+    obj = work / "verilator"
+    if obj.exists():
+        shutil.rmtree(obj)
+    jobs = str(max(1, min(2, os.cpu_count() or 1)))
+    cmd = [verilator.exe, *VERILATOR_FLAGS, "--top-module", build.top, "--prefix", VERILATOR_PREFIX, "-j", jobs]
+    cmd += ["-Mdir", str(obj), "-o", VERILATOR_EXE, str(tb), str(netlist), *map(str, models)]
+    say(f"netlist: verilator: compiling the netlist ({verilator.version}; a minute or more) ...")
+    build_log = work / "verilator_build.log"
+    t0 = time.monotonic()
+    with open(build_log, "w", encoding="utf-8") as out:
         try:
-            p = subprocess.Popen(
-                [iverilog.vvp, "-n", str(exe), f"+vectors={vec}", f"+results={res}"],
-                cwd=work,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                text=True,
-            )
+            proc = subprocess.run(cmd, cwd=work, stdout=out, stderr=subprocess.STDOUT, text=True, timeout=7200)
+        except subprocess.TimeoutExpired as exc:
+            raise ToolError("verilator timed out compiling the netlist") from exc
         except OSError as exc:
-            raise ToolError(f"vvp could not start: {exc}") from exc
-        last = 0.0
-        try:
-            while p.poll() is None:
-                time.sleep(0.25)
-                now = time.monotonic() - t1
-                if now > timeout:
-                    raise ToolError(f"netlist simulation timed out after {timeout:.0f} s")
-                if now - last >= 30:
-                    last = now
-                    say(f"  netlist: {_count_lines(res)}/{len(vectors)} vectors simulated ({now:.0f} s)")
-        finally:  # never leave a simulator behind (timeout, Ctrl-C, SIGTERM)
-            if p.poll() is None:
-                p.kill()
-                p.wait()
-    sim_s = time.monotonic() - t1
-    text = res.read_text(encoding="utf-8") if res.is_file() else ""
-    if not text.rstrip().splitlines() or not text.rstrip().splitlines()[-1].startswith("end "):
-        raise ToolError(f"the netlist simulation did not finish (exit {p.returncode}): {_log_excerpt(log)}")
+            raise ToolError(f"verilator could not start: {exc}") from exc
+    compile_s = time.monotonic() - t0
+    exe = obj / VERILATOR_EXE
+    if proc.returncode != 0 or not exe.is_file():
+        lines = build_log.read_text(encoding="utf-8", errors="replace").splitlines()
+        errs = [ln for ln in lines if "error" in ln.lower()]
+        raise ToolError(
+            f"verilator failed on the netlist (exit {proc.returncode}, log {build_log}): "
+            + " | ".join((errs or lines[-3:] or ["(empty log)"])[:3])
+        )
+    say(f"netlist: verilator: simulating {len(vectors)} vectors")
+    text, sim_s = _run_simulation(
+        [str(exe), f"+vectors={vec}", f"+results={res}"], work, res, len(vectors), "the Verilator model", say
+    )
     return text, origin, compile_s, sim_s
 
 
@@ -347,6 +580,8 @@ def verify_netlist(
     work_dir: str | Path | None = None,
     rewrite: Callable[[str], str] | None = None,
     progress: ProgressFn | None = None,
+    simulator: str = DEFAULT_SIMULATOR,
+    reuse: bool = False,
 ) -> nl.NetlistReport:
     """Synthesize the folder's accelerator as ``dsgen synth`` does and simulate its netlist.
 
@@ -358,19 +593,22 @@ def verify_netlist(
         work_dir: keep the intermediate files there (default: a temporary folder, removed).
         rewrite: passed to :func:`synthesize_netlist` (tests break a fix with it).
         progress: progress reporter.
+        simulator: ``"icarus"`` (four-state, the reference) or ``"verilator"`` (:data:`SIMULATORS`).
+        reuse: passed to :func:`synthesize_netlist` (a netlist of the same sources in *work_dir*
+            is simulated again instead of synthesized; the benchmark's repeated runs).
 
     Raises:
-        ToolError: GHDL, Yosys or Icarus Verilog is missing or fails (checked before any work).
+        ToolError: GHDL, Yosys or the simulator is missing or fails (checked before any work).
     """
     say = progress or silent
-    _, yosys, iverilog = find_tools()
+    _, yosys, sim = find_tools(simulator)
     if vectors is None:
         vectors = make_vectors(spec, n_vectors, seed=seed)
     with tempfile.TemporaryDirectory(prefix="dsgen-netlist-") as tmp:
         work = Path(work_dir).resolve() if work_dir is not None else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
-        build = synthesize_netlist(vhdl_dir, work, rewrite=rewrite, progress=say)
-        text, origin, compile_s, sim_s = simulate_netlist(iverilog, yosys, spec, build, vectors, work, progress=say)
+        build = synthesize_netlist(vhdl_dir, work, rewrite=rewrite, progress=say, reuse=reuse)
+        text, origin, compile_s, sim_s = simulate_netlist(sim, yosys, spec, build, vectors, work, progress=say)
         result = nl.compare_results(spec, vectors, text, source=str(work / "netlist_results.txt"))
     report = nl.report_from(
         spec,
@@ -379,8 +617,9 @@ def verify_netlist(
         counts=build.counts,
         fixes=build.fixes,
         cell_types=origin,
-        tools={**build.tools, "iverilog": iverilog.version},
+        tools={**build.tools, nl.SIMULATOR_NAMES[simulator]: sim.version},
         seconds={"synthesis": build.seconds, "compile": compile_s, "simulation": sim_s},
+        simulator=simulator,
     )
     say(report.line())
     return report

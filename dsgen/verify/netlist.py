@@ -31,8 +31,16 @@ TB_MODULE: str = "tb_accelerator"
 #: Cycles a vector may take before the testbench gives up: ``factor * latency + margin``, as in VHDL.
 TIMEOUT_FACTOR: int = 4
 TIMEOUT_MARGIN: int = 16
-#: Label of the report line.
+#: The simulators of the netlist (``dsgen verify --netlist-sim``) and the name each report line gives.
+SIMULATOR_NAMES: dict[str, str] = {"icarus": "iverilog", "verilator": "verilator"}
+#: Label of the report line (the Icarus Verilog simulation; :func:`label` for the others).
 LABEL: str = "netlist (Yosys xc7, iverilog)"
+
+
+def label(simulator: str = "icarus") -> str:
+    """The report line's label for *simulator* (a key of :data:`SIMULATOR_NAMES`)."""
+    return f"netlist (Yosys xc7, {SIMULATOR_NAMES[simulator]})"
+
 
 _UNKNOWN = re.compile(r"[xXzZ]")
 
@@ -60,6 +68,17 @@ def testbench_context(spec: DesignSpec, top: str = NETLIST_TOP) -> dict[str, Any
 def render_testbench(spec: DesignSpec, top: str = NETLIST_TOP) -> str:
     """The Verilog testbench of the netlist of *top* (module :data:`TB_MODULE`)."""
     return environment("netlist").get_template(TB_TEMPLATE).render(**testbench_context(spec, top))
+
+
+#: The C++ testbench of the Verilator simulation (``templates/netlist/``): the same protocol,
+#: files and cycle counts as :data:`TB_TEMPLATE`.
+TB_CPP_TEMPLATE: str = "tb_accelerator.cpp.j2"
+
+
+def render_cpp_testbench(spec: DesignSpec, model_class: str, top: str = NETLIST_TOP) -> str:
+    """The C++ main that drives Verilator's model *model_class* of the netlist of *top*."""
+    ctx = {**testbench_context(spec, top), "model_class": model_class}
+    return environment("netlist").get_template(TB_CPP_TEMPLATE).render(**ctx)
 
 
 @dataclass(frozen=True)
@@ -130,8 +149,9 @@ class NetlistReport:
         counts: the netlist's resources (as ``dsgen synth`` reports them: LUT, FF, DSP48E1, ...).
         fixes: the Verilog rewrites applied (:class:`dsgen.hwsynth.verilog_fix.FixLog` summary).
         cell_types: the cell types of the netlist and the model each was simulated with.
-        tools: GHDL, Yosys and Icarus Verilog versions.
+        tools: GHDL, Yosys and the simulator's versions.
         seconds: synthesis, compilation and simulation wall-clock times.
+        simulator: the netlist simulator (a key of :data:`SIMULATOR_NAMES`).
     """
 
     top: str
@@ -147,6 +167,7 @@ class NetlistReport:
     tools: dict[str, str]
     seconds: dict[str, float] = field(default_factory=dict)
     unknown_vectors: int = 0
+    simulator: str = "icarus"
 
     @property
     def passed(self) -> bool:
@@ -158,7 +179,7 @@ class NetlistReport:
         verdict = "PASS" if self.passed else "FAIL"
         c = self.counts
         parts = [
-            f"{LABEL}: {verdict}, {self.vectors} vectors, {self.mismatches} mismatches",
+            f"{label(self.simulator)}: {verdict}, {self.vectors} vectors, {self.mismatches} mismatches",
             f"{self.top} ports: class, latency and per core y, dz, mu, w, N, D "
             "(internal nets are renamed by synthesis; the stages are seen at the observation ports)",
             f"{c.get('lut', 0)} LUT, {c.get('ff', 0)} FF, {c.get('dsp48e1', 0)} DSP48E1, "
@@ -174,6 +195,7 @@ class NetlistReport:
         """The JSON form (timings included under ``seconds``)."""
         return {
             "passed": self.passed,
+            "simulator": self.simulator,
             "top": self.top,
             "vectors": self.vectors,
             "mismatches": self.mismatches,
@@ -201,6 +223,7 @@ def report_from(
     cell_types: dict[str, str],
     tools: dict[str, str],
     seconds: dict[str, float],
+    simulator: str = "icarus",
 ) -> NetlistReport:
     """The :class:`NetlistReport` of one compared simulation."""
     comp = result.comparison
@@ -222,4 +245,5 @@ def report_from(
         tools=tools,
         seconds=seconds,
         unknown_vectors=unknown_idx,
+        simulator=simulator,
     )

@@ -131,6 +131,30 @@ module WRAP(output o); LUT1 #(.INIT(2'b10)) u (.O(o), .I0(1'b1)); endmodule
     assert netlist_cell_types(netlist) == {"FDRE": 1, "LUT1": 1, "RAMB18E1": 1}
 
 
+Z_NETLIST = """module accelerator(a, y);
+  input [1:0] a;
+  output [3:0] y;
+  wire [7:0] \\g_core.i_sop_d.acc ;
+  wire [3:0] pad;
+  assign \\g_core.i_sop_d.acc  = { 6'h00, a, 4'bzzzz };
+  assign pad = { a, 2'bzz };
+  assign y = { 2'h0, a };
+endmodule
+"""
+
+
+def test_dead_z_assigns_are_dropped_for_verilator_and_a_read_one_is_refused():
+    from dsgen.hwsynth.netlist_sim import without_dead_z_assigns
+
+    text, dropped = without_dead_z_assigns(Z_NETLIST)
+    assert dropped == 2 and "'bz" not in text and "assign y = { 2'h0, a };" in text
+    assert "wire [3:0] pad;" in text  # the declarations stay
+    read = Z_NETLIST.replace("assign y = { 2'h0, a };", "assign y = pad;")
+    with pytest.raises(ToolError, match=r"z bits to 1 wires that its logic reads \(first: pad\).*icarus"):
+        without_dead_z_assigns(read)
+    assert without_dead_z_assigns("module m; endmodule\n") == ("module m; endmodule\n", 0)
+
+
 def _results(spec, vectors) -> str:
     """What a correct testbench writes for *vectors* (the reference's words, in its format)."""
     e = vectors.expected
@@ -240,6 +264,31 @@ def test_a_broken_rewrite_fails_the_netlist_check(tools, small_model, tmp_path: 
     assert rep.stage_mismatches["N"] > 0 and rep.stage_mismatches["mu"] == 0 and rep.stage_mismatches["D"] == 0
     assert "stage N" in rep.first_mismatch_text and "FAIL" in rep.line()
     assert "$signed(n" in (tmp_path / "work" / "netlist_accelerator.v").read_text(encoding="utf-8")
+
+
+@pytest.mark.yosys
+@pytest.mark.slow
+def test_verilator_agrees_with_icarus_bit_for_bit_on_the_paper_netlist(tools, small_model, tmp_path: Path):
+    """One synthesis, both simulators on the same vectors: Verilator's results file (the C++
+    testbench) is the Icarus one (the Verilog testbench) character for character, and passes."""
+    from dsgen.hwsynth.netlist_sim import find_verilator, simulate_netlist, synthesize_netlist
+
+    try:
+        verilator = find_verilator()
+    except ToolError as exc:
+        if os.environ.get("CI"):
+            pytest.fail(f"verilator is required in CI: {exc}")
+        pytest.skip(f"*** VERILATOR NOT INSTALLED: the Verilator netlist simulation NOT TESTED *** ({exc})")
+    _, yosys, iverilog = tools
+    _, spec, _, vdir = _design(tmp_path, small_model, "paper")
+    build = synthesize_netlist(vdir, tmp_path / "work")
+    vectors = make_vectors(spec, VECTORS)
+    by_icarus, _, _, _ = simulate_netlist(iverilog, yosys, spec, build, vectors, tmp_path / "icarus")
+    by_verilator, origin, _, _ = simulate_netlist(verilator, yosys, spec, build, vectors, tmp_path / "verilator")
+    assert by_verilator == by_icarus and by_verilator.splitlines()[-1] == f"end {VECTORS} 0"
+    res = nl.compare_results(spec, vectors, by_verilator, source="verilator")
+    assert res.comparison.mismatches == 0 and res.unknown_vectors == 0
+    assert origin["DSP48E1"] == "yosys cells_sim.v" and origin["RAMB18E1"].startswith("dsgen")
 
 
 @pytest.mark.yosys
