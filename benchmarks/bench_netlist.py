@@ -117,6 +117,8 @@ def run(model_path: str | None, arches: list[str], n_vectors: int, work_dir: Pat
         ("synthesis", "synthesis: GHDL + rewrites + Yosys (s)"),
         ("compile", f"{'Verilator + g++' if simulator == 'verilator' else 'iverilog'} compile (s)"),
         ("simulation", "simulation (s)"),
+        ("compile CPU", "compile, CPU (s)"),
+        ("simulation CPU", "simulation, CPU (s)"),
     ):
         out.append(f"| {label} | " + " | ".join(f"{r.seconds.get(key, 0.0):.0f}" for _, _, r, _ in rows) + " |")
     out.append(
@@ -143,7 +145,12 @@ def run(model_path: str | None, arches: list[str], n_vectors: int, work_dir: Pat
         + " ".join(f"--arch {a}" for a, *_ in rows)
         + (" --work-dir DIR --reuse" if reuse else "")
         + " --write benchmarks/netlist.md`"
-        + (" (the synthesis times are those recorded when the reused netlists were made)" if reuse else ""),
+        + (
+            " (the synthesis and compile times of a reused netlist or Verilator program are those recorded "
+            "when it was made)"
+            if reuse
+            else ""
+        ),
         "",
     ]
     return "\n".join(out)

@@ -35,6 +35,7 @@ import hashlib
 import json
 import os
 import re
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -483,22 +484,29 @@ def simulate_netlist(
     work: Path,
     *,
     progress: ProgressFn | None = None,
+    reuse: bool = False,
+    cpu: dict[str, float] | None = None,
 ) -> tuple[str, dict[str, str], float, float]:
     """Compile the netlist with its cell models and the testbench, run it on *vectors*, with
     Icarus Verilog or Verilator (the installation given decides).
 
-    Returns the results text, the model of each cell type, and the compile and run seconds.
+    Returns the results text, the model of each cell type, and the compile and run wall seconds
+    (*cpu*, when given, gets their CPU seconds: ``compile``, ``simulation``). ``reuse`` keeps a
+    Verilator program built from the same files (its recorded compile time is returned).
     """
     if isinstance(simulator, Verilator):
-        return _simulate_verilator(simulator, yosys, spec, build, vectors, work, progress=progress)
+        return _simulate_verilator(
+            simulator, yosys, spec, build, vectors, work, progress=progress, reuse=reuse, cpu=cpu
+        )
     iverilog = simulator
+    cpu = cpu if cpu is not None else {}
     say = progress or silent
     work = Path(work).resolve()
     models, origin, vec, res = _prepare(yosys, spec, build, vectors, work)
     tb = work / "tb_accelerator.v"
     tb.write_text(nl.render_testbench(spec, build.top), encoding="utf-8")
     exe = work / "tb_netlist.vvp"
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), _children_cpu()
     cmd = [iverilog.iverilog, "-g2005", "-o", str(exe), "-s", nl.TB_MODULE, str(tb), str(build.path), *map(str, models)]
     try:
         proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True, timeout=3600)
@@ -507,13 +515,22 @@ def simulate_netlist(
     except OSError as exc:
         raise ToolError(f"iverilog could not start: {exc}") from exc
     compile_s = time.monotonic() - t0
+    cpu["compile"] = _children_cpu() - c0
     if proc.returncode != 0:
         errs = [ln for ln in (proc.stderr + proc.stdout).splitlines() if "error" in ln.lower()]
         raise ToolError(f"iverilog failed on the netlist: {' | '.join((errs or [proc.stderr.strip()[-300:]])[:3])}")
     say(f"netlist: iverilog: simulating {len(vectors)} vectors ({iverilog.version})")
     cmd = [iverilog.vvp, "-n", str(exe), f"+vectors={vec}", f"+results={res}"]
+    c1 = _children_cpu()
     text, sim_s = _run_simulation(cmd, work, res, len(vectors), "vvp", say)
+    cpu["simulation"] = _children_cpu() - c1
     return text, origin, compile_s, sim_s
+
+
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes so far."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _simulate_verilator(
@@ -525,10 +542,15 @@ def _simulate_verilator(
     work: Path,
     *,
     progress: ProgressFn | None = None,
+    reuse: bool = False,
+    cpu: dict[str, float] | None = None,
 ) -> tuple[str, dict[str, str], float, float]:
     """:func:`simulate_netlist` with Verilator: the netlist, the cell models and the C++ testbench
-    built into one program (in ``<work>/verilator``), then run on *vectors*."""
+    built into one program (in ``<work>/verilator``), then run on *vectors*. The build records
+    the digest of its inputs (``<work>/verilator/dsgen_build.json``); ``reuse`` keeps a program
+    whose record matches."""
     say = progress or silent
+    cpu = cpu if cpu is not None else {}
     work = Path(work).resolve()
     models, origin, vec, res = _prepare(yosys, spec, build, vectors, work)
     tb = work / "tb_accelerator.cpp"
@@ -539,14 +561,29 @@ def _simulate_verilator(
     if dropped:
         say(f"netlist: verilator: {dropped} assigns of z bits to wires nothing reads left out")
     obj = work / "verilator"
-    if obj.exists():
-        shutil.rmtree(obj)
+    exe = obj / VERILATOR_EXE
     jobs = str(max(1, min(2, os.cpu_count() or 1)))
     cmd = [verilator.exe, *VERILATOR_FLAGS, "--top-module", build.top, "--prefix", VERILATOR_PREFIX, "-j", jobs]
     cmd += ["-Mdir", str(obj), "-o", VERILATOR_EXE, str(tb), str(netlist), *map(str, models)]
+    h = hashlib.sha256((verilator.version + "\0" + "\0".join(cmd[1:])).encode())
+    for f in (tb, netlist, *models):
+        h.update(b"\0" + f.read_bytes())
+    digest = h.hexdigest()
+    record = obj / "dsgen_build.json"
+    if reuse and exe.is_file():
+        try:
+            kept = json.loads(record.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            kept = None
+        if isinstance(kept, dict) and kept.get("digest") == digest:
+            say(f"netlist: verilator: reusing {exe} (built from the same files in {kept['seconds']:.0f} s)")
+            cpu["compile"] = float(kept.get("cpu_seconds", 0.0))
+            return _run_verilator(exe, vec, res, work, len(vectors), origin, float(kept["seconds"]), cpu, say)
+    if obj.exists():
+        shutil.rmtree(obj)
     say(f"netlist: verilator: compiling the netlist ({verilator.version}; a minute or more) ...")
     build_log = work / "verilator_build.log"
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), _children_cpu()
     with open(build_log, "w", encoding="utf-8") as out:
         try:
             proc = subprocess.run(cmd, cwd=work, stdout=out, stderr=subprocess.STDOUT, text=True, timeout=7200)
@@ -555,7 +592,7 @@ def _simulate_verilator(
         except OSError as exc:
             raise ToolError(f"verilator could not start: {exc}") from exc
     compile_s = time.monotonic() - t0
-    exe = obj / VERILATOR_EXE
+    cpu["compile"] = _children_cpu() - c0
     if proc.returncode != 0 or not exe.is_file():
         lines = build_log.read_text(encoding="utf-8", errors="replace").splitlines()
         errs = [ln for ln in lines if "error" in ln.lower()]
@@ -563,10 +600,28 @@ def _simulate_verilator(
             f"verilator failed on the netlist (exit {proc.returncode}, log {build_log}): "
             + " | ".join((errs or lines[-3:] or ["(empty log)"])[:3])
         )
-    say(f"netlist: verilator: simulating {len(vectors)} vectors")
+    doc = {"digest": digest, "seconds": compile_s, "cpu_seconds": cpu["compile"]}
+    record.write_text(json.dumps(doc), encoding="utf-8")
+    return _run_verilator(exe, vec, res, work, len(vectors), origin, compile_s, cpu, say)
+
+
+def _run_verilator(
+    exe: Path,
+    vec: Path,
+    res: Path,
+    work: Path,
+    n_vectors: int,
+    origin: dict[str, str],
+    compile_s: float,
+    cpu: dict[str, float],
+    say: ProgressFn,
+) -> tuple[str, dict[str, str], float, float]:
+    say(f"netlist: verilator: simulating {n_vectors} vectors")
+    c1 = _children_cpu()
     text, sim_s = _run_simulation(
-        [str(exe), f"+vectors={vec}", f"+results={res}"], work, res, len(vectors), "the Verilator model", say
+        [str(exe), f"+vectors={vec}", f"+results={res}"], work, res, n_vectors, "the Verilator model", say
     )
+    cpu["simulation"] = _children_cpu() - c1
     return text, origin, compile_s, sim_s
 
 
@@ -608,7 +663,10 @@ def verify_netlist(
         work = Path(work_dir).resolve() if work_dir is not None else Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
         build = synthesize_netlist(vhdl_dir, work, rewrite=rewrite, progress=say, reuse=reuse)
-        text, origin, compile_s, sim_s = simulate_netlist(sim, yosys, spec, build, vectors, work, progress=say)
+        cpu: dict[str, float] = {}
+        text, origin, compile_s, sim_s = simulate_netlist(
+            sim, yosys, spec, build, vectors, work, progress=say, reuse=reuse, cpu=cpu
+        )
         result = nl.compare_results(spec, vectors, text, source=str(work / "netlist_results.txt"))
     report = nl.report_from(
         spec,
@@ -618,7 +676,13 @@ def verify_netlist(
         fixes=build.fixes,
         cell_types=origin,
         tools={**build.tools, nl.SIMULATOR_NAMES[simulator]: sim.version},
-        seconds={"synthesis": build.seconds, "compile": compile_s, "simulation": sim_s},
+        seconds={
+            "synthesis": build.seconds,
+            "compile": compile_s,
+            "simulation": sim_s,
+            "compile CPU": cpu.get("compile", 0.0),
+            "simulation CPU": cpu.get("simulation", 0.0),
+        },
         simulator=simulator,
     )
     say(report.line())

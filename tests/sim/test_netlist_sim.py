@@ -155,6 +155,28 @@ def test_dead_z_assigns_are_dropped_for_verilator_and_a_read_one_is_refused():
     assert without_dead_z_assigns("module m; endmodule\n") == ("module m; endmodule\n", 0)
 
 
+def test_a_kept_netlist_is_reused_only_for_the_same_emitted_files(tmp_path: Path):
+    from dsgen.hwsynth.netlist_sim import _kept_build, sources_digest
+
+    vdir = tmp_path / "vhdl"
+    (vdir / "rom").mkdir(parents=True)
+    (vdir / "core.vhd").write_text("entity core is end;\n", encoding="utf-8")
+    (vdir / "rom" / "mf_0.txt").write_text("0101\n", encoding="utf-8")
+    digest = sources_digest(vdir, "accelerator")
+    assert digest != sources_digest(vdir, "core")
+    netlist, record = tmp_path / "n.netlist.v", tmp_path / "n.build.json"
+    doc = {"digest": digest, "top": "accelerator", "counts": {"lut": 5}, "fixes": {}, "tools": {}, "seconds": 9.5}
+    record.write_text(json.dumps(doc), encoding="utf-8")
+    assert _kept_build(record, netlist, digest) is None  # no netlist file
+    netlist.write_text("module accelerator; endmodule\n", encoding="utf-8")
+    kept = _kept_build(record, netlist, digest)
+    assert kept is not None and kept.counts == {"lut": 5} and kept.seconds == 9.5 and kept.path == netlist
+    (vdir / "rom" / "mf_0.txt").write_text("0111\n", encoding="utf-8")  # a ROM data file changed
+    assert _kept_build(record, netlist, sources_digest(vdir, "accelerator")) is None
+    record.write_text("{not json", encoding="utf-8")
+    assert _kept_build(record, netlist, digest) is None
+
+
 def _results(spec, vectors) -> str:
     """What a correct testbench writes for *vectors* (the reference's words, in its format)."""
     e = vectors.expected
