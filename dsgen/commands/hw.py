@@ -214,7 +214,7 @@ def emit_vhdl_cmd(
     show_default=True,
     help="Netlist simulator: icarus (Icarus Verilog, four-state: an x/z bit fails; seconds to compile, "
     "slow per vector on a large netlist) or verilator (two-state, minutes to compile a large netlist, "
-    "then thousands of times faster: the default model's netlists).",
+    "then far faster per vector: the default model's netlists, benchmarks/netlist.md).",
 )
 @click.option(
     "--netlist-vectors",

@@ -18,15 +18,16 @@ simulators (``simulator``, ``dsgen verify --netlist-sim``):
 - ``icarus`` (the default, and the reference): Icarus Verilog with the Verilog testbench
   (``templates/netlist/tb_accelerator.v.j2``). Four-state: an undriven or uninitialized net
   shows as x/z and fails the check. Fast to start (seconds to compile the small test designs),
-  slow to run on a large netlist: the default model's stream netlist takes about 45 s of CPU per
-  vector (``benchmarks/netlist.md`` says where the time goes).
+  slow to run on a large netlist: 3 vectors of the default model's stream netlist took 135 s on
+  the loaded test machine (``benchmarks/netlist.md`` says where the time goes: vvp copying GHDL's
+  wide vector nets bit by bit).
 - ``verilator``: Verilator compiles the netlist and the cell models to C++, driven by a C++
   testbench of the same protocol and files (``templates/netlist/tb_accelerator.cpp.j2``, no
   ``--timing``: Verilator 5.006's scheduler of a timing-controlled Verilog testbench does not
   propagate the testbench's new input codes through the netlist's inverters into the block RAM
   address, so every vector repeated the first one's outputs). Two-state (an x is 0), so Icarus
-  stays the reference on the small models, where the two agree bit for bit (tested); a minute or
-  more to compile, then thousands of times faster per vector on the default model.
+  stays the reference on the small models, where the two agree bit for bit (tested); minutes to
+  compile a default-model netlist, then far faster per vector (``benchmarks/netlist.md``).
 """
 
 from __future__ import annotations
