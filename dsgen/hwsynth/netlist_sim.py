@@ -375,8 +375,9 @@ def synthesize_netlist(
     return build
 
 
-#: The code of the synthesis flow: a netlist is reused only if these files are unchanged.
-FLOW_MODULES: tuple[str, ...] = ("flow.py", "verilog_fix.py", "ghdl_synth.py", "yosys.py", "design.py")
+#: The code that turns the folder into a netlist: a netlist is reused only if these files are
+#: unchanged (``design.read_design`` only lists the folder's files, which are hashed themselves).
+FLOW_MODULES: tuple[str, ...] = ("flow.py", "verilog_fix.py", "ghdl_synth.py", "yosys.py")
 
 
 def sources_digest(vhdl_dir: str | Path, top: str) -> str:
@@ -553,6 +554,11 @@ def _simulate_verilator(
     say = progress or silent
     cpu = cpu if cpu is not None else {}
     work = Path(work).resolve()
+    if nl.testbench_context(spec, build.top)["f_bits"]:
+        raise DsgenError(
+            "--netlist-sim verilator: the C++ testbench does not write the first-order stage f yet; "
+            "simulate a first-order design's netlist with --netlist-sim icarus"
+        )
     models, origin, vec, res = _prepare(yosys, spec, build, vectors, work)
     tb = work / "tb_accelerator.cpp"
     tb.write_text(nl.render_cpp_testbench(spec, VERILATOR_PREFIX, build.top), encoding="utf-8")
