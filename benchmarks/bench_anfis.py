@@ -249,9 +249,9 @@ def report(info: dict[str, str], rows: list, large: Run, sinc: list[dict], sizes
         f"needs {2 * p_lin**2 * n * k / 2.0 / 1e9:.0f} GFLOP/s for the Gram matrices alone; one core's float64 "
         "Gram products of this shape (108 x 4096 blocks, a_t @ a_t.T through YNNPACK) ran at about 50 GFLOP/s "
         "per CPU second in isolation",
-        "- from 64 row blocks each pass of the epoch runs its blocks in two halves on two threads (one XLA "
-        "program each, the halves' sums added: dsgen.anfis.hybrid._SplitEpoch), so the Gram products of the "
-        "two halves run on both cores; the one-program epoch runs its block loop's dots serially",
+        "- tried and not kept: each pass's row blocks in two halves on two threads (one XLA program each, the "
+        "halves' sums added; equal results to rounding): 4 to 8 % more CPU per epoch and no lower wall time "
+        "on the machine as loaded during this session (load average 4 to 15), so no gain shown",
         "",
         "## Sinc (Jang 1993, example 1)",
         "",

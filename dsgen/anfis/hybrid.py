@@ -40,8 +40,6 @@ hand-written gbell gradient): its numbers do not move. Everything here runs in f
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cache, partial
 from typing import Any, Callable, NamedTuple, Sequence
@@ -373,8 +371,7 @@ def _epochs_k(
 ) -> Any:
     """One epoch of K networks on data ``(B, rows, ...)`` blocks with a 0/1 row weight (0 pads
     the last block): *method* ``hybrid``, the least squares of the consequents, then a gradient
-    step on the premises; ``backprop``, a gradient step on premises and consequents together.
-    (:class:`_SplitEpoch` runs the same pieces with each pass's blocks in two halves.)"""
+    step on the premises; ``backprop``, a gradient step on premises and consequents together."""
     if method == "hybrid":
         gram, rhs = _pass_normal(carry.prem, xs, ms, ts, hp, struct=struct)
         theta = _solve_k(gram, rhs, n_rows, hp, carry.theta)
@@ -451,96 +448,6 @@ def _optimized_options() -> dict[str, Any] | None:
 def _optimized_run() -> Callable[..., Any]:
     """The jitted epoch with :func:`_optimized_options`."""
     return jax.jit(_epochs_k, static_argnames=("struct", "has_check", "method"), compiler_options=_optimized_options())
-
-
-#: Row blocks from which an optimized epoch runs on two threads (:class:`_SplitEpoch`), when two
-#: cores are there: 64 blocks of :data:`LSE_CHUNK_ROWS` (262,144 rows). Measured (first-order gbell
-#: 3 x 3, on the shared machine): at 25 blocks (N = 1e5, one network) the split epoch took 8 % more
-#: CPU time than the one-program epoch; at 245 blocks (N = 1e6, three networks) 6 % less, with two
-#: or more of its threads runnable 73 % of the time against 43 % (the wall-time gain on two idle
-#: cores: benchmarks/anfis.md).
-SPLIT_MIN_BLOCKS = 64
-
-
-@cache
-def _split_programs() -> tuple[Callable[..., Any], ...]:
-    """The jitted pieces of :func:`_epochs_k` (:func:`_optimized_options`): normal equations,
-    solve, training pass, checking pass, update."""
-    opts = _optimized_options()
-    return (
-        jax.jit(_pass_normal, static_argnames=("struct",), compiler_options=opts),
-        jax.jit(_solve_k, compiler_options=opts),
-        jax.jit(_pass_train, static_argnames=("struct", "method"), compiler_options=opts),
-        jax.jit(_pass_check, static_argnames=("struct",), compiler_options=opts),
-        jax.jit(_finish_k, static_argnames=("struct", "has_check", "method"), compiler_options=opts),
-    )
-
-
-def _halves(xs: np.ndarray, ms: np.ndarray, ts: np.ndarray) -> list[tuple[Array, Array, Array]]:
-    """Blocks ``(B, ...)`` (targets ``(K, B, ...)``) as two device-resident halves of equal shape
-    (an odd B gets one more block of weight 0, which adds exact zeros to every sum), or one
-    part when B < 2."""
-    if xs.shape[0] < 2:
-        return [(jax.device_put(xs), jax.device_put(ms), jax.device_put(ts))]
-    if xs.shape[0] % 2:
-        xs = np.concatenate([xs, xs[:1]])
-        ms = np.concatenate([ms, np.zeros_like(ms[:1])])
-        ts = np.concatenate([ts, ts[:, :1]], axis=1)
-    h = xs.shape[0] // 2
-    return [
-        (jax.device_put(xs[:h]), jax.device_put(ms[:h]), jax.device_put(ts[:, :h])),
-        (jax.device_put(xs[h:]), jax.device_put(ms[h:]), jax.device_put(ts[:, h:])),
-    ]
-
-
-class _SplitEpoch:
-    """:func:`_epochs_k` with each pass over the blocks in two halves on two threads (each half
-    one XLA program; JAX releases the GIL while it runs), the halves' sums added: the same
-    epoch in exact arithmetic (the blocks' sums in another order), on both cores where the
-    one-program epoch runs its block loop on one (its Gram products serially)."""
-
-    def __init__(self, data: tuple[Any, ...]) -> None:
-        xs, ms, ts, xcs, mcs, tcs, self.n_rows, self.n_check = data
-        with jf.x64():
-            self.train = _halves(xs, ms, ts)
-            self.check = _halves(xcs, mcs, tcs)
-        self.pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="dsgen-anfis")
-        self.compiled = False
-
-    def _sum(self, f: Callable[..., Any], parts: list[tuple[Array, Array, Array]], *args: Any, **kw: Any) -> Any:
-        def one(part: tuple[Array, Array, Array]) -> Any:
-            with jf.x64():  # the float64 switch is per thread
-                return jax.block_until_ready(f(args[0], *part, *args[1:], **kw))
-
-        if self.compiled and len(parts) > 1:
-            outs = list(self.pool.map(one, parts))
-        else:  # the first epoch compiles once, on this thread
-            outs = [one(p) for p in parts]
-        total = outs[0]
-        for out in outs[1:]:
-            total = _tree_add(total, out)
-        return total
-
-    def __call__(self, carry: _Carry, *args: Any, struct: GridStructure, has_check: bool, method: str) -> Any:
-        """One epoch; *args* are :func:`_epochs_k`'s (the data, held here already, and ``hp``)."""
-        hp = args[-1]
-        normal, solve, train, check, finish = _split_programs()
-        if method == "hybrid":
-            gram, rhs = self._sum(normal, self.train, carry.prem, hp, struct=struct)
-            theta = solve(gram, rhs, self.n_rows, hp, carry.theta)
-        else:
-            theta = carry.theta
-        params = (carry.prem, theta)
-        sse_t, (grads, g_theta) = self._sum(train, self.train, params, hp, struct=struct, method=method)
-        sse_c = self._sum(check, self.check, params, hp, struct=struct) if has_check else jnp.zeros(carry.done.shape)
-        self.compiled = True
-        return finish(
-            carry, theta, sse_t, grads, g_theta, sse_c, self.n_rows, self.n_check, hp,
-            struct=struct, has_check=has_check, method=method,
-        )  # fmt: skip
-
-    def close(self) -> None:
-        self.pool.shutdown()
 
 
 _run_epoch_fast_compile = jax.jit(
@@ -739,20 +646,11 @@ def train_grid(
     # least squares grows with the square of the number of consequents
     width = max(1.0, struct.n_consequent_params / _PAPER_CONSEQUENTS) ** 2
     work = n_nets * (x.shape[0] + (xc.shape[0] if has_check else 0)) * n_epochs * width
-    if work <= FAST_COMPILE_MAX_WORK:
-        run: Callable[..., Any] = _run_epoch_fast_compile
-    elif data[0].shape[0] >= SPLIT_MIN_BLOCKS and len(os.sched_getaffinity(0)) >= 2:
-        run = _SplitEpoch(data)
-    else:
-        run = _optimized_run()
+    run = _run_epoch_fast_compile if work <= FAST_COMPILE_MAX_WORK else _optimized_run()
     trn = np.full((n_nets, n_epochs), np.nan)
     chk = np.full((n_nets, n_epochs), np.nan)
     steps = np.full((n_nets, n_epochs), np.nan)
-    try:
-        carry = _epochs(run, carry, data, hp, trn, chk, steps, struct, has_check, method, progress)
-    finally:
-        if isinstance(run, _SplitEpoch):
-            run.close()
+    carry = _epochs(run, carry, data, hp, trn, chk, steps, struct, has_check, method, progress)
     runs = np.sum(~np.isnan(steps), axis=1).astype(np.int64)
     best = tuple(
         GridAnfis(
