@@ -19,6 +19,7 @@ from dsgen.anfis.fit import FitData, fit_options, fit_table
 from dsgen.anfis.grid import GridStructure
 from dsgen.anfis.subclust import genfis2, subclust
 from dsgen.errors import DsgenError
+from dsgen.limits import MFS_RANGE
 
 
 def matlab_subclust(x: np.ndarray, radii: float, squash=1.25, accept=0.5, reject=0.15):
@@ -138,8 +139,9 @@ def test_subclust_fit_trains_the_scattered_rules_and_lowers_the_rmse():
     x = rng.uniform(-1, 1, (300, 3))
     t = np.sin(2 * x[:, 0]) * x[:, 1] + 0.3 * x[:, 2]
     data = FitData(x, t, ("a", "b", "c"), "y")
-    assert GridStructure.scattered(("gaussmf",) * 3, 8, "constant").model_file_problem() is None  # docs/rules.md
-    assert "9 clusters" in GridStructure.scattered(("gaussmf",) * 3, 9, "constant").model_file_problem()
+    top = MFS_RANGE[1]  # docs/rules.md: a rule list holds 1..15 MFs per input
+    assert GridStructure.scattered(("gaussmf",) * 3, top, "constant").model_file_problem() is None
+    assert f"{top + 1} clusters" in GridStructure.scattered(("gaussmf",) * 3, top + 1, "constant").model_file_problem()
     res = fit_table(data, "gaussmf", 1, "linear", fit_options(epochs=6), init="subclust", radius=0.5)
     trn = res.fit.train_rmse[0]
     assert trn[-1] < trn[0] and np.all(np.isfinite(trn))
