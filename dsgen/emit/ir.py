@@ -158,7 +158,7 @@ def multiplier_count(spec: DesignSpec) -> dict[str, int]:
     distinct prefix of ``s + 2`` MF indices (shared prefixes, ``m**(s + 2)``; none for
     n = 1), the N sum one per rule, the D sum none (``v = 1``), the divider none. The same
     for ``paper`` and ``stream`` (both keep every product of one vector in parallel). With
-    ``shared_premises`` (``paper``) the rule products are built once and the N sums once per
+    ``shared_premises`` (``paper``, ``stream``) the rule products are built once and the N sums once per
     output: ``total`` is ``rule_product + K R`` (``per_core`` still counts one output alone).
     """
     n, R = spec.n_inputs, spec.n_rules

@@ -523,7 +523,11 @@ class DesignSpec:
             raise SpecError(
                 f"shared_premises: first-order outputs on shared premises are built by "
                 f"{' and '.join(a for a in SHARED_ARCHS if a not in UNSHARED_LINEAR_ARCHS)}, not by {self.arch} "
-                + ("(GHDL 2.0 cannot synthesize them there)" if self.arch == "paper" else "(its shared core builds zero-order outputs only)")
+                + (
+                    "(GHDL 2.0 cannot synthesize them there)"
+                    if self.arch == "paper"
+                    else "(its shared core builds zero-order outputs only)"
+                )
                 + "; build one core per output"
             )
         if any(core != self.mf_rom[0] for core in self.mf_rom[1:]):

@@ -1,8 +1,9 @@
 """Several outputs sharing the firing strengths, in GHDL and gcc (docs/datapath.md, several outputs).
 
 ``tests/data/multi_output.fis`` (2 inputs x 3 MFs, 9 rules, 3 constant outputs) through the CLI:
-``fis import`` -> ``emit-vhdl`` (``paper``: one core with 3 N sums and 3 dividers; ``serial``: one
-lane, 3 MACs per rule) -> ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and its
+``fis import`` -> ``emit-vhdl`` (``paper``: one core with 3 N sums and 3 dividers; ``stream``,
+standard and deep: one pipelined core with 3 N adder trees and 3 pipelined dividers; ``serial``:
+one lane, 3 MACs per rule) -> ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and its
 accelerator C (all 2**16 codes). ``tests/data/multi_output_driving.fis`` (2 outputs over the
 driving-style features) through ``emit-c`` and ``verify --c`` (the application). A first-order
 ``wtsum`` variant covers the consequent and divisor paths of the shared core, a two-output copy
@@ -56,10 +57,11 @@ def model_json(tmp_path_factory) -> Path:
     return out
 
 
-@pytest.mark.parametrize("arch", ["paper", "serial"])
+@pytest.mark.parametrize("arch", ["paper", "stream", "stream-deep", "serial"])
 def test_multi_output_fis_through_ghdl(ghdl, model_json, tmp_path, arch):
     spec_json, vhdl, report = tmp_path / "spec.json", tmp_path / "vhdl", tmp_path / "report.json"
-    _run("spec", str(model_json), "--arch", arch, "--out", str(spec_json))
+    pipeline = ["--pipeline", "deep"] if arch == "stream-deep" else []
+    _run("spec", str(model_json), "--arch", arch.removesuffix("-deep"), *pipeline, "--out", str(spec_json))
     spec = load_spec(spec_json)
     assert spec.shared_premises and spec.n_cores == 3
     _run("emit-vhdl", str(model_json), "--spec", str(spec_json), "--out", str(vhdl))
@@ -68,6 +70,11 @@ def test_multi_output_fis_through_ghdl(ghdl, model_json, tmp_path, arch):
         assert acc.count("entity work.anfis_core") == 1 and "g_core" not in acc
         core = (vhdl / "anfis_core.vhd").read_text()
         assert "g_out : for k in 0 to n_cores_c - 1 generate" in core and core.count("entity work.divider") == 1
+    elif arch.startswith("stream"):  # one pipelined core: one premise pipeline, three N trees and dividers
+        assert acc.count("entity work.stream_core") == 1 and "g_core" not in acc
+        core = (vhdl / "stream_core.vhd").read_text()
+        assert "g_out : for k in 0 to n_cores_c - 1 generate" in core and core.count("entity work.stream_divider") == 1
+        assert core.count("entity work.mf_rom") == 1 and core.count("entity work.stream_sop") == 2  # N_k, D
     else:
         pkg = (vhdl / "dsgen_pkg.vhd").read_text()
         assert "serial_lanes_c : positive := 1;" in pkg and "serial_steps_c : positive := 39;" in pkg
@@ -78,7 +85,8 @@ def test_multi_output_fis_through_ghdl(ghdl, model_json, tmp_path, arch):
     assert "verification passed: VHDL (GHDL) bit-exact" in text
     v = json.loads(report.read_text())["vhdl"]
     assert v["passed"] and v["vectors"] == VECTORS and v["mismatches"] == 0
-    assert v["latency_cycles"] == v["latency_expected"] == spec.latency_cycles == {"paper": 42, "serial": 137}[arch]
+    lat = {"paper": 42, "stream": 16, "stream-deep": 49, "serial": 137}[arch]  # stream: as one core per output
+    assert v["latency_cycles"] == v["latency_expected"] == spec.latency_cycles == lat
     regmap = json.loads((vhdl / "regmap.json").read_text())
     outputs = [r for r in regmap["registers"] if r["name"].startswith("OUTPUT_")]
     assert [r["offset"] for r in outputs] == [0x40, 0x44, 0x48]  # the AXI layout of one core per output
@@ -110,7 +118,7 @@ def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
     assert json.loads((vhdl / "dsgen.json").read_text())["shared_premises"] is True
 
 
-@pytest.mark.parametrize("arch", ["paper", "serial"])
+@pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
 def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
     fis = read_fis(DATA / "multi_output.fis")
     outputs = tuple(
@@ -125,7 +133,8 @@ def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
     )
     fis = dataclasses.replace(fis, outputs=outputs, defuzz_method=DefuzzMethod.WTSUM)
     spec = spec_from_model(model_from_fis(fis), SpecOptions(arch=arch))
-    # paper: one core per output for first order (GHDL 2.0 cannot synthesize its shared f registers)
+    # paper: one core per output for first order (GHDL 2.0 cannot synthesize its shared f registers);
+    # stream: its shared core builds zero-order outputs only
     assert spec.shared_premises == (arch not in UNSHARED_LINEAR_ARCHS) and spec.is_linear
     assert spec.defuzz == "wtsum" and spec.y_dz
     emit_vhdl(spec, tmp_path / "vhdl")
@@ -133,7 +142,7 @@ def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
     assert rep.passed and rep.mismatches == 0, rep.first_mismatch
 
 
-@pytest.mark.parametrize("arch", ["paper", "serial"])
+@pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
 def test_or_rules_with_two_outputs_on_shared_premises(ghdl, tmp_path, arch):
     fis = or_model("or3", "probor", "prod")
     first = fis.outputs[0]
@@ -155,8 +164,10 @@ def test_or_rules_with_two_outputs_on_shared_premises(ghdl, tmp_path, arch):
     assert rep.passed and rep.mismatches == 0, rep.first_mismatch
 
 
-def test_a_corrupted_consequent_of_output_2_is_named_stage_n_of_core_2(ghdl, model_json, tmp_path):
-    spec = spec_from_model(load_model(model_json))
+@pytest.mark.parametrize("arch", ["paper", "stream"])
+def test_a_corrupted_consequent_of_output_2_is_named_stage_n_of_core_2(ghdl, model_json, tmp_path, arch):
+    spec = spec_from_model(load_model(model_json), SpecOptions(arch=arch))
+    assert spec.shared_premises
     out = tmp_path / "vhdl"
     emit_vhdl(spec, out)
     flip_mem_word(out / "rom" / c_rom_filename(2), 4)  # rule 4 of output 2

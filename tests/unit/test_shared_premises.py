@@ -1,7 +1,7 @@
 """Several outputs on one premise datapath (spec field ``shared_premises``, docs/datapath.md).
 
 A multi-output ``.fis`` imports as one network per output with identical MFs and rules; the
-spec records that they share their premises (``paper``, ``serial``), the reference computes the
+spec records that they share their premises (``paper``, ``stream``, ``serial``), the reference computes the
 premises once, and the integers are those of one core per output. A model whose networks
 differ (the driving-style classifier) does not share, and its spec keeps every byte.
 """
@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dsgen.archs import serial
+from dsgen.archs import serial, stream
 from dsgen.errors import DataError, SpecError
 from dsgen.fidelity import trained_like_cores
 from dsgen.fis.convert import model_from_fis
 from dsgen.fis.reader import read_fis
+from dsgen.quantized import design
 from dsgen.quantized.build import build_spec, spec_from_model
 from dsgen.quantized.design import DesignSpec
 from dsgen.quantized.options import SpecOptions
@@ -43,22 +44,26 @@ def _codes(spec: DesignSpec, n: int = 4000, seed: int = 5) -> np.ndarray:
     return np.vstack([corners, rng.integers(0, spec.code_max + 1, (n, spec.n_inputs))])
 
 
-def test_a_multi_output_fis_shares_its_premises_in_paper_and_serial_not_stream(model):
+def test_a_multi_output_fis_shares_its_premises_in_every_architecture(model):
     assert model.n_clusters == 3
-    for arch in ("paper", "serial"):
+    for arch in ("paper", "stream", "serial"):
         spec = _spec(model, arch)
         assert spec.shared_premises and spec.to_dict()["shared_premises"] is True
         assert DesignSpec.from_dict(spec.to_dict()) == spec
-    stream = _spec(model, "stream")
-    assert not stream.shared_premises and "shared_premises" not in stream.to_dict()
+    deep = spec_from_model(model, SpecOptions(arch="stream", arch_params=stream.pipeline_params("deep")))
+    assert deep.shared_premises and stream.is_deep(deep.arch_params)
 
 
-def test_not_sharing_leaves_the_field_out_and_paper_differs_only_by_it(model):
-    shared, apart = _spec(model), _spec(model, share=False)
+@pytest.mark.parametrize("arch,pipeline", [("paper", 0), ("stream", 0), ("stream", 1)])
+def test_not_sharing_leaves_the_field_out_and_the_spec_differs_only_by_it(model, arch, pipeline):
+    params = stream.pipeline_params(stream.PIPELINES[pipeline]) if arch == "stream" else {}
+    shared = spec_from_model(model, SpecOptions(arch=arch, arch_params=params))
+    apart = spec_from_model(model, SpecOptions(arch=arch, arch_params=params, share_premises=False))
     assert "shared_premises" not in apart.to_dict() and apart.spec_hash != shared.spec_hash
     d = shared.hashed_dict()
     del d["shared_premises"]
-    assert d == apart.hashed_dict()  # paper: the same widths, ROMs, registers and latency
+    assert d == apart.hashed_dict()  # the same widths, ROMs, registers and latency
+    assert shared.latency_cycles == {("paper", 0): 42, ("stream", 0): 16, ("stream", 1): 49}[arch, pipeline]
 
 
 def test_networks_with_different_premises_do_not_share():
@@ -66,13 +71,15 @@ def test_networks_with_different_premises_do_not_share():
     assert not spec.shared_premises and "shared_premises" not in spec.to_dict()
 
 
-def test_the_spec_refuses_shared_premises_it_cannot_build(model):
+def test_the_spec_refuses_shared_premises_it_cannot_build(model, monkeypatch):
     apart = build_spec(trained_like_cores(), [0.0] * 3, [1.0] * 3)
     with pytest.raises(SpecError, match="MF ROMs of the networks differ"):
         dataclasses.replace(apart, shared_premises=True, spec_hash="")
-    stream = _spec(model, "stream")
+    spec = _spec(model, "stream")
+    monkeypatch.setattr(design, "SHARED_ARCHS", ("paper", "serial"))  # an architecture that does not share
     with pytest.raises(SpecError, match="built by the paper and serial architectures, not \\(yet\\) by stream"):
-        dataclasses.replace(stream, shared_premises=True, spec_hash="")
+        dataclasses.replace(spec, shared_premises=True, spec_hash="")
+    monkeypatch.undo()
     d = _spec(model).to_dict()
     d["shared_premises"] = "yes"
     with pytest.raises(SpecError, match="shared_premises: expected true or false"):
@@ -80,9 +87,9 @@ def test_the_spec_refuses_shared_premises_it_cannot_build(model):
 
 
 def test_first_order_outputs_share_premises_on_serial_only():
-    """paper's shared first-order f registers stop GHDL 2.0's synthesis (an internal error): a
-    first-order multi-output model keeps one core per output there, and a spec claiming otherwise
-    is refused."""
+    """paper's shared first-order f registers stop GHDL 2.0's synthesis (an internal error) and
+    stream's shared core builds zero-order outputs only: a first-order multi-output model keeps
+    one core per output there, and a spec claiming otherwise is refused."""
     fis = read_fis(FIS)
     outputs = tuple(
         dataclasses.replace(
@@ -98,9 +105,13 @@ def test_first_order_outputs_share_premises_on_serial_only():
     assert ser.is_linear and ser.shared_premises
     with pytest.raises(SpecError, match="first-order outputs on shared premises are built by serial, not by paper"):
         dataclasses.replace(paper, shared_premises=True, spec_hash="")
+    st = _spec(linear, "stream")
+    assert st.is_linear and not st.shared_premises
+    with pytest.raises(SpecError, match="not by stream \\(its shared core builds zero-order outputs only\\)"):
+        dataclasses.replace(st, shared_premises=True, spec_hash="")
 
 
-@pytest.mark.parametrize("arch", ["paper", "serial"])
+@pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
 def test_the_reference_computes_the_premises_once_with_the_integers_of_one_core_per_output(model, arch):
     shared, apart = _spec(model, arch), _spec(model, arch, share=False)
     codes = _codes(shared)
