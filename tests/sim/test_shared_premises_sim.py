@@ -21,12 +21,14 @@ import pytest
 from click.testing import CliRunner
 from conftest import flip_mem_word
 
+from dsgen.archs import stream
 from dsgen.cli import cli
 from dsgen.emit.rom import c_rom_filename
-from dsgen.emit.vhdl import emit_vhdl
+from dsgen.emit.vhdl import emit_vhdl, sources_in
 from dsgen.fis.convert import model_from_fis
 from dsgen.fis.model import DefuzzMethod, MembershipFunction
 from dsgen.fis.reader import read_fis
+from dsgen.hwsynth.ghdl_synth import synthesize
 from dsgen.model_file import load_model
 from dsgen.quantized.build import spec_from_model
 from dsgen.quantized.design import UNSHARED_LINEAR_ARCHS, load_spec
@@ -118,7 +120,7 @@ def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
     assert json.loads((vhdl / "dsgen.json").read_text())["shared_premises"] is True
 
 
-@pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
+@pytest.mark.parametrize("arch", ["paper", "stream", "stream-deep", "serial"])
 def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
     fis = read_fis(DATA / "multi_output.fis")
     outputs = tuple(
@@ -132,14 +134,19 @@ def test_first_order_wtsum_outputs_on_shared_premises(ghdl, tmp_path, arch):
         for k, var in enumerate(fis.outputs)
     )
     fis = dataclasses.replace(fis, outputs=outputs, defuzz_method=DefuzzMethod.WTSUM)
-    spec = spec_from_model(model_from_fis(fis), SpecOptions(arch=arch))
-    # paper: one core per output for first order (GHDL 2.0 cannot synthesize its shared f registers);
-    # stream: its shared core builds zero-order outputs only
+    params = stream.pipeline_params("deep") if arch == "stream-deep" else {}
+    spec = spec_from_model(model_from_fis(fis), SpecOptions(arch=arch.removesuffix("-deep"), arch_params=params))
+    # paper: one core per output for first order (GHDL 2.0 cannot synthesize its shared f registers)
     assert spec.shared_premises == (arch not in UNSHARED_LINEAR_ARCHS) and spec.is_linear
     assert spec.defuzz == "wtsum" and spec.y_dz
     emit_vhdl(spec, tmp_path / "vhdl")
     rep = verify_vhdl(spec, tmp_path / "vhdl", n_vectors=120, axi_vectors=1)
     assert rep.passed and rep.mismatches == 0, rep.first_mismatch
+    if arch.startswith("stream"):  # stream's shared f registers synthesize (0.3 s; paper's stop GHDL 2.0)
+        assert "lin_rom_s <= lin_rom_c;" in (tmp_path / "vhdl" / "stream_core.vhd").read_text()
+        vhdl = tmp_path / "vhdl"
+        res = synthesize(ghdl, sources_in(vhdl), "anfis_axi", tmp_path / "work", generics={"rom_dir_g": f"{vhdl}/rom/"})
+        assert "g_out_n3_f_fabric_r" in res.netlist and res.latches == []
 
 
 @pytest.mark.parametrize("arch", ["paper", "stream", "serial"])

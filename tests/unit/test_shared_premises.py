@@ -86,10 +86,10 @@ def test_the_spec_refuses_shared_premises_it_cannot_build(model, monkeypatch):
         DesignSpec.from_dict(d)
 
 
-def test_first_order_outputs_share_premises_on_serial_only():
-    """paper's shared first-order f registers stop GHDL 2.0's synthesis (an internal error) and
-    stream's shared core builds zero-order outputs only: a first-order multi-output model keeps
-    one core per output there, and a spec claiming otherwise is refused."""
+def test_first_order_outputs_share_premises_on_stream_and_serial_not_paper():
+    """paper's shared first-order f registers stop GHDL 2.0's synthesis (an internal error): a
+    first-order multi-output model keeps one core per output there, and a spec claiming otherwise
+    is refused."""
     fis = read_fis(FIS)
     outputs = tuple(
         dataclasses.replace(
@@ -103,12 +103,13 @@ def test_first_order_outputs_share_premises_on_serial_only():
     paper, ser = _spec(linear, "paper"), _spec(linear, "serial")
     assert paper.is_linear and not paper.shared_premises and "shared_premises" not in paper.to_dict()
     assert ser.is_linear and ser.shared_premises
-    with pytest.raises(SpecError, match="first-order outputs on shared premises are built by serial, not by paper"):
+    with pytest.raises(
+        SpecError, match="first-order outputs on shared premises are built by stream and serial, not by paper"
+    ):
         dataclasses.replace(paper, shared_premises=True, spec_hash="")
-    st = _spec(linear, "stream")
-    assert st.is_linear and not st.shared_premises
-    with pytest.raises(SpecError, match="not by stream \\(its shared core builds zero-order outputs only\\)"):
-        dataclasses.replace(st, shared_premises=True, spec_hash="")
+    for params in ({}, stream.pipeline_params("deep")):
+        st = spec_from_model(linear, SpecOptions(arch="stream", arch_params=params))
+        assert st.is_linear and st.shared_premises
 
 
 @pytest.mark.parametrize("arch", ["paper", "stream", "serial"])
