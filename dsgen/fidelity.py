@@ -74,6 +74,9 @@ class FidelityReport:
         dz_count: number of (code, core) pairs with ``D = 0`` (y forced to 0).
         output_spans: the width ``hi - lo`` of each core's output range, where the model names
             them (``None`` otherwise): the relative figures divide by them.
+        regressor: the K >= 2 outputs are a regressor's (the spec's ``regressor``): no class
+            target (the class figures are still those of the hardware's argmax); left out of
+            :meth:`to_dict` when ``False``.
     """
 
     n_codes: int
@@ -86,10 +89,16 @@ class FidelityReport:
     class_mismatches: int
     dz_count: int
     output_spans: tuple[float, ...] | None = None
+    regressor: bool = False
 
     @property
     def n_cores(self) -> int:
         return len(self.per_core_max_abs_error)
+
+    @property
+    def is_classifier(self) -> bool:
+        """Two or more cores that are not a regressor's outputs: the class agreement is a target."""
+        return self.n_cores >= 2 and not self.regressor
 
     @property
     def per_core_rel_error(self) -> tuple[float, ...] | None:
@@ -114,7 +123,7 @@ class FidelityReport:
         names it, else the absolute error; the class agreement only for two or more cores."""
         rel = self.max_rel_error
         error_ok = self.max_abs_error_vs_float <= max_abs_error if rel is None else rel <= max_rel_error
-        return error_ok and (self.n_cores < 2 or self.class_agreement_vs_float >= class_agreement)
+        return error_ok and (not self.is_classifier or self.class_agreement_vs_float >= class_agreement)
 
     def targets_text(
         self,
@@ -130,8 +139,8 @@ class FidelityReport:
         )
         cls = (
             f"class agreement >= {100 * class_agreement:g} %"
-            if self.n_cores >= 2
-            else "no class target (one network: a regressor)"
+            if self.is_classifier
+            else f"no class target ({'one network' if self.n_cores < 2 else 'several outputs'}: a regressor)"
         )
         return f"{err}, {cls}"
 
@@ -139,6 +148,8 @@ class FidelityReport:
         d = asdict(self)
         d["worst_code"] = list(self.worst_code)
         d["per_core_max_abs_error"] = list(self.per_core_max_abs_error)
+        if not self.regressor:
+            del d["regressor"]
         if self.output_spans is None:
             del d["output_spans"]
         else:
@@ -156,8 +167,8 @@ class FidelityReport:
         )
         cls_text = (
             f"class agreement {100 * self.class_agreement_vs_float:.4f} % ({self.class_mismatches} mismatches)"
-            if self.n_cores >= 2
-            else "one network: no class"
+            if self.is_classifier
+            else ("one network: no class" if self.n_cores < 2 else "a regressor's outputs: no class")
         )
         return (
             f"{self.n_codes} codes: max |y_fixed - y_float| = {self.max_abs_error_vs_float:.3g} "
@@ -276,11 +287,17 @@ def sweep(spec: DesignSpec, cores: Sequence[AnfisParams], *, progress: ProgressF
         mismatches += int(np.count_nonzero(blk.cls != argmax_cores(y_flt)))
         if grid.n_prefix and pi % 32 == 31:
             progress(f"fidelity sweep: {pi + 1}/{n_blocks} blocks")
-    return _report(Q**n, max_err, worst, sum_err, mismatches, dz_count)
+    return _report(Q**n, max_err, worst, sum_err, mismatches, dz_count, spec.regressor)
 
 
 def _report(
-    n_codes: int, max_err: np.ndarray, worst: list[tuple[int, ...]], sum_err: float, mismatches: int, dz_count: int
+    n_codes: int,
+    max_err: np.ndarray,
+    worst: list[tuple[int, ...]],
+    sum_err: float,
+    mismatches: int,
+    dz_count: int,
+    regressor: bool = False,
 ) -> FidelityReport:
     """The :class:`FidelityReport` of a sweep over *n_codes* code vectors (per-core maxima)."""
     kw = int(np.argmax(max_err))
@@ -294,6 +311,7 @@ def _report(
         class_agreement_vs_float=1.0 - mismatches / n_codes,
         class_mismatches=mismatches,
         dz_count=dz_count,
+        regressor=regressor,
     )
 
 
@@ -342,7 +360,7 @@ def sample_sweep(
         mismatches += int(np.count_nonzero(tr.cls != argmax_cores(y_flt.T)))
         dz_count += int(tr.dz.sum())
         progress(f"fidelity sample: {min(start + chunk, len(codes_all))}/{len(codes_all)} codes")
-    return _report(len(codes_all), max_err, worst, sum_err, mismatches, dz_count)
+    return _report(len(codes_all), max_err, worst, sum_err, mismatches, dz_count, spec.regressor)
 
 
 def fidelity(

@@ -20,14 +20,17 @@ Layout (schema version 1)::
     provenance   {seed, input_source, input_sha256, n_samples, n_trips}
     features     {names, thw_star_s, premises, norm_lo, norm_hi}
     clustering   {n_clusters, centres_norm, stats, stability_ari, numbering}
-    anfis        {n_inputs, n_mfs, rules?, clusters: [{a, b, e, c} | {mfs, c}, with optional output], options}
+    anfis        {n_inputs, n_mfs, rules?, classifier?, clusters: [{a, b, e, c} | {mfs, c}, with optional output], options}
     planes       [{coefficients, points, min_thw_s}, ...]
     split        {train_idx, test_idx, test_fraction}
     metrics      {test_accuracy, train_accuracy, per_cluster_accuracy, confusion_matrix}
     training     {train_rmse, check_rmse, step_size, best_epoch, epochs}
 
 ``anfis.clusters`` holds 1 to 16 networks (:data:`NETWORKS_RANGE`); one network is a
-regressor (nothing to classify), two or more the one-vs-rest outputs of a classifier.
+regressor (nothing to classify), two or more the one-vs-rest outputs of a classifier unless
+``anfis.classifier`` is ``false``: then they are the outputs of a regressor, and the design has no
+CLASS register (:attr:`TrainedModel.is_classifier`; absent means true, so every model written
+before the field means what it meant).
 Each network gives its MFs in one of two ways (a backward-compatible extension of version 1):
 
 * ``a``, ``b``, ``e`` (``n x m`` each): generalized bells on the unit axis, what dsgen's
@@ -228,8 +231,14 @@ class TrainedModel:
 
     @property
     def is_classifier(self) -> bool:
-        """Two or more networks, whose largest output names the class; one network is a regressor."""
-        return self.n_clusters >= 2
+        """True when the largest output of the networks names the class (the CLASS register).
+
+        ``anfis.classifier`` when the model says (``false``: a regressor with several outputs,
+        as ``dsgen fis import`` writes for a FIS of several outputs); absent, two or more networks
+        are a classifier (the driving-style model's one-vs-rest networks). One network is always a
+        regressor.
+        """
+        return self.n_clusters >= 2 and bool(self.data["anfis"].get("classifier", True))
 
     @property
     def output_ranges(self) -> tuple[tuple[float, float], ...] | None:
@@ -322,6 +331,7 @@ def model_from_dict(data: Any, *, source: str = "<model>", file_sha256: str = ""
         raise ck.fail("anfis.clusters", f"expected a list of {lo_k} to {hi_k} ANFIS")
     connectives = _rule_connectives(ck, anfis, math.prod(counts) if rules is None else len(rules))
     or_method = _choice(ck, anfis, "or_method", "probor", OR_METHODS)
+    _check_classifier(ck, anfis, len(clusters))
     params = [
         dataclasses.replace(
             _network(ck, cl, f"anfis.clusters[{k}]", counts, rules, weights, defuzz, and_method),
@@ -398,6 +408,18 @@ def _structure(ck: _Checker, anfis: dict[str, Any], n: int) -> tuple[tuple[int, 
             raise ck.fail(p, f"expected a rule different from every other; rules[{seen[ante]}] is the same")
         seen[ante] = r
     return counts, np.asarray(rows, dtype=np.int64)
+
+
+def _check_classifier(ck: _Checker, anfis: dict[str, Any], n_networks: int) -> None:
+    """The optional ``anfis.classifier``: ``true`` or ``false``, for two or more networks (one
+    network is a regressor: nothing to classify)."""
+    if "classifier" not in anfis:
+        return
+    value = anfis["classifier"]
+    if not isinstance(value, bool):
+        raise ck.fail("anfis.classifier", f"expected true or false, got {json.dumps(value)[:40]}")
+    if value and n_networks < 2:
+        raise ck.fail("anfis.classifier", "true needs two or more networks (one network is a regressor)")
 
 
 def _choice(ck: _Checker, anfis: dict[str, Any], key: str, default: str, choices: tuple[str, ...]) -> str:

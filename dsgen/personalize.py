@@ -287,7 +287,8 @@ def personalize(
         seg_no, n_learned, s_thw, s_tith, thw_s = 0, 0, 0.0, 0.0, 0.0
         while j < len(segs) and segs[j, 0] == trip:
             dz = int(sum(1 << k for k in range(spec.n_cores) if trace.dz[j, k]))
-            cls = int(trace.cls[j])
+            # no CLASS register (a regressor's outputs): the driver's class is 1, plane 1
+            cls = int(trace.cls[j]) if spec.regmap.has("CLASS") else 1
             sent = 0
             if dz != all_dz:
                 n_learned += 1

@@ -53,7 +53,15 @@ _IMPORT_HELP = (
     help="Input code width to check the import at (default: dsgen spec's, 8): the design spec is built and "
     "fixed point is compared with float.",
 )
-def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None) -> None:
+@click.option(
+    "--classifier/--regressor",
+    "classifier",
+    default=None,
+    help="Whether the largest output names the class (a CLASS register; the driving-style application's "
+    "plane). Default: a classifier for two or more files of one output each (what dsgen fis export writes), "
+    "a regressor for one file (a FIS of several outputs: no CLASS register, the driver's class is 1).",
+)
+def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None, classifier: bool | None) -> None:
     """Build a dsgen model.json from FIS_FILES (the help text is :data:`_IMPORT_HELP`)."""
     from dsgen.fidelity import sample_sweep, sweep, width_advice
     from dsgen.fis.convert import model_document
@@ -71,7 +79,7 @@ def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None) -
             f"{path}: FIS '{fis.name}': {fis.n_inputs} input(s), MFs {[len(v.mfs) for v in fis.inputs]} "
             f"({', '.join(types)}), {len(fis.rules)} rules, output(s) {[v.name for v in fis.outputs]}"
         )
-    doc = model_document(fises)
+    doc = model_document(fises, classifier=classifier)
     options = SpecOptions() if input_bits is None else SpecOptions(input_bits=input_bits)
     draft = model_from_dict(doc, source=str(out))
     spec = spec_from_model(draft, options)
@@ -92,7 +100,11 @@ def import_cmd(fis_files: tuple[Path, ...], out: Path, input_bits: int | None) -
             source=str(fis_files[0]),
         )
     model = save_model(doc, out)
-    regressor = "" if model.is_classifier else "; one network: a regressor, no class register"
+    regressor = (
+        "; a classifier: CLASS register"
+        if model.is_classifier
+        else f"; {'one network' if model.n_clusters == 1 else 'several outputs'}: a regressor, no class register"
+    )
     nets = f"{model.n_clusters} network{'s' if model.n_clusters != 1 else ''}"
     click.echo(f"wrote {out} ({nets}, kind {model.kind}){regressor}")
 
@@ -109,8 +121,9 @@ def export_cmd(model_json: Path, out: Path) -> None:
     """Write one MATLAB-readable .fis per ANFIS of MODEL_JSON, over the physical inputs.
 
     Each input's Range is the model's normalization range [norm_lo, norm_hi]; the files are
-    named <model>_cluster<k>.fis. Each file is checked: MATLAB evalfis semantics on it equal
-    dsgen's float evaluation of the network.
+    named <model>_cluster<k>.fis. A regressor of several outputs whose networks share MFs and rules
+    is one file, <model>.fis, of several outputs (fis import reads it back as a regressor). Each
+    file is checked: MATLAB evalfis semantics on it equal dsgen's float evaluation of the networks.
     """
     from dsgen.fis.convert import fis_from_model
     from dsgen.fis.evaluate import evalfis
@@ -123,20 +136,25 @@ def export_cmd(model_json: Path, out: Path) -> None:
     fises = fis_from_model(model)
     x = _probe(model.norm_lo, model.norm_hi)
     with staged_files(out) as tmp:
-        for fis, params in zip(fises, model.anfis):
-            y_fis = evalfis(fis, x)[:, 0]
-            unit = (x - model.norm_lo) / (model.norm_hi - model.norm_lo)
-            fired = params.rule_weights(unit).sum(axis=1) > 0  # elsewhere MATLAB's midpoint of the range
-            y_dsgen = np.where(fired, params.evaluate(unit), fis.outputs[0].midpoint)
-            diff = float(np.max(np.abs(y_fis - y_dsgen)))
-            scale = max(1.0, float(np.max(np.abs(params.c))))
-            if not diff <= 1e-12 * scale:
-                raise DsgenError(f"FIS '{fis.name}' disagrees with the network by {diff:.3g} (a dsgen bug)")
+        nets = iter(model.anfis)
+        for fis in fises:  # one FIS per network, or one of several outputs (a regressor's)
+            y_all = evalfis(fis, x)
+            diff = 0.0
+            for j, params in zip(range(fis.n_outputs), nets):
+                unit = (x - model.norm_lo) / (model.norm_hi - model.norm_lo)
+                fired = params.rule_weights(unit).sum(axis=1) > 0  # elsewhere MATLAB's midpoint of the range
+                y_dsgen = np.where(fired, params.evaluate(unit), fis.outputs[j].midpoint)
+                diff_j = float(np.max(np.abs(y_all[:, j] - y_dsgen)))
+                scale = max(1.0, float(np.max(np.abs(params.c))))
+                if not diff_j <= 1e-12 * scale:
+                    raise DsgenError(f"FIS '{fis.name}' disagrees with the network by {diff_j:.3g} (a dsgen bug)")
+                diff = max(diff, diff_j)
             (tmp / f"{fis.name}.fis").write_text(fis_text(fis), encoding="utf-8")
             types = ", ".join(sorted({mf.type for v in fis.inputs for mf in v.mfs}))
             click.echo(
                 f"{out / (fis.name + '.fis')}: {fis.n_inputs} inputs, MFs {[len(v.mfs) for v in fis.inputs]} ({types}), "
-                f"{len(fis.rules)} rules; evalfis vs dsgen float on {len(x)} inputs: max |diff| = {diff:.3g}"
+                f"{len(fis.rules)} rules, {fis.n_outputs} output(s); evalfis vs dsgen float on {len(x)} inputs: "
+                f"max |diff| = {diff:.3g}"
             )
 
 

@@ -256,7 +256,7 @@ def selftest_decls(spec: DesignSpec) -> dict[str, Any]:
     return {
         "codes": [f"{c}U" for c in cands[best][1]],
         "outputs": [c_s32(v) for v in tr.y[best]],
-        "cls": f"{int(tr.cls[best])}U",
+        "cls": f"{int(tr.cls[best]) if spec.regmap.has('CLASS') else 1}U",  # no CLASS: the driver's 1
         "dz_mask": f"0x{dz:X}U",
         "kind": cands[best][0],
         "y_real": [f"{float(v) * 2.0**-spec.y_fmt.frac_bits:.6g}" for v in tr.y[best]],

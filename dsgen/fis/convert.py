@@ -94,6 +94,7 @@ __all__ = [
     "fis_from_network",
     "fis_from_model",
     "network_from_fis",
+    "default_classifier",
     "model_document",
     "model_from_fis",
     "unfired_codes",
@@ -236,8 +237,38 @@ def fis_from_grid(
 
 def fis_from_model(model: TrainedModel) -> list[FisModel]:
     """One FIS per ANFIS of *model*, named ``<model file stem>_cluster<k>`` (output ``cluster<k>``,
-    or the network's own output name and range where the model records them)."""
+    or the network's own output name and range where the model records them).
+
+    A regressor of several outputs (``anfis.classifier: false``) is one FIS of several outputs,
+    named ``<model file stem>``, where its networks share the inputs' MFs and the rules (as every
+    import of one FIS does): :func:`model_document` reads it back as a regressor, so the round trip
+    keeps the spec hash. Networks with MFs of their own stay one FIS each (import them with
+    ``--regressor``).
+    """
     stem = Path(model.source).stem if model.source and not model.source.startswith("<") else "model"
+    each = _fis_per_network(model, stem)
+    if model.is_classifier or len(each) < 2:
+        return each
+    first = each[0]
+    same = all(
+        (f.inputs, f.and_method, f.or_method, f.imp_method, f.agg_method, f.defuzz_method)
+        == (first.inputs, first.and_method, first.or_method, first.imp_method, first.agg_method, first.defuzz_method)
+        and [(r.antecedent, r.weight, r.connective) for r in f.rules]
+        == [(r.antecedent, r.weight, r.connective) for r in first.rules]
+        for f in each[1:]
+    )
+    if not same:
+        return each
+    rules = tuple(
+        dataclasses.replace(rule, consequent=tuple(f.rules[r].consequent[0] for f in each))
+        for r, rule in enumerate(first.rules)
+    )
+    outputs = tuple(f.outputs[0] for f in each)
+    return [dataclasses.replace(first, name=stem, outputs=outputs, rules=rules)]
+
+
+def _fis_per_network(model: TrainedModel, stem: str) -> list[FisModel]:
+    """One FIS of one output per ANFIS of *model* (:func:`fis_from_model`)."""
     names = model.output_names
     ranges = model.output_ranges
     clusters = model.data.get("anfis", {}).get("clusters", [])
@@ -473,16 +504,30 @@ def _consequent_fields(params: AnfisParams, physical: tuple[np.ndarray, np.ndarr
     return out
 
 
-def model_document(fises: FisModel | Sequence[FisModel]) -> dict:
+def default_classifier(fises: Sequence[FisModel]) -> bool:
+    """Whether the import of *fises* is a classifier unless told: two or more FIS of one output
+    each (the layout ``dsgen fis export`` writes for a classifier's one-vs-rest networks, so its
+    round trip keeps the spec hash). A FIS of several outputs is a regressor of those outputs (their
+    largest names nothing); one output is a regressor."""
+    return len(fises) >= 2 and all(f.n_outputs == 1 for f in fises)
+
+
+def model_document(fises: FisModel | Sequence[FisModel], *, classifier: bool | None = None) -> dict:
     """The ``model.json`` document (kind generic) of the networks of *fises* (module doc).
 
+    *classifier*: whether the largest output names the class (the CLASS register); ``None``:
+    :func:`default_classifier`. A regressor of two or more networks is written with
+    ``anfis.classifier: false``; a classifier leaves the field out (its default).
+
     Raises:
-        FisError: a FIS outside the subset, FIS whose inputs differ, or a number of networks
-            outside what a model holds (1..16).
+        FisError: a FIS outside the subset, FIS whose inputs differ, a number of networks
+            outside what a model holds (1..16), or a classifier of one network.
     """
     items = [fises] if isinstance(fises, FisModel) else list(fises)
     if not items:
         raise FisError("no FIS given")
+    if classifier is None:
+        classifier = default_classifier(items)
     first = items[0]
     networks: list[AnfisParams] = []
     physical: list[tuple[np.ndarray, np.ndarray | None]] = []
@@ -508,6 +553,9 @@ def model_document(fises: FisModel | Sequence[FisModel]) -> dict:
             f"{len(networks)} networks (one per FIS output): a dsgen model holds {lo_n} to {hi_n}; import the "
             f"outputs in several models"
         )
+    if classifier and len(networks) < 2:
+        raise FisError("a classifier needs two or more outputs (one output is a regressor)")
+    regressor = {"classifier": False} if len(networks) >= 2 and not classifier else {}
     thw_star = Premises().thw_star_s
     return {
         "schema": SCHEMA,
@@ -530,6 +578,7 @@ def model_document(fises: FisModel | Sequence[FisModel]) -> dict:
         "anfis": {
             "n_inputs": first.n_inputs,
             **_structure_fields(networks[0]),
+            **regressor,
             "clusters": [
                 {**_consequent_fields(p, phys, first_order), "output": out}
                 for p, phys, out in zip(networks, physical, outputs)
@@ -555,7 +604,11 @@ def unfired_codes(model: TrainedModel, input_bits: int) -> list[tuple[int, int]]
 
 
 def model_from_fis(
-    fises: FisModel | Sequence[FisModel], input_bits: int | None = None, *, source: str = "<fis import>"
+    fises: FisModel | Sequence[FisModel],
+    input_bits: int | None = None,
+    *,
+    source: str = "<fis import>",
+    classifier: bool | None = None,
 ) -> TrainedModel:
     """:func:`model_document` validated as a :class:`TrainedModel`; with *input_bits*, the
     design spec is also built at that input width (so the hardware generator takes it).
@@ -564,7 +617,7 @@ def model_from_fis(
         FisError: see :func:`model_document`.
         SpecError: the spec cannot be built at *input_bits*.
     """
-    model = model_from_dict(model_document(fises), source=source)
+    model = model_from_dict(model_document(fises, classifier=classifier), source=source)
     if input_bits is not None:
         from dsgen.quantized.build import spec_from_model
         from dsgen.quantized.options import SpecOptions

@@ -141,6 +141,7 @@ def build_spec(
     *,
     model_sha256: str = "",
     output_ranges: Sequence[tuple[float, float]] | None = None,
+    classifier: bool | None = None,
 ) -> DesignSpec:
     """Quantize *cores* (index k-1 = cluster k) into a hashed, immutable design spec.
 
@@ -151,6 +152,8 @@ def build_spec(
         model_sha256: SHA-256 of the source model file, recorded in the spec and banners.
         output_ranges: each core's output range ``(lo, hi)``: where no rule fires (``D = 0``)
             the core outputs its midpoint, as MATLAB does (``None``: 0, the divider's output).
+        classifier: whether the largest output names a class (the CLASS register; ``False`` for
+            several outputs of a regressor: the spec's ``regressor``); ``None``: ``len(cores) >= 2``.
 
     Raises:
         SpecError: inconsistent cores, bad ranges, or an option that could overflow.
@@ -260,6 +263,7 @@ def build_spec(
         class_bits=class_bits,
         latency_cycles=lat.total,
         version=__version__,
+        classifier=K >= 2 and classifier is not False,
     )
     spec = DesignSpec(
         schema_version=SPEC_SCHEMA_VERSION,
@@ -315,6 +319,7 @@ def build_spec(
         lin_rom=() if lin is None else tuple(tuple(tuple(int(v) for v in row) for row in core) for core in lin.p_int),
         f_fmt=None if lin is None else lin.f_fmt,
         shared_premises=shared,
+        regressor=K >= 2 and classifier is False,
         **{name: rule.value for name, rule in DATAPATH_RULES.items()},
     )
     return spec.with_hash()
@@ -342,4 +347,5 @@ def spec_from_model(model: "TrainedModel", options: SpecOptions = _DEFAULT_OPTIO
         options,
         model_sha256=model.file_sha256,
         output_ranges=model.output_ranges,
+        classifier=model.is_classifier,
     )

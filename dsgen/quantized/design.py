@@ -266,6 +266,10 @@ class DesignSpec:
             identical, the rules are the model's): one MF / rule-product datapath and one ``D``
             feed K sums ``N_k`` (``docs/datapath.md``, several outputs); built by
             :data:`SHARED_ARCHS`. ``False`` (one core per network) is left out of the JSON (and the hash).
+        regressor: the K >= 2 outputs are those of a regressor, not a classifier (the model's
+            ``anfis.classifier: false``): the register map has no CLASS register, the C driver's
+            ``Class`` is 1 as for one core (:attr:`is_classifier`). ``False`` (K >= 2 is a
+            classifier, one core a regressor) is left out of the JSON (and the hash); ``True`` needs K >= 2.
         spec_hash: SHA-256 hex of the canonical JSON of everything else (see module doc).
     """
 
@@ -325,6 +329,7 @@ class DesignSpec:
     lin_rom: tuple[tuple[tuple[int, ...], ...], ...] = ()
     f_fmt: FixFormat | None = None
     shared_premises: bool = False
+    regressor: bool = False
     spec_hash: str = ""
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -388,6 +393,13 @@ class DesignSpec:
             raise SpecError(f"wtsum: d_fmt {self.d_fmt} cannot hold the divisor 1 (2**F_w)")
         self._check_linear()
         self._check_shared()
+        if self.regressor and K < 2:
+            raise SpecError("regressor: one core is always a regressor (leave the field out)")
+        if self.regmap.has("CLASS") != self.is_classifier:
+            raise SpecError(
+                f"the register map {'lacks' if self.is_classifier else 'has'} the CLASS register of "
+                f"{'a classifier' if self.is_classifier else 'a regressor'} (field regressor, n_cores {K})"
+            )
         if self.y_dz and (len(self.y_dz) != K or not self.y_fmt.fits(np.asarray(self.y_dz)) or not any(self.y_dz)):
             raise SpecError("y_dz needs one y_fmt word per core, not all 0 (empty: 0)")
         if not self.mu_fmt.fits(self.mf_rom_array()) or not self.c_fmt.fits(self.c_rom_array()):
@@ -529,6 +541,11 @@ class DesignSpec:
             raise SpecError("shared_premises: the MF ROMs of the networks differ (their premises are not shared)")
 
     @property
+    def is_classifier(self) -> bool:
+        """True when the largest output names a class (CLASS register): K >= 2 and not :attr:`regressor`."""
+        return self.n_cores >= 2 and not self.regressor
+
+    @property
     def is_linear(self) -> bool:
         """True for first-order consequents (:attr:`lin_rom`)."""
         return bool(self.lin_rom)
@@ -626,6 +643,7 @@ class DesignSpec:
             and not (f.name in OPTIONAL_FIELDS and not getattr(self, f.name))
             and not (f.name == "f_fmt" and self.f_fmt is None)
             and not (f.name == "shared_premises" and not self.shared_premises)
+            and not (f.name == "regressor" and not self.regressor)
         }
 
     def to_json(self) -> str:
@@ -680,10 +698,10 @@ class DesignSpec:
                     v = d.get(f.name)
                     kw[f.name] = None if v is None else FixFormat(**v)
                     continue
-                if f.name == "shared_premises":
+                if f.name in ("shared_premises", "regressor"):
                     v = d.get(f.name, False)
                     if not isinstance(v, bool):
-                        raise SpecError("shared_premises: expected true or false")
+                        raise SpecError(f"{f.name}: expected true or false")
                     kw[f.name] = v
                     continue
                 if f.name in STRING_DEFAULTS:

@@ -9,7 +9,7 @@ Offsets are byte addresses of 32-bit words. The default map (:func:`default_regm
     0x10 LATENCY    RO  core latency in clock cycles (start to done)
     0x14 CONTROL    WO  start[0] soft_reset[1], both self-clearing; reads return 0
     0x18 STATUS     RO  busy[0] done[1] dz[2+k] (one bit per core k = 0..K-1)
-    0x1C CLASS      RO  winning class 1..K (0 before the first result); only for K >= 2
+    0x1C CLASS      RO  winning class 1..K (0 before the first result); only for a classifier
     0x20 + 4 i      FEATURE_i  RW  input code i (i = 0..n-1), bits [Wx-1:0]
     0x40 + 4 k      OUTPUT_k   RO  y of core k (k = 0..K-1), signed 32-bit two's complement
 
@@ -19,7 +19,9 @@ The FEATURE block always starts at 0x20 and the OUTPUT block at 0x40, whatever `
 
 A model of one network (``K = 1``) is a regressor: there is nothing to classify, so its map has
 no CLASS register (0x1C answers SLVERR like any unmapped address; :meth:`RegisterMap.has` tells
-the emitters) and software reads OUTPUT_0.
+the emitters) and software reads OUTPUT_0. A model of several outputs that is not a classifier
+(``anfis.classifier: false``, what ``dsgen fis import`` writes for a FIS of several outputs; the
+spec's ``regressor``) has no CLASS register either: the largest of unrelated outputs names nothing.
 
 :meth:`RegisterMap.to_json` is the machine-readable description of the map (``regmap.json``
 of the emitted folders, in the manner of LiteX's ``csr.json``); :meth:`RegisterMap.from_json`
@@ -591,12 +593,14 @@ def default_regmap(
     latency_cycles: int,
     version: str,
     spec_hash32: int = 0,
+    classifier: bool | None = None,
 ) -> RegisterMap:
     """The register map of the accelerator for *n_inputs* and *n_cores* (see the module doc).
 
     *arch_id* is the CONFIG register's architecture field, *arch_ids* the ids its description
     lists (the built-in architectures, :func:`dsgen.archs.builtin_ids`), *class_bits* the
-    width of the class number (the spec's ``class_bits``).
+    width of the class number (the spec's ``class_bits``). *classifier* says whether the map
+    has the CLASS register (``None``: ``n_cores >= 2``; never for one core).
     """
     if not 1 <= n_inputs <= MAX_INPUTS:
         raise SpecError(f"the register map holds 1..{MAX_INPUTS} inputs, got {n_inputs}")
@@ -687,7 +691,7 @@ def default_regmap(
             "status of the last inference",
         ),
     ]
-    if n_cores >= 2:  # a classifier; one network is a regressor (module doc)
+    if n_cores >= 2 and (classifier is None or classifier):  # one network, or a regressor: no CLASS (module doc)
         regs.append(
             Register(
                 "CLASS",

@@ -126,6 +126,13 @@ def dz_mask(dz: np.ndarray) -> np.ndarray:
     return (dz << np.arange(dz.shape[1], dtype=np.int64)[None, :]).sum(axis=1)
 
 
+def driver_class(spec: DesignSpec, cls: np.ndarray) -> np.ndarray:
+    """The driver's ``Result.Class`` for the accelerator's classes *cls*: the CLASS register where
+    the map has one, else 1 (one core, or a regressor's outputs: the hardware's argmax is not mapped)."""
+    cls = np.asarray(cls, dtype=np.int64)
+    return cls if spec.regmap.has("CLASS") else np.ones_like(cls)
+
+
 def check_vectors(
     spec: DesignSpec, codes: np.ndarray, run: VectorRun, expected: reference.AcceleratorTrace | None = None
 ) -> dict[str, Any]:
@@ -145,7 +152,7 @@ def check_vectors(
         ("D", run.d, d_exp),
         ("y", run.y, exp.y),
         ("dz", run.dz[:, None], dz_exp[:, None]),
-        ("class", run.cls[:, None], exp.cls[:, None]),
+        ("class", run.cls[:, None], driver_class(spec, exp.cls)[:, None]),
     ]
     bad = np.zeros(len(codes), dtype=bool)
     for _, got, want in checks:
@@ -471,7 +478,7 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
         and np.all(rng.polls[~valid] == 0)
         and np.all(rng.status[valid] == 0)
         and np.array_equal(rng.y[valid], exp.y)
-        and np.array_equal(rng.cls[valid], exp.cls)
+        and np.array_equal(rng.cls[valid], driver_class(spec, exp.cls))
     )
     stuck = run_vectors(c_dir, spec, codes, faults=["--fault-stuck-busy"])
     out["stuck_busy"] = bool(
@@ -487,7 +494,7 @@ def fault_checks(c_dir: str | os.PathLike[str], spec: DesignSpec, codes: np.ndar
         np.all(dzr.status == 0)
         and np.all(dzr.y == y)
         and np.all(dzr.dz & 1)
-        and np.array_equal(dzr.cls, reference.argmax(y))
+        and np.array_equal(dzr.cls, driver_class(spec, reference.argmax(y)))
     )
     healthy = _run([exe, "--selftest"], stdin="")
     out["selftest"] = bool(healthy.returncode == 0 and not healthy.stderr.strip()) and all(

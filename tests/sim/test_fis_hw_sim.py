@@ -4,7 +4,8 @@ Two imported grid systems hold all eleven MATLAB input MF types between them, mi
 the MFs of each input (the hardware never sees a type, only ROM words, so a model that mixes
 them covers them in one simulation):
 
-* ``mixed_a`` (2 inputs x 3 MFs, 2 constant outputs, a classifier): ``gbellmf``, ``gaussmf``,
+* ``mixed_a`` (2 inputs x 3 MFs, 2 constant outputs, imported with ``--classifier``: a CLASS
+  register): ``gbellmf``, ``gaussmf``,
   ``gauss2mf`` on one input; ``trapmf`` with a left shoulder (a == b), ``trimf``, ``sigmf`` on
   the other;
 * ``mixed_b`` (2 inputs x 3 MFs, 1 constant output, a regressor: no CLASS register):
@@ -138,8 +139,10 @@ def imported(tmp_path_factory) -> dict[str, Path]:
     for name, fis in MODELS.items():
         (root / f"{name}.fis").write_text(fis_text(fis))
         out[name] = root / f"{name}.json"
-        text = _run("fis", "import", str(root / f"{name}.fis"), "--out", str(out[name]))
+        declared = ["--classifier"] if name == "mixed_a" else []  # a FIS of 2 outputs is a regressor unless told
+        text = _run("fis", "import", str(root / f"{name}.fis"), "--out", str(out[name]), *declared)
         assert "of the output range" in text
+        assert ("a classifier: CLASS register" in text) == (name == "mixed_a")
     return out
 
 
@@ -177,7 +180,7 @@ def test_every_mf_type_through_ghdl(ghdl, imported, tmp_path, name, arch):
     assert v["max_abs_error_vs_float"] <= 1e-3 * min(spans)
     regmap = json.loads((tmp_path / "vhdl" / "regmap.json").read_text())
     names = [r["name"] for r in regmap["registers"]]
-    assert ("CLASS" in names) == (model.n_clusters >= 2)
+    assert ("CLASS" in names) == model.is_classifier == spec.is_classifier == (name == "mixed_a")
 
 
 @pytest.mark.parametrize("name", list(MODELS))
@@ -190,7 +193,7 @@ def test_every_mf_type_through_gcc(imported, tmp_path, name):
     c_dir = tmp_path / "c"
     check_accelerator_c(spec, c_dir)
     hw_h = (c_dir / "src" / "dsgen_hw.h").read_text()
-    assert ("DSGEN_CLASS_OFFSET" in hw_h) == (spec.n_cores >= 2)
+    assert ("DSGEN_CLASS_OFFSET" in hw_h) == spec.is_classifier == (name == "mixed_a")
 
 
 def test_one_network_model_end_to_end(ghdl, tmp_path):

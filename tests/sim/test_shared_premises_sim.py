@@ -4,8 +4,10 @@
 ``fis import`` -> ``emit-vhdl`` (``paper``: one core with 3 N sums and 3 dividers; ``stream``,
 standard and deep: one pipelined core with 3 N adder trees and 3 pipelined dividers; ``serial``:
 one lane, 3 MACs per rule) -> ``verify --vhdl`` (GHDL, every stage, the AXI4-Lite bus), and its
-accelerator C (all 2**16 codes). ``tests/data/multi_output_driving.fis`` (2 outputs over the
-driving-style features) through ``emit-c`` and ``verify --c`` (the application). A first-order
+accelerator C (all 2**16 codes). Several outputs of one FIS are a regressor's (issue 11): no CLASS
+register in ``regmap.json`` or ``dsgen_hw.h`` (0x1C answers SLVERR on the bus), the driver's class
+is 1. ``tests/data/multi_output_driving.fis`` (2 outputs over the driving-style features, a
+regressor too: class 1, plane 1) through ``emit-c`` and ``verify --c`` (the application). A first-order
 ``wtsum`` variant covers the consequent and divisor paths of the shared core, a two-output copy
 of an OR-rule model (``or3``, probor) the serial lane's OR levels in the shared program. A corrupted
 consequent word of output 2 is named as stage N of core 2, after identical mu and w.
@@ -55,7 +57,8 @@ def _run(*args: str) -> str:
 def model_json(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("shared") / "model.json"
     text = _run("fis", "import", str(DATA / "multi_output.fis"), "--out", str(out))
-    assert "3 networks" in text
+    assert "3 networks" in text and "several outputs: a regressor, no class register" in text
+    assert json.loads(out.read_text())["anfis"]["classifier"] is False
     return out
 
 
@@ -92,13 +95,17 @@ def test_multi_output_fis_through_ghdl(ghdl, model_json, tmp_path, arch):
     regmap = json.loads((vhdl / "regmap.json").read_text())
     outputs = [r for r in regmap["registers"] if r["name"].startswith("OUTPUT_")]
     assert [r["offset"] for r in outputs] == [0x40, 0x44, 0x48]  # the AXI layout of one core per output
+    assert spec.regressor and not spec.is_classifier
+    assert "CLASS" not in [r["name"] for r in regmap["registers"]]  # 0x1C: SLVERR, checked by the AXI bench
 
 
 def test_multi_output_fis_through_gcc(model_json, tmp_path):
     require_gcc()
     spec = spec_from_model(load_model(model_json))
-    assert spec.shared_premises
+    assert spec.shared_premises and spec.regressor
     check_accelerator_c(spec, tmp_path / "c", n_vectors=VECTORS)
+    hw_h = (tmp_path / "c" / "src" / "dsgen_hw.h").read_text()
+    assert "DSGEN_OUTPUT_2_OFFSET" in hw_h and "DSGEN_CLASS_OFFSET" not in hw_h
 
 
 def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
@@ -118,6 +125,9 @@ def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
     c = r["c"]
     assert c["ok"] and c["mismatches"] == 0 and c["exhaustive"]["mismatches"] == 0 and c["trip_identical"]
     assert json.loads((vhdl / "dsgen.json").read_text())["shared_premises"] is True
+    spec = json.loads((vhdl / "dsgen.json").read_text())
+    assert spec["regressor"] is True and "CLASS" not in [r["name"] for r in spec["regmap"]["registers"]]
+    assert "DSGEN_CLASS_OFFSET" not in (c_dir / "src" / "dsgen_hw.h").read_text()
 
 
 @pytest.mark.parametrize("arch", ["paper", "stream", "stream-deep", "serial"])

@@ -5,6 +5,7 @@ to the output range and the width to raise, the register map without CLASS, the 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -15,10 +16,10 @@ from click.testing import CliRunner
 
 from dsgen.anfis.params import AnfisParams, UnitMf
 from dsgen.cli import cli
-from dsgen.errors import ModelFileError
+from dsgen.errors import ModelFileError, SpecError
 from dsgen.fidelity import TARGET_REL_ERROR, fidelity, sweep, trained_like_cores, width_advice
 from dsgen.fis.convert import fis_from_model, model_document, model_from_fis, unfired_codes
-from dsgen.fis.errors import MfParamError
+from dsgen.fis.errors import FisError, MfParamError
 from dsgen.fis.evaluate import evalfis
 from dsgen.fis.mf import MF_TYPES, ROLES, evaluate_mf, from_unit, to_unit
 from dsgen.fis.model import FisModel, MembershipFunction, Rule, Variable
@@ -26,6 +27,7 @@ from dsgen.fis.reader import parse_fis
 from dsgen.fis.writer import fis_text
 from dsgen.model_file import MF_ROLE_BOUNDS, NETWORKS_RANGE, load_model, model_from_dict, save_model
 from dsgen.quantized.build import build_spec, spec_from_model
+from dsgen.quantized.design import DesignSpec
 from dsgen.quantized.options import SpecOptions
 from dsgen.quantized.regmap import default_regmap
 from dsgen.reference import accelerator, y_to_float
@@ -239,7 +241,8 @@ def test_import_of_a_grid_of_every_type_equals_evalfis(types):
     for a, b in zip(fis_from_model(model)[0].inputs, fis.inputs):
         for ma, mb in zip(a.mfs, b.mfs):
             assert ma.type == mb.type and np.allclose(ma.params, mb.params, rtol=1e-14, atol=1e-13)
-    assert parse_fis(fis_text(fis_from_model(model)[1])).outputs[0].range == (-4.0, 6.0)
+    (back,) = fis_from_model(model)  # a regressor of two outputs: one FIS of two outputs again
+    assert parse_fis(fis_text(back)).outputs[1].range == (-4.0, 6.0) and back.n_outputs == 2
 
 
 def test_an_all_gbell_import_keeps_the_bell_layout():
@@ -310,13 +313,16 @@ def test_cli_import_reports_the_error_relative_to_the_range(tmp_path):
     res = CliRunner().invoke(cli, ["fis", "import", str(path), "--out", str(tmp_path / "m.json")])
     assert res.exit_code == 0, res.output
     assert "(dsigmf, pimf), 9 rules" in res.output and "of the output range (largest per network)" in res.output
-    assert "wrote" in res.output and "(2 networks, kind generic)" in res.output
+    assert "wrote" in res.output and "(2 networks, kind generic); several outputs: a regressor" in res.output
     res = CliRunner().invoke(cli, ["fidelity", str(tmp_path / "m.json"), "--json", str(tmp_path / "f.json")])
     assert res.exit_code == 0, res.output
     doc = json.loads((tmp_path / "f.json").read_text())
     assert doc["output_spans"] == [10.0, 10.0] and doc["max_rel_error"] == max(doc["per_core_rel_error"])
     assert doc["max_rel_error"] == pytest.approx(doc["max_abs_error_vs_float"] / 10.0)
-    assert "targets (max error <= 0.001 of the output range, class agreement >= 99.9 %): met" in res.output
+    assert "targets (max error <= 0.001 of the output range, no class target (several outputs: a regressor)): met" in (
+        res.output
+    )
+    assert doc["regressor"] is True
 
 
 def test_a_design_too_coarse_for_the_range_is_refused_naming_the_width(tmp_path):
@@ -364,8 +370,53 @@ def test_the_class_register_only_for_a_classifier():
     one_spec = spec_from_model(model_from_fis(_grid(("smf", "zmf"))))
     script = axi_script(one_spec, make_vectors(one_spec, 3).codes)
     assert "R 28 00000000 00000000 2\n" in script  # 0x1C: SLVERR as any unmapped address
-    two_spec = spec_from_model(model_from_fis(_grid(("smf", "zmf"), n_out=2)))
+    assert not default_regmap(n_cores=2, class_bits=2, classifier=False, **kw).has("CLASS")
+    two_spec = spec_from_model(model_from_fis(_grid(("smf", "zmf"), n_out=2), classifier=True))
+    assert two_spec.is_classifier and not two_spec.regressor
     assert "R 28 00000000 FFFFFFFF 0\n" in axi_script(two_spec, make_vectors(two_spec, 3).codes)
+    # two outputs of one FIS: a regressor unless declared (issue 11), 0x1C answers SLVERR as for one
+    reg_spec = spec_from_model(model_from_fis(_grid(("smf", "zmf"), n_out=2)))
+    assert reg_spec.regressor and not reg_spec.is_classifier and not reg_spec.regmap.has("CLASS")
+    assert "R 28 00000000 00000000 2\n" in axi_script(reg_spec, make_vectors(reg_spec, 3).codes)
+    assert [r.name for r in reg_spec.regmap] == [r.name for r in two_spec.regmap if r.name != "CLASS"]
+
+
+def test_a_regressor_of_several_outputs_in_the_model_and_the_spec():
+    fis = _grid(("smf", "zmf"), n_out=2)
+    doc = model_document(fis)
+    assert doc["anfis"]["classifier"] is False and not model_from_dict(doc).is_classifier
+    declared = model_document(fis, classifier=True)
+    assert "classifier" not in declared["anfis"] and model_from_dict(declared).is_classifier  # absent: K >= 2
+    # two files of one output each: a classifier (what fis export writes), unless told
+    one = _grid(("smf", "zmf"))
+    assert "classifier" not in model_document([one, one])["anfis"]
+    assert model_document([one, one], classifier=False)["anfis"]["classifier"] is False
+    with pytest.raises(FisError, match="a classifier needs two or more outputs"):
+        model_document(one, classifier=True)
+    assert "classifier" not in model_document(one, classifier=False)["anfis"]  # one network: the default
+    for bad, msg in ((1, "expected true or false"), ("no", "expected true or false")):
+        with pytest.raises(ModelFileError, match=f"field 'anfis.classifier': {msg}"):
+            model_from_dict({**doc, "anfis": {**doc["anfis"], "classifier": bad}})
+    single = model_document(one)
+    with pytest.raises(ModelFileError, match="'anfis.classifier': true needs two or more networks"):
+        model_from_dict({**single, "anfis": {**single["anfis"], "classifier": True}})
+    # the spec: the field in the JSON (and the hash) only when true, read back, checked against the map
+    reg = spec_from_model(model_from_dict(doc))
+    cls = spec_from_model(model_from_dict(declared))
+    assert json.loads(reg.to_json())["regressor"] is True and "regressor" not in json.loads(cls.to_json())
+    assert DesignSpec.from_dict(json.loads(reg.to_json())) == reg
+    with pytest.raises(SpecError, match="lacks the CLASS register of a classifier"):
+        dataclasses.replace(reg, regressor=False, spec_hash="")
+    with pytest.raises(SpecError, match="has the CLASS register of a regressor"):
+        dataclasses.replace(cls, regressor=True, spec_hash="")
+    with pytest.raises(SpecError, match="one core is always a regressor"):
+        dataclasses.replace(spec_from_model(model_from_fis(one)), regressor=True, spec_hash="")
+    # the fidelity figure: no class target for a regressor's outputs
+    rep = fidelity(reg, model_from_dict(doc).anfis, output_ranges=model_from_dict(doc).output_ranges)
+    assert rep.regressor and not rep.is_classifier and rep.to_dict()["regressor"] is True
+    assert replace(rep, class_agreement_vs_float=0.0).meets()
+    assert "a regressor's outputs: no class" in rep.summary() and "several outputs: a regressor" in rep.targets_text()
+    assert not replace(rep, regressor=False, class_agreement_vs_float=0.0).meets()
 
 
 # ------------------------------------------------------------------------------ plots
@@ -386,3 +437,28 @@ def test_readme_row_and_extending_doc_mention_the_registry():
     assert "`dsgen fis import" in (root / "README.md").read_text()
     ext = (root / "docs" / "extending.md").read_text()
     assert "dsgen/fis/mf.py" in ext and "roles" in ext
+
+
+def test_cli_import_of_several_outputs_a_regressor_unless_declared_and_its_export_round_trip(tmp_path):
+    """``tests/data/multi_output.fis`` (3 outputs): a regressor by default (``anfis.classifier: false``),
+    a classifier with ``--classifier``; the regressor's export is one FIS of 3 outputs that imports
+    back to the same design (the spec's ``regressor`` included)."""
+    src = Path(__file__).resolve().parents[1] / "data" / "multi_output.fis"
+    run = CliRunner()
+    res = run.invoke(cli, ["fis", "import", str(src), "--out", str(tmp_path / "r.json")])
+    assert res.exit_code == 0 and "(3 networks, kind generic); several outputs: a regressor" in res.output
+    res = run.invoke(cli, ["fis", "import", str(src), "--classifier", "--out", str(tmp_path / "c.json")])
+    assert res.exit_code == 0 and "a classifier: CLASS register" in res.output
+    assert spec_from_model(load_model(tmp_path / "c.json")).regmap.has("CLASS")
+    res = run.invoke(cli, ["fis", "export", str(tmp_path / "r.json"), "--out", str(tmp_path / "fis")])
+    assert res.exit_code == 0, res.output
+    assert [p.name for p in (tmp_path / "fis").iterdir()] == ["r.fis"] and "3 output(s)" in res.output
+    res = run.invoke(cli, ["fis", "import", str(tmp_path / "fis" / "r.fis"), "--out", str(tmp_path / "again.json")])
+    assert res.exit_code == 0, res.output
+    first, again = (spec_from_model(load_model(tmp_path / f)) for f in ("r.json", "again.json"))
+    assert first.regressor and again.hashed_dict() | {"model_sha256": ""} == first.hashed_dict() | {"model_sha256": ""}
+    single = tmp_path / "one.fis"
+    single.write_text(fis_text(_grid(("smf", "zmf"))))
+    res = run.invoke(cli, ["fis", "import", str(single), "--classifier", "--out", str(tmp_path / "x.json")])
+    assert res.exit_code != 0 and "a classifier needs two or more outputs" in res.output
+    assert "Traceback" not in res.output and not (tmp_path / "x.json").exists()
