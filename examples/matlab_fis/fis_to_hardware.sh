@@ -28,6 +28,6 @@ step "4. C: driver, bit-exact model, mock AXI (the application too for a driving
 "$DSGEN" emit-c "$OUT/model.json" --spec "$OUT/spec.json" --out "$OUT/c"
 "$DSGEN" verify "$OUT/model.json" --spec "$OUT/spec.json" --c "$OUT/c" --vectors "$VECTORS"
 
-step "5. back to MATLAB: one .fis per network, readable by readfis"
+step "5. back to MATLAB: one .fis per network (a regressor's outputs: one .fis of several outputs), readable by readfis"
 "$DSGEN" fis export "$OUT/model.json" --out "$OUT/fis"
 printf '\n%s: verified VHDL (paper, stream, serial) and C in %s\n' "$FIS" "$OUT"

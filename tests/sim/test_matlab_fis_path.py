@@ -1,7 +1,8 @@
 """examples/matlab_fis/fis_to_hardware.sh, the README's path from a ``.fis`` file to verified
 VHDL and C, run as a user runs it on four different files:
 
-* ``gbell_grid.fis``: a gbellmf grid, constant outputs, two outputs (two networks, a classifier);
+* ``gbell_grid.fis``: a gbellmf grid, constant outputs, two outputs (two networks of a regressor:
+  no CLASS register; exported back as one ``.fis`` of two outputs);
 * ``gauss_linear.fis``: gaussmf, first-order (linear) outputs;
 * ``trap_rules.fis``: trapmf with shoulders, a scattered rule list with unused inputs (0), a NOT
   and rule weights, and input regions where no rule fires (the range's midpoint, as MATLAB);
@@ -15,6 +16,7 @@ Skipped loudly without GHDL or gcc; a failure in CI.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -30,9 +32,9 @@ pytestmark = [pytest.mark.ghdl, pytest.mark.gcc]
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "matlab_fis"
 SCRIPT = EXAMPLES / "fis_to_hardware.sh"
 VECTORS = 300
-#: file -> (networks, what its import must print)
+#: file -> (networks, what its import must print); every file exports back to one .fis
 FILES = {
-    "gbell_grid": (2, "(2 networks, kind generic)"),
+    "gbell_grid": (2, "(2 networks, kind generic); several outputs: a regressor, no class register"),
     "gauss_linear": (1, "one network: a regressor, no class register"),
     "trap_rules": (1, "one network: a regressor, no class register"),
     "trap_scattered": (1, "one network: a regressor, no class register"),
@@ -67,5 +69,8 @@ def test_the_readme_path_from_a_fis_file_to_verified_vhdl_and_c(ghdl, tmp_path, 
     assert len(re.findall(r"^\s*mismatches\s+0\b", log, flags=re.M)) >= 3
     assert "verification passed: C (gcc) bit-exact" in log and "board driver library built" in log
     assert f"verified VHDL (paper, stream, serial) and C in {out}" in log
-    assert len(list((out / "fis").glob("*.fis"))) == networks
-    assert len(re.findall(r"evalfis vs dsgen float on \d+ inputs: max \|diff\| = [0-9.e+-]+", log)) == networks
+    assert [p.name for p in (out / "fis").glob("*.fis")] == ["model.fis" if networks > 1 else "model_cluster1.fis"]
+    assert f"{networks} output(s); evalfis vs dsgen float" in log
+    assert len(re.findall(r"evalfis vs dsgen float on \d+ inputs: max \|diff\| = [0-9.e+-]+", log)) == 1
+    regmap = json.loads((out / "vhdl_paper" / "regmap.json").read_text())
+    assert "CLASS" not in [r["name"] for r in regmap["registers"]]  # regressors all: 0x1C answers SLVERR

@@ -125,8 +125,8 @@ def test_driving_style_multi_output_through_emit_c_and_verify_c(ghdl, tmp_path):
     c = r["c"]
     assert c["ok"] and c["mismatches"] == 0 and c["exhaustive"]["mismatches"] == 0 and c["trip_identical"]
     assert json.loads((vhdl / "dsgen.json").read_text())["shared_premises"] is True
-    spec = json.loads((vhdl / "dsgen.json").read_text())
-    assert spec["regressor"] is True and "CLASS" not in [r["name"] for r in spec["regmap"]["registers"]]
+    assert load_model(model).data["anfis"]["classifier"] is False  # a driving-style regressor: class 1, plane 1
+    assert "CLASS" not in [r["name"] for r in json.loads((vhdl / "regmap.json").read_text())["registers"]]
     assert "DSGEN_CLASS_OFFSET" not in (c_dir / "src" / "dsgen_hw.h").read_text()
 
 
