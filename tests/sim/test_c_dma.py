@@ -160,3 +160,25 @@ def test_codes_across_two_words_and_an_accelerator_only_folder(tmp_path):
     got = np.array([[int(v) for v in ln.split()] for ln in p.stdout.splitlines()])
     assert np.array_equal(got[:, 0], np.asarray(vectors.expected.cls))
     assert np.array_equal(got[:, 2:], np.asarray(vectors.expected.y))
+
+
+def test_dma_batch_of_a_regressor_reports_class_1(tmp_path):
+    """A FIS of 3 outputs (a regressor, no CLASS register): the batch driver's class is 1, as
+    ``Classify``'s (the beat's argmax word is not a class); y and dz equal the reference's."""
+    from dsgen.fis.convert import model_from_fis
+    from dsgen.fis.reader import read_fis
+
+    require_gcc()
+    model = model_from_fis(read_fis(Path(__file__).resolve().parents[1] / "data" / "multi_output.fis"))
+    spec = spec_from_model(model, SpecOptions(arch="stream", interface="axis"))
+    assert spec.regressor and not spec.regmap.has("CLASS")
+    out = tmp_path / "c"
+    emit_c(spec, None, out)  # a generic model: the accelerator's C alone
+    gcc.build_host(out)
+    vectors = make_vectors(spec, 300, seed=5)
+    p = _run(out, "".join(" ".join(str(int(c)) for c in row) + "\n" for row in vectors.codes))
+    assert p.returncode == 0, p.stderr
+    got = np.array([[int(v) for v in ln.split()] for ln in p.stdout.splitlines()])
+    tr = vectors.expected
+    assert np.all(got[:, 0] == 1) and not np.all(np.asarray(tr.cls) == 1)  # the argmax varies, the class does not
+    assert np.array_equal(got[:, 2:], np.asarray(tr.y))
