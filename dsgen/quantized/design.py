@@ -119,6 +119,12 @@ LINEAR_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
 
 #: The architectures that build several outputs on shared premises (field ``shared_premises``).
 SHARED_ARCHS: tuple[str, ...] = ("paper", "stream", "serial")
+#: Of those, the architectures whose shared premises take zero-order outputs only: ``paper``'s
+#: first-order f registers on shared premises stop GHDL 2.0's synthesis (an internal error,
+#: netlists-utils.adb:163) although they simulate bit-exact, so a first-order model keeps one
+#: core per output there (``serial`` and ``stream`` synthesize: ``stream`` multiplies the codes
+#: by a signal driven by the coefficient constant, which GHDL 2.0 synthesizes).
+UNSHARED_LINEAR_ARCHS: tuple[str, ...] = ("paper",)
 
 #: String fields left out of the JSON (and the hash) when they hold their default.
 STRING_DEFAULTS: dict[str, str] = {
@@ -525,6 +531,12 @@ class DesignSpec:
             )
         if self.n_cores < 2:
             raise SpecError("shared_premises needs at least 2 networks (outputs)")
+        if self.is_linear and self.arch in UNSHARED_LINEAR_ARCHS:
+            raise SpecError(
+                f"shared_premises: first-order outputs on shared premises are built by "
+                f"{' and '.join(a for a in SHARED_ARCHS if a not in UNSHARED_LINEAR_ARCHS)}, not by {self.arch} "
+                "(GHDL 2.0 cannot synthesize them there); build one core per output"
+            )
         if any(core != self.mf_rom[0] for core in self.mf_rom[1:]):
             raise SpecError("shared_premises: the MF ROMs of the networks differ (their premises are not shared)")
 
