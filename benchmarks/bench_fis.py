@@ -50,6 +50,7 @@ from dsgen.fis.model import FisModel  # noqa: E402
 from dsgen.fis.octave import find_octave, octave_evalfis, octave_fis_text, probe_points  # noqa: E402
 from dsgen.fis.reader import read_fis  # noqa: E402
 from dsgen.quantized.design import load_spec  # noqa: E402
+from dsgen.quantized.options import SpecOptions  # noqa: E402
 from dsgen.verify import c_run, gcc  # noqa: E402
 from dsgen.verify.vectors import make_vectors  # noqa: E402
 
@@ -145,13 +146,13 @@ def _octave(rows: list[Row], work: Path, n_points: int) -> None:
         rows[k].octave = f"{rel:.1e} on {len(x)} points{note}"
 
 
-def _fidelity(model_json: Path, work: Path) -> str:
+def _fidelity(model_json: Path, n_inputs: int, work: Path) -> str:
     out = work / "fidelity.json"
     code, text = _cli("fidelity", str(model_json), "--json", str(out))
     if code != 0:
         return f"failed: {_first_error(text)}"
     f = json.loads(out.read_text())
-    how = "all" if f["n_codes"] <= 1 << 24 and "random" not in text else "random"
+    how = "all" if f["n_codes"] == 2 ** (n_inputs * SpecOptions().input_bits) else "random"  # the default spec's
     return f"{f['max_rel_error']:.2e} ({how} {f['n_codes']:,} codes)"
 
 
@@ -218,7 +219,7 @@ def measure(files: list[tuple[Path, str]], vectors: int, n_points: int, work: Pa
             row.import_error = _first_error(text)
             row.seconds = time.perf_counter() - t0
             continue
-        row.fidelity = _fidelity(model_json, here)
+        row.fidelity = _fidelity(model_json, row.model.n_inputs, here)
         for arch in ARCHS:
             row.arch[arch] = _arch(model_json, arch, here, vectors)
         row.c = _c(model_json, here, vectors)

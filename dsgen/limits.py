@@ -20,6 +20,12 @@ MFS_RANGE: tuple[int, int] = (2, 15)
 GRID_MF_TYPE_NAMES: tuple[str, ...] = ("gbellmf", "gaussmf", "gauss2mf", "trimf", "trapmf", "pimf", "dsigmf", "psigmf")
 
 
+def mfs_range(has_rules: bool = False) -> tuple[int, int]:
+    """The MF counts per input a model holds: :data:`MFS_RANGE` for a grid, from 1 for a rule list."""
+    return (1 if has_rules else MFS_RANGE[0], MFS_RANGE[1])
+
+
 def mfs_bound_text(has_rules: bool = False) -> str:
-    """``'2 to 15'`` (a grid) or ``'1 to 15'`` (a rule list): the MF counts per input a model holds."""
-    return f"{1 if has_rules else MFS_RANGE[0]} to {MFS_RANGE[1]}"
+    """``'2 to 15'`` (a grid) or ``'1 to 15'`` (a rule list): :func:`mfs_range` as text."""
+    lo, hi = mfs_range(has_rules)
+    return f"{lo} to {hi}"

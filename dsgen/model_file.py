@@ -77,7 +77,7 @@ from dsgen.features import FEATURE_NAMES, Premises
 from dsgen.fis.errors import MfParamError
 from dsgen.fis.mf import MF_TYPES
 from dsgen.io_util import atomic_write_text, dumps_json, sha256_bytes
-from dsgen.limits import INPUTS_RANGE, MFS_RANGE
+from dsgen.limits import INPUTS_RANGE, mfs_range
 
 SCHEMA = "dsgen-model"
 SCHEMA_VERSION = 1
@@ -384,13 +384,13 @@ def _structure(ck: _Checker, anfis: dict[str, Any], n: int) -> tuple[tuple[int, 
     (``docs/rules.md``): the MF counts and the rule list (``None``: the grid)."""
     raw = ck.get(anfis, "n_mfs", "anfis")
     has_rules = "rules" in anfis
-    lo_m = 1 if has_rules else MFS_RANGE[0]
+    lo_m, hi_m = mfs_range(has_rules)
     if isinstance(raw, list):
         if len(raw) != n:
             raise ck.fail("anfis.n_mfs", f"expected an integer or a list of {n} MF counts (one per input)")
-        counts = tuple(ck.integer(v, f"anfis.n_mfs[{i}]", lo_m, MFS_RANGE[1]) for i, v in enumerate(raw))
+        counts = tuple(ck.integer(v, f"anfis.n_mfs[{i}]", lo_m, hi_m) for i, v in enumerate(raw))
     else:
-        counts = (ck.integer(raw, "anfis.n_mfs", lo_m, MFS_RANGE[1]),) * n
+        counts = (ck.integer(raw, "anfis.n_mfs", lo_m, hi_m),) * n
     if not has_rules:
         return counts, None
     rows = anfis["rules"]

@@ -29,7 +29,7 @@ from dsgen.anfis.params import AnfisParams, UnitMf, linear_to_unit
 from dsgen.errors import DsgenError
 from dsgen.fis.errors import MfParamError
 from dsgen.fis.mf import MF_TYPES, check_params, to_unit
-from dsgen.limits import INPUTS_RANGE, MFS_RANGE
+from dsgen.limits import INPUTS_RANGE, mfs_bound_text, mfs_range
 
 __all__ = ["OUTPUT_ORDERS", "GridStructure", "GridAnfis", "grid_rule_indices", "physical_consequents"]
 
@@ -156,11 +156,11 @@ class GridStructure:
 
         if not INPUTS_RANGE[0] <= self.n_inputs <= INPUTS_RANGE[1]:
             return f"{self.n_inputs} inputs: the model file holds {INPUTS_RANGE[0]} to {INPUTS_RANGE[1]}"
-        lo_m = 1 if self.rules is not None else MFS_RANGE[0]
-        wide = [m for m in self.counts if not lo_m <= m <= MFS_RANGE[1]]
+        lo_m, hi_m = mfs_range(self.rules is not None)
+        wide = [m for m in self.counts if not lo_m <= m <= hi_m]
         if wide:
             what = "clusters (one MF per cluster on every input)" if self.rules is not None else "MFs on an input"
-            return f"{wide[0]} {what}: the model file holds {lo_m} to {MFS_RANGE[1]} MFs per input" + (
+            return f"{wide[0]} {what}: the model file holds {mfs_bound_text(self.rules is not None)} MFs per input" + (
                 " (raise --radius for fewer clusters)" if self.rules is not None else ""
             )
         if self.n_rules > MAX_RULES:

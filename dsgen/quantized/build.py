@@ -11,7 +11,7 @@ import numpy as np
 from dsgen import __version__, archs
 from dsgen.anfis.params import AnfisParams, rule_mf_indices
 from dsgen.errors import SpecError
-from dsgen.limits import INPUTS_RANGE, MFS_RANGE
+from dsgen.limits import INPUTS_RANGE, mfs_range
 from dsgen.quantized import range_analysis as ra
 from dsgen.quantized.design import (
     SHARED_ARCHS,
@@ -66,8 +66,7 @@ def _check_cores(cores: Sequence[AnfisParams]) -> tuple[int, int]:
             raise SpecError(f"core {k + 1}: an MF width a is 0")
         if np.any(p.b <= 0):
             raise SpecError(f"core {k + 1}: an MF slope b is <= 0 (expected > 0)")
-    mfs_range = MFS_RANGE if cores[0].is_grid else (1, MFS_RANGE[1])
-    for what, value, (lo, hi) in (("inputs", n, INPUTS_RANGE), ("MFs per input", m, mfs_range)):
+    for what, value, (lo, hi) in (("inputs", n, INPUTS_RANGE), ("MFs per input", m, mfs_range(not cores[0].is_grid))):
         if not lo <= value <= hi:
             raise SpecError(f"{value} {what}: expected {lo}..{hi}")
     return n, m
